@@ -1,0 +1,1 @@
+"""mdparams: elastic and fracture parameters of a nanofibre from a LAMMPS tensile run."""
