@@ -1,0 +1,307 @@
+"""The whole analysis of one tensile run: log + dump -> :class:`FibreParameters`.
+
+Steps (each a function of its own module, each tested on its own):
+
+1. read the log (:func:`mdparams.lammps.read_log`), take its unit style, pick the tensile run;
+2. fibre axis from ``fix deform`` (:func:`mdparams.fibre.fibre_axis`);
+3. stream the dump: R_ave, R_eff and the widest empty axial slab per frame
+   (:func:`mdparams.fibre.frame_geometry`);
+4. axial force ``F = -P_aa V / L_a``, strain from the box length, stress ``F / (pi R_eff^2)``
+   with R_eff interpolated to the thermo rows (:func:`mdparams.fibre.tension_series`);
+5. E in the linear window, nu in the same window, K (:mod:`mdparams.elastic`);
+6. W_ext, U, D; initiation and separation by two criteria each; G0 (:mod:`mdparams.fracture`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from .elastic import ElasticFit, PoissonFit, bulk_modulus, poisson_ratio, youngs_modulus
+from .errors import MDParamsError
+from .fibre import FibreGeometry, TensionSeries, fibre_axis, frame_geometry, interpolate_to_rows, tension_series
+from .fracture import (
+    FractureResult,
+    dissipation,
+    energy_release_rate,
+    initiation_dissipation,
+    initiation_peak,
+    separation_force,
+    separation_gap,
+)
+from .lammps.dump import iter_dump
+from .lammps.log import LammpsLog, read_log
+from .results import FibreParameters, Quantity
+from .units import LJScales, UnitSystem, unit_system
+
+__all__ = ["Analysis", "analyze", "analyze_run"]
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """Everything an analysis computed (arrays in the analysis unit system, see ``units``).
+
+    Attributes
+    ----------
+    parameters : FibreParameters
+    series : TensionSeries
+        Thermo rows of the tensile run: strain, force, extensive PE.
+    geometry : FibreGeometry
+        Per-frame R_ave, R_eff, box length and gap (lengths in the analysis unit).
+    frame_strain : numpy.ndarray
+        Strain of each frame, from its box length.
+    r_eff_rows, stress, W, U, D : numpy.ndarray
+        Per thermo row.
+    elastic : ElasticFit
+    poisson : PoissonFit
+    fracture : FractureResult or None
+    criteria : dict
+        Strains given by each initiation / separation criterion.
+    units : UnitSystem
+    """
+
+    parameters: FibreParameters
+    series: TensionSeries
+    geometry: FibreGeometry
+    frame_strain: np.ndarray
+    r_eff_rows: np.ndarray
+    stress: np.ndarray
+    W: np.ndarray
+    U: np.ndarray
+    D: np.ndarray
+    elastic: ElasticFit
+    poisson: PoissonFit
+    fracture: FractureResult | None
+    criteria: dict
+    units: UnitSystem
+
+
+def _scales(lj_scales) -> LJScales | None:
+    if lj_scales is None or isinstance(lj_scales, LJScales):
+        return lj_scales
+    if isinstance(lj_scales, dict):
+        try:
+            return LJScales(float(lj_scales["sigma"]), float(lj_scales["epsilon"]), float(lj_scales["mass"]))
+        except KeyError as exc:
+            raise MDParamsError(f"lj_scales needs sigma [m], epsilon [J] and mass [kg]; missing {exc}") from None
+    try:
+        sigma, epsilon, mass = lj_scales
+    except (TypeError, ValueError):
+        raise MDParamsError("lj_scales must be LJScales, a dict or (sigma [m], epsilon [J], mass [kg])") from None
+    return LJScales(float(sigma), float(epsilon), float(mass))
+
+
+def _to_float_or_none(x):
+    return None if x is None or not math.isfinite(x) else float(x)
+
+
+def analyze_run(
+    log: str | Path | LammpsLog,
+    dump: str | Path,
+    axis: str | None = None,
+    types: Sequence[int] | None = None,
+    lj_scales=None,
+    *,
+    window: tuple[float, float] | None = None,
+    initiation: str | float = "peak",
+    separation: str | float = "force",
+    smooth: float = 0.02,
+    force_fraction: float = 0.05,
+    cutoff: float | None = None,
+    on_truncated: str = "error",
+) -> Analysis:
+    """Analyse a tensile run; see :func:`analyze` for the parameters. Returns the
+    :class:`Analysis` with every intermediate series (for plots and checks)."""
+    lg = log if isinstance(log, LammpsLog) else read_log(log)
+    style = lg.unit_style()
+    units = unit_system(style, _scales(lj_scales))
+    ax = fibre_axis(lg, axis)
+    series = tension_series(lg, ax, units)
+    geometry = frame_geometry(iter_dump(dump, on_truncated=on_truncated), ax, types)
+    dump = str(dump)
+    # dump lengths in the analysis unit
+    geometry = FibreGeometry(
+        geometry.steps, geometry.r_ave * units.length, geometry.r_eff * units.length,
+        geometry.box_length * units.length, geometry.gap * units.length, geometry.natoms, geometry.coordinates,
+    )
+    l0 = series.length[0]
+    frame_strain = (geometry.box_length - l0) / l0
+    r_rows = interpolate_to_rows(series.steps, geometry, geometry.r_eff)
+    if not np.isfinite(r_rows).any():
+        raise MDParamsError(
+            f"the dump's steps {geometry.steps[0]}..{geometry.steps[-1]} do not overlap the tensile run's "
+            f"steps {series.steps[0]}..{series.steps[-1]} in {lg.path}",
+            dump,
+        )
+    stress = series.force / (np.pi * r_rows**2)
+    eps = series.strain
+    notes: list[str] = []
+
+    elastic = youngs_modulus(eps, stress, window, smooth=smooth, path=lg.path)
+    poisson = poisson_ratio(frame_strain, geometry.r_eff, elastic.window, path=dump)
+    if not poisson.nu < 0.5:
+        raise MDParamsError(
+            f"Poisson's ratio {poisson.nu:.4g} >= 0.5 in the window {elastic.window}: K is not defined", dump
+        )
+    k, k_unc = bulk_modulus(elastic.E, poisson.nu, elastic.E_uncertainty, poisson.nu_uncertainty)
+
+    W, U, D = dissipation(series.length, series.force, series.potential)
+    in_window = (eps >= elastic.window[0]) & (eps <= elastic.window[1])
+    d_noise = float(np.std(D[in_window]))
+    crit = {
+        "initiation": {
+            "peak": initiation_peak(eps, series.force, smooth),
+            "dissipation": initiation_dissipation(eps, D, elastic.window),
+        },
+        "separation": {
+            "force": separation_force(eps, series.force, force_fraction, smooth),
+            "gap": None,
+        },
+    }
+    if cutoff is None:
+        cutoff_si = lg.pair_cutoff()
+        cutoff_si = None if cutoff_si is None else cutoff_si * units.length
+    else:
+        cutoff_si = float(cutoff) * units.length
+    if cutoff_si is not None:
+        crit["separation"]["gap"] = separation_gap(frame_strain, geometry.gap, cutoff_si)
+    else:
+        notes.append("no pair cutoff known (pair_style without one): gap criterion of separation skipped")
+
+    def choose(kind: str, choice) -> float | None:
+        if isinstance(choice, (int, float)) and not isinstance(choice, bool):
+            return float(choice)
+        if choice not in crit[kind]:
+            raise MDParamsError(f"{kind} criterion must be one of {', '.join(crit[kind])} or a strain, not {choice!r}")
+        return crit[kind][choice]
+
+    eps_i = choose("initiation", initiation)
+    eps_s = choose("separation", separation)
+    if eps_i is None:
+        notes.append(f"no crack initiation found by the {initiation!r} criterion (the force is still rising at the end)")
+    frame_gap = float(np.max(np.diff(frame_strain))) if len(frame_strain) > 1 else 0.0
+    for kind, tol in (("initiation", 2 * smooth), ("separation", max(2 * smooth, frame_gap))):
+        vals = {k_: v for k_, v in crit[kind].items() if v is not None}
+        if len(vals) == 2:
+            (n1, v1), (n2, v2) = vals.items()
+            if abs(v1 - v2) > tol:
+                notes.append(f"{kind} criteria disagree: {n1} gives strain {v1:.4g}, {n2} gives {v2:.4g}")
+    alternatives = [
+        (a, b)
+        for a in crit["initiation"].values()
+        for b in crit["separation"].values()
+        if a is not None and b is not None
+    ]
+    fracture = None
+    try:
+        fracture = energy_release_rate(
+            eps, D, r_rows, eps_i, eps_s, smooth=smooth, alternatives=alternatives, noise=d_noise, path=lg.path
+        )
+    except MDParamsError as exc:
+        notes.append(f"G0 not defined: {exc.reason}")
+
+    f_st, u_st = units.report("stress")
+    f_len, u_len = units.report("length")
+    f_g, u_g = units.report("energy_per_area")
+    params = FibreParameters(
+        E=Quantity(elastic.E * f_st, u_st, elastic.E_uncertainty * f_st),
+        nu=Quantity(poisson.nu, "1", poisson.nu_uncertainty),
+        K=Quantity(k * f_st, u_st, k_unc * f_st),
+        G0=Quantity(
+            None if fracture is None else fracture.G0 * f_g, u_g, None if fracture is None else fracture.G0_uncertainty * f_g
+        ),
+        R0=Quantity(poisson.R0 * f_len, u_len, poisson.R0_uncertainty * f_len),
+        strain_initiation=Quantity(eps_i, "1", None if eps_i is None else _spread(crit["initiation"], eps_i)),
+        strain_separation=Quantity(eps_s, "1", None if eps_s is None else _spread(crit["separation"], eps_s)),
+        units=style,
+        details={
+            "log": lg.path,
+            "dump": dump,
+            "axis": ax,
+            "types": None if types is None else [int(t) for t in types],
+            "run": series.run.command,
+            "run_first_line": series.run.first_line,
+            "thermo_norm": series.run.norm,
+            "natoms": series.run.natoms,
+            "frames": int(len(geometry.steps)),
+            "coordinates": geometry.coordinates,
+            "lj_scales": None if not (style == "lj" and not units.reduced) else
+                {"sigma_m": units.length, "epsilon_J": units.energy, "mass_kg": units.mass},
+            "force": "F = -P_aa * V / L_a (box virial; V the whole box volume)",
+            "elastic_window": list(elastic.window),
+            "elastic_criterion": elastic.criterion,
+            "E_standard_error": elastic.se * f_st,
+            "E_window_sensitivity": elastic.sensitivity * f_st,
+            "smooth_strain_width": smooth,
+            "initiation_criterion": initiation,
+            "separation_criterion": separation,
+            "initiation_by_criterion": crit["initiation"],
+            "separation_by_criterion": crit["separation"],
+            "pair_cutoff": None if cutoff_si is None else cutoff_si * f_len,
+            "pair_cutoff_unit": u_len,
+            "A_cr": None if fracture is None else fracture.area * f_len**2,
+            "A_cr_unit": f"{u_len}^2",
+            "G0_convention": "one area: [D(separation) - D(initiation)] / A_cr, A_cr = pi R_eff^2 just before initiation",
+            "notes": notes,
+        },
+    )
+    return Analysis(params, series, geometry, frame_strain, r_rows, stress, W, U, D, elastic, poisson, fracture, crit, units)
+
+
+def _spread(by_criterion: dict, chosen: float) -> float:
+    """Largest distance between the chosen strain and the other criteria's (0 if none)."""
+    others = [v for v in by_criterion.values() if v is not None]
+    return float(max((abs(v - chosen) for v in others), default=0.0))
+
+
+def analyze(
+    log: str | Path | LammpsLog,
+    dump: str | Path,
+    axis: str | None = None,
+    types: Sequence[int] | None = None,
+    lj_scales=None,
+    **options,
+) -> FibreParameters:
+    """E, nu, K, G0 of a nanofibre from its LAMMPS tensile run.
+
+    Parameters
+    ----------
+    log : str, Path or LammpsLog
+        The LAMMPS log of the tensile run (it must echo ``units``).
+    dump : str or Path
+        Text dump with coordinates (any of x/xs/xu/xsu), plain or gzip.
+    axis : {"x", "y", "z"}, optional
+        Fibre axis; default: the box length changed by ``fix deform`` in the log.
+    types : sequence of int, optional
+        Atom types that make up the fibre's cross-section (default: all atoms).
+    lj_scales : LJScales, dict or (sigma [m], epsilon [J], mass [kg]), optional
+        For ``units lj``: converts results to SI (GPa, nm, mJ/m^2). Without it, LJ results stay
+        in reduced units.
+    **options
+        ``window=(eps_lo, eps_hi)``, ``initiation="peak"|"dissipation"|strain``,
+        ``separation="force"|"gap"|strain``, ``smooth=0.02`` (strain), ``force_fraction=0.05``,
+        ``cutoff`` (pair cutoff in the run's length unit, default from ``pair_style``),
+        ``on_truncated="error"|"warn"`` for a cut-off dump. See :func:`analyze_run`.
+
+    Returns
+    -------
+    FibreParameters
+
+    Raises
+    ------
+    MDParamsError
+        For unreadable input, a run with no linear part, nu >= 0.5, and similar; the message
+        names the file. A run that never separates is not an error: ``G0.value`` is None and
+        ``details["notes"]`` says why.
+
+    Examples
+    --------
+    >>> p = analyze("log.lammps", "dump.fibre.lammpstrj", types=[1])   # doctest: +SKIP
+    >>> p.E.value, p.E.unit                                              # doctest: +SKIP
+    (35.7, 'epsilon/sigma^3')
+    """
+    return analyze_run(log, dump, axis, types, lj_scales, **options).parameters
