@@ -386,7 +386,7 @@ def iter_dump(path: str | Path, *, on_truncated: str = "error", parse_atoms: boo
 def _truncated(path: str, line: int, mode: str, what: str) -> None:
     message = f"{what}; the dump is cut off (killed or still-running job?)"
     if mode == "error":
-        raise MDParamsError(message + "; pass on_truncated='warn' to read the complete frames", path, line)
+        raise MDParamsError(message + "; read the complete frames with on_truncated='warn' (CLI: --allow-truncated)", path, line)
     warnings.warn(f"{path}, line {line}: {message}; stopped before it", UserWarning, stacklevel=3)
     return None
 

@@ -304,7 +304,7 @@ class _Parser:
         elif cmd == "pair_style":
             self.pair_style = tuple(words[1:])
         elif cmd in ("run", "minimize", "rerun"):
-            self.command = text
+            self.command = " ".join(words)
 
     @property
     def norm(self) -> bool:

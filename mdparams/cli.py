@@ -1,0 +1,139 @@
+"""Command line: ``mdparams analyze`` and ``mdparams info``.
+
+A failure prints one line, ``mdparams: error: <file>, line <n>: <what>``, to stderr and exits
+with status 2 (bad input) or 1 (anything unexpected); never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+
+__all__ = ["main"]
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="mdparams", description="Nanofibre E, nu, K and G0 from a LAMMPS tensile run.")
+    sub = p.add_subparsers(dest="command", required=True)
+    a = sub.add_parser("analyze", help="analyse a tensile run (log + dump)")
+    a.add_argument("--log", required=True, help="LAMMPS log of the tensile run")
+    a.add_argument("--dump", required=True, help="text dump with coordinates (plain or gzip)")
+    a.add_argument("--axis", choices=["x", "y", "z"], help="fibre axis (default: from fix deform)")
+    a.add_argument("--types", help="comma-separated atom types of the fibre, e.g. 1,2 (default: all)")
+    a.add_argument("--json", help="write the results to this JSON file")
+    a.add_argument("--plots", help="write figures into this directory")
+    a.add_argument("--lj-scales", nargs=3, type=float, metavar=("SIGMA_M", "EPSILON_J", "MASS_KG"),
+                   help="SI values of the LJ units (units lj only): results in GPa, nm, mJ/m^2")
+    a.add_argument("--window", nargs=2, type=float, metavar=("EPS_LO", "EPS_HI"), help="linear fit window in strain")
+    a.add_argument("--initiation", default="peak", help="peak | dissipation | a strain (default peak)")
+    a.add_argument("--separation", default="force", help="force | gap | a strain (default force)")
+    a.add_argument("--allow-truncated", action="store_true", help="read a cut-off dump up to its last complete frame")
+    i = sub.add_parser("info", help="summarise a LAMMPS log or dump")
+    i.add_argument("file")
+    return p
+
+
+def _criterion(text: str):
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def _types(text: str | None):
+    if text is None:
+        return None
+    from .errors import MDParamsError
+
+    try:
+        return [int(t) for t in text.split(",") if t.strip()]
+    except ValueError:
+        raise MDParamsError(f"--types must be comma-separated integers, got {text!r}") from None
+
+
+def _info(path: str) -> str:
+    from .lammps.dump import dump_summary
+    from .lammps.log import read_log
+    from .errors import MDParamsError
+
+    with open(path, "rb") as fh:
+        head = fh.read(5)
+    if head.startswith(b"ITEM:") or head.startswith(b"\x1f\x8b"):
+        s = dump_summary(path)
+        natoms = sorted(set(s.natoms))
+        lines = [
+            f"{path}: LAMMPS text dump{' (gzip)' if s.compressed else ''}",
+            f"  frames: {s.frames}, steps {s.steps[0]}..{s.steps[-1]}",
+            f"  atoms per frame: {natoms[0]}" + (f"..{natoms[-1]}" if len(natoms) > 1 else ""),
+            f"  columns: {' '.join(s.columns)}",
+            f"  box: {'triclinic' if s.triclinic else 'orthogonal'}",
+            f"  units: {s.units or 'not written in the dump (see the log)'}",
+        ]
+        return "\n".join(lines)
+    log = read_log(path)
+    lines = [f"{path}: LAMMPS log ({log.version or 'no banner'})", f"  units: {log.units or 'not given'}",
+             f"  runs: {len(log.runs)}"]
+    for r in log.runs:
+        steps = f"steps {int(r.steps[0])}..{int(r.steps[-1])}" if len(r) and "Step" in r else "no rows"
+        deform = ", ".join(f"fix {f.fix_id} deform {' '.join(f.axes)}" for f in r.deform) or "no fix deform"
+        lines.append(
+            f"  [{r.index}] line {r.first_line}: {r.command} | {r.layout} | {len(r)} rows, {steps} | "
+            f"energies {'per atom' if r.norm else 'extensive'} | {r.natoms} atoms | {deform}"
+            + (" | TRUNCATED" if r.truncated else "")
+        )
+        lines.append(f"      columns: {' '.join(r.names)}")
+        for ln, msg in r.messages[:3]:
+            lines.append(f"      message line {ln}: {msg}")
+        if len(r.messages) > 3:
+            lines.append(f"      ... {len(r.messages) - 3} more messages")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``mdparams`` console script; returns the exit status."""
+    args = _parser().parse_args(argv)
+    try:
+        from .errors import MDParamsError
+    except Exception as exc:  # pragma: no cover - broken installation
+        print(f"mdparams: error: {exc}", file=sys.stderr)
+        return 1
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            if args.command == "info":
+                print(_info(args.file))
+            else:
+                from .pipeline import analyze_run
+
+                result = analyze_run(
+                    args.log, args.dump, args.axis, _types(args.types), args.lj_scales,
+                    window=None if args.window is None else tuple(args.window),
+                    initiation=_criterion(args.initiation), separation=_criterion(args.separation),
+                    on_truncated="warn" if args.allow_truncated else "error",
+                )
+                print(result.parameters.table())
+                if args.json:
+                    result.parameters.to_json(args.json)
+                    print(f"wrote {args.json}")
+                if args.plots:
+                    from .plots import write_plots
+
+                    for f in write_plots(result, args.plots):
+                        print(f"wrote {f}")
+        for w in caught:
+            print(f"mdparams: warning: {w.message}", file=sys.stderr)
+        return 0
+    except MDParamsError as exc:
+        print(f"mdparams: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"mdparams: error: {getattr(exc, 'filename', '') or ''}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # one line, never a traceback
+        print(f"mdparams: error: unexpected {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
