@@ -1,0 +1,116 @@
+"""The bond family: every pair within the horizon, as CSR over all points."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+__all__ = ["Bonds", "find_bonds", "pair_list"]
+
+
+@dataclass
+class Bonds:
+    """Directed bonds in CSR form (each bond stored from both of its ends).
+
+    Attributes
+    ----------
+    indptr : (N+1,) int64
+        Row ``i`` of point i is ``indptr[i]:indptr[i+1]``.
+    indices : (B,) int32
+        Partner j of each directed bond, increasing within a row.
+    alive : (B,) uint8
+        1 while the directed bond is intact (both copies break in the same step).
+
+    The reference length of a bond is not stored: :meth:`reference_lengths`
+    recomputes it from the reference positions (as the kernels do).
+    """
+
+    indptr: np.ndarray
+    indices: np.ndarray
+    alive: np.ndarray
+
+    @property
+    def n_points(self) -> int:
+        return self.indptr.shape[0] - 1
+
+    @property
+    def n_directed(self) -> int:
+        """Number of directed bonds (twice the number of physical bonds)."""
+        return int(self.indices.shape[0])
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held by the bond arrays (indptr + indices + alive)."""
+        return self.indptr.nbytes + self.indices.nbytes + self.alive.nbytes
+
+    def rows(self) -> np.ndarray:
+        """(B,) the owning point i of each directed bond."""
+        return np.repeat(np.arange(self.n_points, dtype=np.int64), np.diff(self.indptr))
+
+    def reference_lengths(self, x0: np.ndarray) -> np.ndarray:
+        """(B,) |x0_j - x0_i| of each directed bond (units of ``x0``)."""
+        d = x0[self.indices] - x0[self.rows()]
+        return np.sqrt(np.einsum("ij,ij->i", d, d))
+
+    def mirror(self) -> np.ndarray:
+        """(B,) for each directed bond i->j the slot of j->i (for symmetry checks)."""
+        rows = self.rows()
+        key = rows * self.n_points + self.indices.astype(np.int64)
+        rkey = self.indices.astype(np.int64) * self.n_points + rows
+        return np.searchsorted(key, rkey)  # key is sorted (rows, then indices)
+
+    def copy(self) -> "Bonds":
+        return Bonds(self.indptr.copy(), self.indices.copy(), self.alive.copy())
+
+
+def pair_list(x: np.ndarray, radius: float) -> np.ndarray:
+    """(P, 2) int64 pairs i < j with |x_i - x_j|^2 <= radius^2, computed as LAMMPS does.
+
+    cKDTree finds the candidates with a slightly larger radius; the final test
+    is ``dx*dx + dy*dy + dz*dz <= radius*radius`` in the units of ``x``, the
+    exact floating-point test of LAMMPS' ``fix PERI_NEIGH`` (so bonds at exactly
+    the horizon distance are kept, as LAMMPS keeps them).
+    """
+    tree = cKDTree(x)
+    pairs = tree.query_pairs(radius * (1.0 + 1e-9), output_type="ndarray").astype(np.int64)
+    if pairs.size == 0:
+        return pairs.reshape(0, 2)
+    d = x[pairs[:, 0]] - x[pairs[:, 1]]
+    rsq = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2]
+    return pairs[rsq <= radius * radius]
+
+
+def csr_from_pairs(n: int, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """CSR (indptr int64, indices int32) of the symmetric graph given by pairs i < j."""
+    rows = np.concatenate([pairs[:, 0], pairs[:, 1]])
+    cols = np.concatenate([pairs[:, 1], pairs[:, 0]])
+    order = np.lexsort((cols, rows))
+    indices = cols[order].astype(np.int32)
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
+    return indptr, indices
+
+
+def find_bonds(x_kernel: np.ndarray, horizon_kernel: float, body=None) -> Bonds:
+    """The bond family of a body: every pair with |xi| <= delta, minus the bonds its cracks cut.
+
+    Parameters
+    ----------
+    x_kernel : (N, 3) reference positions in kernel units.
+    horizon_kernel : the horizon in kernel units.
+    body : the :class:`pdnet.Body` whose ``cracks`` are applied (in its SI positions).
+    """
+    n = x_kernel.shape[0]
+    if n >= 2**31 - 1:
+        raise ValueError(f"{n} points: int32 bond indices hold at most 2**31 - 2 points")
+    pairs = pair_list(x_kernel, horizon_kernel)
+    if body is not None and body.cracks and pairs.size:
+        keep = np.ones(pairs.shape[0], dtype=bool)
+        xi = body.positions[pairs[:, 0]]
+        xj = body.positions[pairs[:, 1]]
+        for crack in body.cracks:
+            keep &= ~crack.cuts(xi, xj)
+        pairs = pairs[keep]
+    indptr, indices = csr_from_pairs(n, pairs)
+    return Bonds(indptr, indices, np.ones(indices.shape[0], dtype=np.uint8))

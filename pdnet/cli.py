@@ -1,0 +1,123 @@
+"""The ``pdnet`` command line. Heavy imports (Numba) happen inside the commands."""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+_DESC = """pdnet: bond-based (PMB) peridynamics of nanofibrous mats.
+
+commands:
+  run SCENE.toml -o RUN.h5   run a scene (or a shipped one by name: fibre, plate)
+  info RUN.h5                summarise a run file
+"""
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="pdnet", description=_DESC,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--version", action="store_true", help="print the version and exit")
+    sub = p.add_subparsers(dest="command")
+    r = sub.add_parser("run", help="run a scene file")
+    r.add_argument("scene", help="scene TOML file, or the name of a shipped scene (fibre, plate)")
+    r.add_argument("-o", "--output", required=True, help="HDF5 run file to write")
+    r.add_argument("--threads", type=int, default=None, help="Numba threads (default: all cores)")
+    r.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    i = sub.add_parser("info", help="summarise a run file")
+    i.add_argument("run", help="HDF5 run file")
+    return p
+
+
+def _fail(msg: str) -> int:
+    print(f"pdnet: error: {msg}", file=sys.stderr)
+    return 2
+
+
+def _cmd_run(args) -> int:
+    from .scene import load_scene, SceneError
+    try:
+        scene = load_scene(args.scene)
+    except SceneError as e:
+        return _fail(str(e))
+    threads = args.threads if args.threads is not None else scene.solver.get("threads")
+    import numba
+    if threads:
+        if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
+            return _fail(f"--threads must be in 1..{numba.config.NUMBA_NUM_THREADS}, got {threads}")
+        numba.set_num_threads(threads)
+    from .solver import BlowUpError
+    import time
+    t0 = time.perf_counter()
+    try:
+        sim, res = scene.run(output=args.output, progress=None if not args.quiet else False)
+    except BlowUpError as e:
+        return _fail(f"{e} (run file kept: {e.path})")
+    except (ValueError, KeyError) as e:
+        return _fail(f"{scene.source}: {e}")
+    if not args.quiet:
+        import numpy as np
+        react = res.series["reaction"]
+        print(f"scene      {scene.source}")
+        print(f"points     {sim.body.n}, bonds {sim.bonds.n_directed // 2} "
+              f"({sim.bonds.n_directed} directed), neighbour list {sim.neighbour_time:.2f} s")
+        print(f"time step  {sim.dt:.4g} s (stable bound {sim.dt_bound:.4g} s), {res.steps} steps, "
+              f"t = {sim.time:.4g} s")
+        if react.size:
+            top = react[:, -1, :]
+            k = int(np.argmax(np.linalg.norm(top, axis=1)))
+            print(f"peak force {np.linalg.norm(top[k]):.6g} N on group '{res.groups[-1]}' "
+                  f"at t = {res.series['time'][k]:.4g} s")
+        print(f"broken     {sim.broken_bonds()} bonds, max damage {res.series['max_damage'][-1]:.3f}")
+        print(f"wall time  {time.perf_counter() - t0:.2f} s ({res.wall_time:.2f} s stepping)")
+        print(f"wrote      {args.output}")
+    return 0
+
+
+def _cmd_info(args) -> int:
+    from .io.hdf5 import read_run
+    try:
+        run = read_run(args.run)
+    except (ValueError, OSError) as e:
+        return _fail(str(e))
+    a = run["attrs"]
+    st = run["static"]
+    se = run["series"]
+    print(f"file        {args.run}  (schema {a.get('schema')} v{a.get('schema_version')}, status {a.get('status')})")
+    if a.get("message"):
+        print(f"message     {a['message']}")
+    print(f"pdnet       {a.get('provenance.version')} commit {a.get('provenance.git_commit')}, "
+          f"threads {a.get('provenance.threads')}, compat {a.get('provenance.compat')}")
+    print(f"points      {st['positions'].shape[0]}, bonds {st['bonds'].get('physical')}")
+    mat = st["material"]
+    print(f"material    c {mat['c']:.6g} N/m^6, horizon {mat['horizon']:.6g} m, s00 {mat['s00']:.6g}, "
+          f"alpha {mat['alpha']:.3g}, density {mat['density']:.6g} kg/m^3")
+    print(f"groups      {', '.join(f'{k} ({v.size})' for k, v in st['groups'].items())}")
+    n = se["step"].shape[0]
+    if n:
+        print(f"series      {n} outputs, steps {se['step'][0]}..{se['step'][-1]}, "
+              f"t = {se['time'][0]:.4g}..{se['time'][-1]:.4g} s, dt {a.get('provenance.dt'):.4g} s")
+        print(f"final       broken bonds {se['broken_bonds'][-1]}, max damage {se['max_damage'][-1]:.3f}, "
+              f"KE {se['kinetic_energy'][-1]:.4g} J, strain energy {se['strain_energy'][-1]:.4g} J")
+    nf = run["fields"].get("step", [])
+    print(f"snapshots   {len(nf)} ({', '.join(k for k in run['fields'] if k not in ('step', 'time'))})")
+    print(f"wall time   {a.get('wall_time', float('nan')):.3f} s")
+    return 0
+
+
+def main(argv=None) -> int:
+    p = _parser()
+    args = p.parse_args(argv)
+    if args.version:
+        from . import __version__
+        print(__version__)
+        return 0
+    if args.command == "run":
+        return _cmd_run(args)
+    if args.command == "info":
+        return _cmd_info(args)
+    p.print_help()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

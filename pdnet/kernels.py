@@ -1,0 +1,317 @@
+"""Numba kernels: pure functions over flat arrays (no dataclass enters here).
+
+All arrays are in kernel units (LAMMPS ``micro``: pg, um, us; see
+:mod:`pdnet.units`). Every loop over points gathers over the point's own CSR
+row of bonds, so there are no shared writes and the summation order is fixed:
+results are bitwise identical for any number of threads.
+
+Bond arrays (CSR over all points, each bond stored from both ends):
+
+* ``indptr``  (N+1,) int64 -- row ``i`` is ``indptr[i]:indptr[i+1]``
+* ``indices`` (B,)   int32 -- the partner j of each directed bond
+* ``alive``   (B,)   uint8 -- 1 while the directed bond is intact
+
+The reference length of a bond is recomputed from the reference positions
+``x0`` (bitwise the value LAMMPS stores at setup) instead of being stored:
+that keeps the bond arrays at 5 bytes per directed bond.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+# LAMMPS' NEAR_ZERO in pair_peri_pmb.cpp (a stretch below it is taken as zero)
+NEAR_ZERO = 2.2204e-16
+
+STATUS_DONE = 0
+STATUS_BLOWUP = 1
+STATUS_REBUILD_CONTACT = 2
+
+
+@njit(inline="always")
+def volume_factor(r0, horizon, half_lc):
+    """LAMMPS' linear partial-volume factor: 1 inside, falling to 1/2 at r0 = delta.
+
+    Written with LAMMPS' exact operations so that compatibility mode agrees to round-off.
+    """
+    if half_lc > 0.0 and math.fabs(r0 - horizon) <= half_lc:
+        return (-1.0 / (2.0 * half_lc)) * r0 + (1.0 + ((horizon - half_lc) / (2.0 * half_lc)))
+    return 1.0
+
+
+@njit(inline="always")
+def _bond(xi, yi, zi, x0i, y0i, z0i, j, x, x0, vol, c, horizon, half_lc):
+    """One directed bond i->j: (stretch, force density / (x_i - x_j) factor, delx, dely, delz).
+
+    The operations are LAMMPS' (pair_peri_pmb.cpp), in its order.
+    """
+    delx = xi - x[j, 0]
+    dely = yi - x[j, 1]
+    delz = zi - x[j, 2]
+    r = math.sqrt(delx * delx + dely * dely + delz * delz)
+    delx0 = x0i - x0[j, 0]
+    dely0 = y0i - x0[j, 1]
+    delz0 = z0i - x0[j, 2]
+    r0 = math.sqrt(delx0 * delx0 + dely0 * dely0 + delz0 * delz0)
+    dr = r - r0
+    if math.fabs(dr) < NEAR_ZERO:
+        dr = 0.0
+    stretch = dr / r0
+    rk = (c * vol[j]) * volume_factor(r0, horizon, half_lc) * stretch
+    fbond = -(rk / r) if r > 0.0 else 0.0
+    return stretch, fbond, delx, dely, delz
+
+
+@njit(parallel=True, cache=True)
+def bond_forces(x, x0, vol, indptr, indices, alive, s0, s0_new, f,
+                c, horizon, half_lc, s00, alpha, bad):
+    """Add PMB bond force densities to ``f``, break bonds, update the critical stretch.
+
+    For each point i and intact bond i-j (LAMMPS pair peri/pmb, steps 2-4):
+    ``s = (r - r0)/r0``; ``f_i += c s nu V_j (x_j - x_i)/r``; the bond breaks if
+    ``s > min(s0_i, s0_j)`` (s0 of the previous call, so the j->i copy, which
+    computes a bitwise equal stretch, breaks in the same call);
+    ``s0_new_i = s00 - alpha min_j s_ij`` over the bonds intact at the start of
+    the call (``inf`` when there are none).
+
+    ``half_lc`` = 0 switches the volume factor off. ``bad[i]`` is set to 1 when
+    the force on i is not finite.
+
+    The main loop over a row only reads (a store to ``alive`` inside it would
+    make the compiler reload every array after it); breaking is counted there
+    and done by a second pass over the rare rows where a bond breaks.
+    """
+    n = x.shape[0]
+    for i in prange(n):
+        xi = x[i, 0]
+        yi = x[i, 1]
+        zi = x[i, 2]
+        x0i = x0[i, 0]
+        y0i = x0[i, 1]
+        z0i = x0[i, 2]
+        fx = f[i, 0]
+        fy = f[i, 1]
+        fz = f[i, 2]
+        s0i = s0[i]
+        smin = np.inf
+        nbreak = 0
+        k0 = indptr[i]
+        k1 = indptr[i + 1]
+        for k in range(k0, k1):
+            if alive[k] == 0:
+                continue
+            j = indices[k]
+            stretch, fbond, delx, dely, delz = _bond(xi, yi, zi, x0i, y0i, z0i, j, x, x0, vol,
+                                                     c, horizon, half_lc)
+            fx += delx * fbond
+            fy += dely * fbond
+            fz += delz * fbond
+            s0j = s0[j]
+            if stretch > (s0i if s0i < s0j else s0j):
+                nbreak += 1
+            if stretch < smin:
+                smin = stretch
+        if nbreak > 0:
+            for k in range(k0, k1):
+                if alive[k] == 0:
+                    continue
+                j = indices[k]
+                stretch, fbond, delx, dely, delz = _bond(xi, yi, zi, x0i, y0i, z0i, j, x, x0, vol,
+                                                         c, horizon, half_lc)
+                s0j = s0[j]
+                if stretch > (s0i if s0i < s0j else s0j):
+                    alive[k] = 0
+        f[i, 0] = fx
+        f[i, 1] = fy
+        f[i, 2] = fz
+        s0_new[i] = s00 - alpha * smin if smin < np.inf else np.inf
+        if not (math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)):
+            bad[i] = 1
+
+
+@njit(parallel=True, cache=True)
+def contact_forces(x, x0, vol, cptr, cidx, f, c, horizon, lc):
+    """Set ``f`` to LAMMPS' short-range contact force density (pair peri/pmb step 1).
+
+    For every candidate pair within the contact list (bonded or not), with
+    ``d = min(0.9 |x0_i - x0_j|, 1.35 lc)``: if ``r < d``,
+    ``f_i += -(15 c V (r - d)/delta) (x_i - x_j)/r``. LAMMPS uses the volume of
+    the half list's second atom for both atoms; here the pair's larger index
+    (identical for uniform volumes), which keeps momentum exactly conserved.
+    """
+    n = x.shape[0]
+    for i in prange(n):
+        fx = 0.0
+        fy = 0.0
+        fz = 0.0
+        for k in range(cptr[i], cptr[i + 1]):
+            j = cidx[k]
+            delx = x[i, 0] - x[j, 0]
+            dely = x[i, 1] - x[j, 1]
+            delz = x[i, 2] - x[j, 2]
+            rsq = delx * delx + dely * dely + delz * delz
+            delx0 = x0[i, 0] - x0[j, 0]
+            dely0 = x0[i, 1] - x0[j, 1]
+            delz0 = x0[i, 2] - x0[j, 2]
+            rsq0 = delx0 * delx0 + dely0 * dely0 + delz0 * delz0
+            d_ij = min(0.9 * math.sqrt(rsq0), 1.35 * lc)
+            r = math.sqrt(rsq)
+            if r < d_ij:
+                dr = r - d_ij
+                vj = vol[j] if j > i else vol[i]
+                rk = (15.0 * c * vj) * (dr / horizon)
+                fpair = -(rk / r) if r > 0.0 else 0.0
+                fx += delx * fpair
+                fy += dely * fpair
+                fz += delz * fpair
+        f[i, 0] = fx
+        f[i, 1] = fy
+        f[i, 2] = fz
+
+
+@njit(parallel=True, cache=True)
+def half_kick_drift(x, v, f, rho, dt, fixed, vfix):
+    """Velocity Verlet first half: ``v += dt/2 f/rho``; ``x += dt v``.
+
+    Constrained components (``fixed[i, d] = 1``) keep the prescribed velocity ``vfix``.
+    """
+    n = x.shape[0]
+    dtf = 0.5 * dt
+    for i in prange(n):
+        dtfm = dtf / rho[i]
+        for d in range(3):
+            if fixed[i, d]:
+                v[i, d] = vfix[i, d]
+            else:
+                v[i, d] += dtfm * f[i, d]
+            x[i, d] += dt * v[i, d]
+
+
+@njit(parallel=True, cache=True)
+def half_kick(v, f, rho, dt, fixed, vfix, speed_limit, bad):
+    """Velocity Verlet second half: ``v += dt/2 f/rho``; flags points faster than ``speed_limit``."""
+    n = v.shape[0]
+    dtf = 0.5 * dt
+    lim2 = speed_limit * speed_limit
+    for i in prange(n):
+        dtfm = dtf / rho[i]
+        for d in range(3):
+            if fixed[i, d]:
+                v[i, d] = vfix[i, d]
+            else:
+                v[i, d] += dtfm * f[i, d]
+        sp2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] + v[i, 2] * v[i, 2]
+        if not (sp2 <= lim2):
+            bad[i] = 1
+
+
+@njit(cache=True)
+def group_sums(f, vol, fixed, gptr, gidx, out):
+    """``out[g] = sum_{i in g} V_i f_i`` (the internal force on group g), then zero the fixed components.
+
+    Serial and in index order: deterministic. Zeroing the constrained force
+    components is what LAMMPS' ``fix setforce 0`` does after storing the sum.
+    """
+    for g in range(gptr.shape[0] - 1):
+        sx = 0.0
+        sy = 0.0
+        sz = 0.0
+        for k in range(gptr[g], gptr[g + 1]):
+            i = gidx[k]
+            sx += vol[i] * f[i, 0]
+            sy += vol[i] * f[i, 1]
+            sz += vol[i] * f[i, 2]
+        out[g, 0] = sx
+        out[g, 1] = sy
+        out[g, 2] = sz
+    for i in range(f.shape[0]):
+        for d in range(3):
+            if fixed[i, d]:
+                f[i, d] = 0.0
+
+
+@njit(parallel=True, cache=True)
+def add_body_force(f, b):
+    """``f += b`` (body force density)."""
+    for i in prange(f.shape[0]):
+        f[i, 0] += b[i, 0]
+        f[i, 1] += b[i, 1]
+        f[i, 2] += b[i, 2]
+
+
+@njit(cache=True)
+def first_bad(bad):
+    """Index of the first flagged point, -1 if none (and clears nothing)."""
+    for i in range(bad.shape[0]):
+        if bad[i]:
+            return i
+    return -1
+
+
+@njit(parallel=True, cache=True)
+def max_displacement_sq(x, xref):
+    """max_i |x_i - xref_i|^2 (for the contact list's skin check)."""
+    n = x.shape[0]
+    out = np.zeros(n)
+    for i in prange(n):
+        dx = x[i, 0] - xref[i, 0]
+        dy = x[i, 1] - xref[i, 1]
+        dz = x[i, 2] - xref[i, 2]
+        out[i] = dx * dx + dy * dy + dz * dz
+    return out.max() if n > 0 else 0.0
+
+
+@njit(parallel=True, cache=True)
+def damage(vol, indptr, indices, alive, out):
+    """phi_i = 1 - sum_intact V_j / sum_all V_j (0 for a point with no bonds, as LAMMPS)."""
+    n = vol.shape[0]
+    for i in prange(n):
+        tot = 0.0
+        ok = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            vj = vol[indices[k]]
+            tot += vj
+            if alive[k]:
+                ok += vj
+        out[i] = 1.0 - ok / tot if tot > 0.0 else 0.0
+
+
+@njit(parallel=True, cache=True)
+def strain_energy_density(x, x0, vol, indptr, indices, alive, c, horizon, half_lc, out):
+    """W_i = 1/2 sum_j 1/2 c nu s^2 r0 V_j over intact bonds (energy per volume of point i)."""
+    n = x.shape[0]
+    for i in prange(n):
+        w = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            if alive[k] == 0:
+                continue
+            j = indices[k]
+            dx = x[i, 0] - x[j, 0]
+            dy = x[i, 1] - x[j, 1]
+            dz = x[i, 2] - x[j, 2]
+            r = math.sqrt(dx * dx + dy * dy + dz * dz)
+            dx0 = x0[i, 0] - x0[j, 0]
+            dy0 = x0[i, 1] - x0[j, 1]
+            dz0 = x0[i, 2] - x0[j, 2]
+            r0 = math.sqrt(dx0 * dx0 + dy0 * dy0 + dz0 * dz0)
+            s = (r - r0) / r0
+            w += 0.25 * c * volume_factor(r0, horizon, half_lc) * s * s * r0 * vol[j]
+        out[i] = w
+
+
+@njit(parallel=True, cache=True)
+def stable_dt_points(x0, vol, rho, indptr, indices, c, horizon, half_lc, out):
+    """Silling-Askari bound per point: dt_i = sqrt(2 rho_i / sum_j V_j c nu / |xi|) (inf if no bonds)."""
+    n = x0.shape[0]
+    for i in prange(n):
+        ssum = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            dx0 = x0[i, 0] - x0[j, 0]
+            dy0 = x0[i, 1] - x0[j, 1]
+            dz0 = x0[i, 2] - x0[j, 2]
+            r0 = math.sqrt(dx0 * dx0 + dy0 * dy0 + dz0 * dz0)
+            ssum += vol[j] * c * volume_factor(r0, horizon, half_lc) / r0
+        out[i] = math.sqrt(2.0 * rho[i] / ssum) if ssum > 0.0 else np.inf

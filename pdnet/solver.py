@@ -1,0 +1,468 @@
+"""Explicit dynamics: velocity Verlet with PMB bonds, boundary conditions and observers.
+
+The time loop, one step (the order of LAMMPS' ``run`` with ``fix nve`` and
+``fix setforce``, which compatibility mode relies on):
+
+1. half kick and drift: ``v += dt/2 f/rho`` (constrained components are set to
+   their prescribed velocity instead), ``x += dt v``;
+2. forces: contact (if on), then bonds: force, breaking against the critical
+   stretch of the previous step, new critical stretch;
+3. body force added;
+4. observers of the driven groups: the internal force on each group
+   ``sum V_i f_i`` is stored, then the constrained force components are zeroed;
+5. half kick ``v += dt/2 f/rho``; blow-up check.
+
+An output every N steps is taken after step 5 of the steps 0, N, 2N, ... (step
+0 is the state after setup) and after the last step.
+"""
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import time as _time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _convert as cv
+from .body import Body
+from .bonds import Bonds, find_bonds, pair_list, csr_from_pairs
+from .material import PMB
+from .units import KERNEL_UNITS as KU
+
+__all__ = ["Velocity", "Fixed", "BodyForce", "Simulation", "BlowUpError", "PDNetWarning", "RunResult"]
+
+
+class PDNetWarning(UserWarning):
+    """A warning from pdnet (e.g. a time step above the stability bound)."""
+
+
+class BlowUpError(RuntimeError):
+    """The run became unstable: non-finite or runaway values.
+
+    Attributes: ``step``, ``time`` [s], ``point`` (the first bad point), ``path``
+    (the run file, which keeps everything written before the blow-up).
+    """
+
+    def __init__(self, message, step, time, point, path=None):
+        super().__init__(message)
+        self.step = step
+        self.time = time
+        self.point = point
+        self.path = path
+
+
+@dataclass(frozen=True)
+class Velocity:
+    """Prescribed velocity on a group: ``velocity`` (vx, vy, vz) [m/s]; ``None`` leaves a component free.
+
+    The group's reaction force (the force the driver applies to hold it on its
+    path, ``-sum V_i f_i`` of the internal force) is recorded every output.
+    """
+
+    group: str
+    velocity: tuple
+
+    def __post_init__(self):
+        vel = tuple(None if v is None else float(v) for v in self.velocity)
+        if len(vel) != 3:
+            raise ValueError(f"Velocity({self.group!r}): velocity needs 3 components, got {self.velocity!r}")
+        if any(v is not None and not math.isfinite(v) for v in vel):
+            raise ValueError(f"Velocity({self.group!r}): velocity must be finite, got {self.velocity!r}")
+        object.__setattr__(self, "velocity", vel)
+
+
+def Fixed(group: str) -> Velocity:
+    """A group held fixed (zero prescribed velocity in all components)."""
+    return Velocity(group, (0.0, 0.0, 0.0))
+
+
+@dataclass(frozen=True)
+class BodyForce:
+    """A body force density ``b`` (bx, by, bz) [N/m^3] on a group (``None``: every point)."""
+
+    b: tuple
+    group: str | None = None
+
+    def __post_init__(self):
+        b = tuple(float(v) for v in self.b)
+        if len(b) != 3 or not all(math.isfinite(v) for v in b):
+            raise ValueError(f"BodyForce: b must be 3 finite numbers [N/m^3], got {self.b!r}")
+        object.__setattr__(self, "b", b)
+
+
+@dataclass
+class RunResult:
+    """What a run returns: the time series (SI) and where the run file is.
+
+    ``series`` has ``step``, ``time`` [s], ``reaction`` (n_out, n_groups, 3) [N],
+    ``kinetic_energy`` [J], ``strain_energy`` [J], ``broken_bonds`` (physical
+    bonds), ``max_damage``; ``groups`` names the reaction columns.
+    """
+
+    series: dict
+    groups: list
+    path: str | None
+    wall_time: float
+    steps: int
+
+
+def _git_commit() -> str:
+    here = os.path.dirname(os.path.abspath(__file__))
+    try:
+        out = subprocess.run(["git", "-C", here, "rev-parse", "HEAD"], capture_output=True,
+                             text=True, timeout=5)
+        if out.returncode == 0:
+            return out.stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return "unknown"
+
+
+class Simulation:
+    """A PMB body with boundary conditions, advanced by velocity Verlet.
+
+    Parameters
+    ----------
+    body : Body
+    material : PMB
+    boundary : sequence of Velocity / BodyForce
+    initial_velocity : (N, 3) [m/s] or None
+        E.g. :func:`pdnet.scenes.linear_profile`; prescribed groups take their
+        prescribed value whatever is given here.
+    dt : float [s] or None
+        None: ``safety`` x the Silling-Askari bound. A dt above the bound warns
+        (the bound is conservative by 1.3-2x on lattices, see docs).
+    safety : float, default 0.8
+    compat : "native" or "lammps"
+        "lammps" reproduces LAMMPS pair peri/pmb (``../shared/lammps/PERI_SEMANTICS.md``):
+        contact force on, volume factor from ``body.lattice_constant``, and the
+        LAMMPS setup order (no bond term in the setup force, so no bond can break
+        on step 1) unless ``setup_bonds=True`` (a deck with ``run 0`` first).
+    contact : bool or None
+        The short-range contact force (None: on in LAMMPS mode only).
+    volume_correction : bool or None
+        LAMMPS' linear partial-volume factor for bonds within lc/2 of the
+        horizon (None: on when the body has a lattice constant).
+    setup_bonds : bool or None
+        Include the bond force in the setup force and start with s0 = s00
+        (None: True natively, False in LAMMPS mode).
+    seed : int or None
+        Recorded in the run file (the core engine itself draws no random numbers).
+    """
+
+    def __init__(self, body: Body, material: PMB, boundary=(), *, initial_velocity=None,
+                 dt: float | None = None, safety: float = 0.8, compat: str = "native",
+                 contact: bool | None = None, volume_correction: bool | None = None,
+                 setup_bonds: bool | None = None, seed: int | None = None, bonds: Bonds | None = None):
+        if not isinstance(body, Body):
+            raise TypeError(f"body must be a pdnet.Body, got {type(body).__name__}")
+        if not isinstance(material, PMB):
+            raise TypeError(f"material must be a pdnet.PMB, got {type(material).__name__}")
+        if compat not in ("native", "lammps"):
+            raise ValueError(f"compat must be 'native' or 'lammps', got {compat!r}")
+        if not (math.isfinite(safety) and 0 < safety <= 1.0):
+            raise ValueError(f"safety must be in (0, 1], got {safety!r}")
+        self.body = body
+        self.material = material
+        self.compat = compat
+        self.seed = seed
+        lammps = compat == "lammps"
+        self.contact = lammps if contact is None else bool(contact)
+        if volume_correction is None:
+            volume_correction = body.lattice_constant is not None
+        if (volume_correction or self.contact) and body.lattice_constant is None:
+            raise ValueError("the volume correction and the contact force need body.lattice_constant "
+                             "(LAMMPS' lattice spacing); give it or switch them off")
+        self.volume_correction = bool(volume_correction)
+        self.setup_bonds = (not lammps) if setup_bonds is None else bool(setup_bonds)
+
+        # ---- state in kernel units -------------------------------------------------
+        n = body.n
+        self.x0 = cv.length(body.positions)
+        self.x = self.x0.copy()
+        self.vol = cv.volume(body.volumes)
+        self.rho = np.full(n, cv.density(material.density))
+        self.c = cv.micromodulus(material.c)
+        self.horizon = cv.length(material.horizon)
+        self.lc = cv.length(body.lattice_constant) if body.lattice_constant else 0.0
+        self.half_lc = 0.5 * self.lc if self.volume_correction else 0.0
+        self.s00 = float(material.s00)
+        self.alpha = float(material.alpha)
+        t0 = _time.perf_counter()
+        self.bonds = bonds if bonds is not None else find_bonds(self.x0, self.horizon, body)
+        self.neighbour_time = _time.perf_counter() - t0
+        if self.bonds.n_points != n:
+            raise ValueError("bonds do not belong to this body")
+
+        # ---- boundary conditions --------------------------------------------------
+        self.fixed = np.zeros((n, 3), dtype=np.uint8)
+        self.vfix = np.zeros((n, 3))
+        self.bforce = np.zeros((n, 3))
+        self.driven = []
+        gidx = []
+        for bc in boundary:
+            if isinstance(bc, Velocity):
+                idx = body.group(bc.group)
+                if idx.size == 0:
+                    raise ValueError(f"Velocity: group {bc.group!r} is empty")
+                for d, vd in enumerate(bc.velocity):
+                    if vd is None:
+                        continue
+                    if np.any(self.fixed[idx, d]):
+                        raise ValueError(f"Velocity: group {bc.group!r} overlaps another prescribed group")
+                    self.fixed[idx, d] = 1
+                    self.vfix[idx, d] = cv.velocity(vd)
+                self.driven.append(bc.group)
+                gidx.append(idx)
+            elif isinstance(bc, BodyForce):
+                idx = np.arange(n) if bc.group is None else body.group(bc.group)
+                self.bforce[idx] += cv.force_density(np.asarray(bc.b))
+            else:
+                raise TypeError(f"unknown boundary condition {bc!r}")
+        self.has_body_force = bool(np.any(self.bforce))
+        self.gptr = np.zeros(len(gidx) + 1, dtype=np.int64)
+        if gidx:
+            np.cumsum([g.size for g in gidx], out=self.gptr[1:])
+        self.gidx = np.concatenate(gidx).astype(np.int64) if gidx else np.zeros(0, np.int64)
+        self.internal = np.zeros((len(gidx), 3))
+
+        self.v = np.zeros((n, 3))
+        if initial_velocity is not None:
+            v0 = np.asarray(initial_velocity, dtype=float)
+            if v0.shape != (n, 3) or not np.isfinite(v0).all():
+                raise ValueError(f"initial_velocity must be a finite ({n}, 3) array [m/s]")
+            self.v = cv.velocity(v0)
+        self.v[self.fixed == 1] = self.vfix[self.fixed == 1]
+
+        # ---- time step ------------------------------------------------------------
+        from . import kernels as K
+        self._K = K
+        dtp = np.empty(n)
+        K.stable_dt_points(self.x0, self.vol, self.rho, self.bonds.indptr, self.bonds.indices,
+                           self.c, self.horizon, self.half_lc, dtp)
+        self.dt_bound = float(dtp.min()) * KU.time          # [s]
+        if dt is None:
+            if not math.isfinite(self.dt_bound):
+                raise ValueError("no bonds: the stable time step is undefined; give dt "
+                                 "(is the horizon smaller than the point spacing?)")
+            dt = safety * self.dt_bound
+        elif not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be > 0, got {dt!r}")
+        elif dt > self.dt_bound:
+            warnings.warn(f"dt = {dt:.4g} s is above the Silling-Askari stable bound {self.dt_bound:.4g} s "
+                          "(that bound is conservative by 1.3-2x on lattices; a blow-up stops the run)",
+                          PDNetWarning, stacklevel=2)
+        self.dt = float(dt)
+        self._dtk = cv.time(dt)
+        E = 1.5 * math.pi * self.c * self.horizon**4 / 18.0
+        wave = math.sqrt(E / self.rho.min()) if E > 0 else 0.0
+        self.speed_limit = 10.0 * (wave + float(np.abs(self.vfix).max(initial=0.0))
+                                   + float(np.abs(self.v).max(initial=0.0))) + 1.0
+
+        # ---- setup force ------------------------------------------------------------
+        self.step = 0
+        self.s0 = np.full(n, np.inf)
+        self.s0_new = np.full(n, np.inf)
+        self.f = np.zeros((n, 3))
+        self.bad = np.zeros(n, dtype=np.uint8)
+        self._cptr = np.zeros(n + 1, dtype=np.int64)
+        self._cidx = np.zeros(0, dtype=np.int32)
+        self._xbuild = self.x.copy()
+        self._skin = self.lc if self.lc > 0 else 0.1 * self.horizon
+        if self.contact:
+            self._build_contact()
+        self._forces(bonds=self.setup_bonds)
+        self.wall_time = 0.0
+
+    # ------------------------------------------------------------------ internals
+    def _build_contact(self):
+        pairs = pair_list(self.x, 1.35 * self.lc + self._skin)
+        self._cptr, self._cidx = csr_from_pairs(self.body.n, pairs)
+        self._xbuild = self.x.copy()
+
+    def _forces(self, bonds: bool = True):
+        K = self._K
+        if self.contact:
+            K.contact_forces(self.x, self.x0, self.vol, self._cptr, self._cidx, self.f,
+                             self.c, self.horizon, self.lc)
+        else:
+            self.f[:] = 0.0
+        if bonds:
+            K.bond_forces(self.x, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
+                          self.bonds.alive, self.s0, self.s0_new, self.f, self.c, self.horizon,
+                          self.half_lc, self.s00, self.alpha, self.bad)
+            self.s0, self.s0_new = self.s0_new, self.s0
+        if self.has_body_force:
+            K.add_body_force(self.f, self.bforce)
+        K.group_sums(self.f, self.vol, self.fixed, self.gptr, self.gidx, self.internal)
+
+    def _advance(self, nsteps: int) -> int:
+        """Advance up to nsteps; returns the first bad point (or -1)."""
+        K = self._K
+        dt = self._dtk
+        for _ in range(nsteps):
+            K.half_kick_drift(self.x, self.v, self.f, self.rho, dt, self.fixed, self.vfix)
+            if self.contact and K.max_displacement_sq(self.x, self._xbuild) > (0.5 * self._skin) ** 2:
+                self._build_contact()
+            self._forces()
+            K.half_kick(self.v, self.f, self.rho, dt, self.fixed, self.vfix, self.speed_limit, self.bad)
+            self.step += 1
+            bad = K.first_bad(self.bad)
+            if bad >= 0:
+                return bad
+        return -1
+
+    # ------------------------------------------------------------------ observers
+    @property
+    def time(self) -> float:
+        """Simulated time [s]."""
+        return self.step * self.dt
+
+    @property
+    def positions(self) -> np.ndarray:
+        """Current positions (N, 3) [m]."""
+        return self.x * KU.length
+
+    @property
+    def displacements(self) -> np.ndarray:
+        """u = x - X (N, 3) [m]."""
+        return (self.x - self.x0) * KU.length
+
+    @property
+    def velocities(self) -> np.ndarray:
+        """(N, 3) [m/s]."""
+        return self.v * KU.velocity
+
+    @property
+    def forces(self) -> np.ndarray:
+        """Force densities after the last step (N, 3) [N/m^3] (constrained components zeroed)."""
+        return self.f * KU.force_density
+
+    @property
+    def critical_stretch(self) -> np.ndarray:
+        """s0 of each point for the next step (inf for a point without intact bonds)."""
+        return self.s0.copy()
+
+    def damage(self) -> np.ndarray:
+        """phi_i = 1 - sum_intact V_j / sum_all V_j, (N,)."""
+        out = np.empty(self.body.n)
+        self._K.damage(self.vol, self.bonds.indptr, self.bonds.indices, self.bonds.alive, out)
+        return out
+
+    def reactions(self) -> np.ndarray:
+        """(n_groups, 3) [N]: the force each driven group's driver applies (-internal force)."""
+        return -self.internal * KU.force
+
+    def kinetic_energy(self) -> float:
+        """sum 1/2 rho V |v|^2 [J]."""
+        return float(0.5 * np.sum(self.rho * self.vol * np.einsum("ij,ij->i", self.v, self.v))) * KU.energy
+
+    def strain_energy(self) -> float:
+        """sum_i V_i W_i with W_i = 1/4 sum_j c nu s^2 |xi| V_j [J]."""
+        w = np.empty(self.body.n)
+        self._K.strain_energy_density(self.x, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
+                                      self.bonds.alive, self.c, self.horizon, self.half_lc, w)
+        return float(np.dot(w, self.vol)) * KU.energy
+
+    def broken_bonds(self) -> int:
+        """Number of broken physical bonds."""
+        return int((self.bonds.n_directed - int(self.bonds.alive.sum(dtype=np.int64))) // 2)
+
+    def observe(self) -> dict:
+        """The observables of the current state (SI)."""
+        dmg = self.damage()
+        return {"step": self.step, "time": self.time, "reaction": self.reactions(),
+                "kinetic_energy": self.kinetic_energy(), "strain_energy": self.strain_energy(),
+                "broken_bonds": self.broken_bonds(), "max_damage": float(dmg.max()),
+                "_damage": dmg}
+
+    # ------------------------------------------------------------------ run
+    def run(self, *, steps: int | None = None, t_end: float | None = None, output: str | None = None,
+            every: int = 100, fields_every: int = 0, fields=("displacement", "velocity", "damage"),
+            progress: bool | None = None) -> RunResult:
+        """Advance ``steps`` steps (or until ``t_end`` [s]) and record observables every ``every`` steps.
+
+        ``output``: an HDF5 run file (see :mod:`pdnet.io.hdf5`), ``fields_every``:
+        snapshot interval of ``fields`` (0: none). Raises :class:`BlowUpError`
+        on non-finite or runaway values, after closing the file with what was written.
+        """
+        if (steps is None) == (t_end is None):
+            raise ValueError("give exactly one of steps and t_end")
+        if steps is None:
+            if not (math.isfinite(t_end) and t_end >= 0):
+                raise ValueError(f"t_end must be >= 0, got {t_end!r}")
+            steps = int(round(t_end / self.dt))
+        if int(steps) != steps or steps < 0:
+            raise ValueError(f"steps must be a non-negative integer, got {steps!r}")
+        if int(every) != every or every < 1:
+            raise ValueError(f"every must be a positive integer, got {every!r}")
+        if int(fields_every) != fields_every or fields_every < 0:
+            raise ValueError(f"fields_every must be a non-negative integer, got {fields_every!r}")
+        unknown = set(fields) - {"displacement", "velocity", "damage", "force"}
+        if unknown:
+            raise ValueError(f"unknown field(s) {sorted(unknown)}; known: displacement, velocity, damage, force")
+        writer = None
+        if output is not None:
+            from .io.hdf5 import RunWriter
+            writer = RunWriter(output, self, fields=tuple(fields) if fields_every else ())
+        series = {k: [] for k in ("step", "time", "reaction", "kinetic_energy", "strain_energy",
+                                  "broken_bonds", "max_damage")}
+
+        def record():
+            obs = self.observe()
+            for k in series:
+                series[k].append(obs[k])
+            if writer is not None:
+                writer.append_series(obs)
+                if fields_every and self.step % fields_every == 0:
+                    writer.append_fields(self, obs["_damage"])
+
+        bar = None
+        if progress is None:
+            progress = os.isatty(2) and steps >= 10 * every
+        if progress:
+            from tqdm import tqdm
+            bar = tqdm(total=steps, unit="step", leave=False)
+        t0 = _time.perf_counter()
+        end = self.step + steps
+        try:
+            record()
+            while self.step < end:
+                chunk = min(every - self.step % every, end - self.step)
+                before = self.step
+                bad = self._advance(chunk)
+                if bar is not None:
+                    bar.update(self.step - before)
+                if bad >= 0:
+                    self.wall_time += _time.perf_counter() - t0
+                    record_fail = f"step {self.step} (t = {self.time:.6g} s): point {bad} at " \
+                                  f"{self.positions[bad].tolist()} m has a non-finite force or a speed " \
+                                  f"above {self.speed_limit:.3g} m/s (dt = {self.dt:.4g} s, stable bound " \
+                                  f"{self.dt_bound:.4g} s)"
+                    if writer is not None:
+                        writer.mark_failed(record_fail)
+                    raise BlowUpError("blow-up at " + record_fail, self.step, self.time, bad,
+                                      writer.path if writer else None)
+                if self.step % every == 0 or self.step == end:
+                    record()
+        finally:
+            if bar is not None:
+                bar.close()
+            if writer is not None:
+                writer.close(wall_time=self.wall_time + (_time.perf_counter() - t0))
+        self.wall_time += _time.perf_counter() - t0
+        out = {k: np.asarray(v) for k, v in series.items()}
+        return RunResult(out, list(self.driven), output, self.wall_time, steps)
+
+    def provenance(self) -> dict:
+        """Version, git commit, threads, seed, modes: what the run file records."""
+        import numba
+        from . import __version__
+        return {"version": __version__, "git_commit": _git_commit(),
+                "threads": int(numba.get_num_threads()), "seed": -1 if self.seed is None else int(self.seed),
+                "compat": self.compat, "contact": int(self.contact),
+                "volume_correction": int(self.volume_correction), "setup_bonds": int(self.setup_bonds),
+                "dt": self.dt, "dt_bound": self.dt_bound}
