@@ -13,9 +13,16 @@ import warnings
 __all__ = ["main"]
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line on stderr (exit status 2)."""
+
+    def error(self, message: str):  # noqa: D401 - argparse API
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog.split()[0]} --help)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="mdparams", description="Nanofibre E, nu, K and G0 from a LAMMPS tensile run.")
-    sub = p.add_subparsers(dest="command", required=True)
+    p = _Parser(prog="mdparams", description="Nanofibre E, nu, K and G0 from a LAMMPS tensile run.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     a = sub.add_parser("analyze", help="analyse a tensile run (log + dump)")
     a.add_argument("--log", required=True, help="LAMMPS log of the tensile run")
     a.add_argument("--dump", required=True, help="text dump with coordinates (plain or gzip)")

@@ -47,3 +47,10 @@ def test_failures_are_one_line_and_nonzero(md, capsys, args, expect):
     assert rc != 0
     assert len(err) == 1 and err[0].startswith("mdparams: error: ") and expect in err[0]
     assert "Traceback" not in err[0]
+
+
+def test_usage_error_is_one_line(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["analyze", "--log", "x"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert info.value.code == 2 and len(err) == 1 and "--dump" in err[0]
