@@ -346,6 +346,37 @@ class Simulation:
         """s0 of each point for the next step (inf for a point without intact bonds)."""
         return self.s0.copy()
 
+    def force_density_at(self, positions) -> np.ndarray:
+        """Internal force density (N, 3) [N/m^3] at the given positions [m], state untouched.
+
+        Bonds intact now stay intact (no breaking is evaluated); contact is
+        included when it is on; boundary conditions and body forces are not.
+        """
+        xk = cv.length(np.asarray(positions, dtype=float)) if not isinstance(positions, str) else None
+        if xk is None or xk.shape != self.x.shape:
+            raise ValueError(f"positions must have shape {self.x.shape}")
+        f = np.zeros_like(xk)
+        K = self._K
+        if self.contact:
+            pairs = pair_list(xk, 1.35 * self.lc)
+            cptr, cidx = csr_from_pairs(self.body.n, pairs)
+            K.contact_forces(xk, self.x0, self.vol, cptr, cidx, f, self.c, self.horizon, self.lc)
+        inf = np.full(self.body.n, np.inf)
+        K.bond_forces(xk, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
+                      self.bonds.alive.copy(), inf, np.empty(self.body.n), f, self.c, self.horizon,
+                      self.half_lc, self.s00, self.alpha, np.zeros(self.body.n, np.uint8))
+        return f * KU.force_density
+
+    def strain_energy_at(self, positions) -> np.ndarray:
+        """Strain energy density W_i (N,) [J/m^3] at the given positions [m], state untouched."""
+        xk = cv.length(np.asarray(positions, dtype=float))
+        if xk.shape != self.x.shape:
+            raise ValueError(f"positions must have shape {self.x.shape}")
+        w = np.empty(self.body.n)
+        self._K.strain_energy_density(xk, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
+                                      self.bonds.alive, self.c, self.horizon, self.half_lc, w)
+        return w * (KU.energy / KU.volume)
+
     def damage(self) -> np.ndarray:
         """phi_i = 1 - sum_intact V_j / sum_all V_j, (N,)."""
         out = np.empty(self.body.n)

@@ -1,0 +1,221 @@
+"""Physics of the engine on tiny inputs: each reference value is a closed form."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import pdnet
+from pdnet import scenes
+
+UM = 1e-6
+PLA = dict(c=0.6819e27, horizon=15 * UM, s00=0.00148, alpha=0.25, density=1250.0)
+
+
+def _block(n=8, m=3.0, dx=5 * UM, vc=None):
+    body = scenes.block((n * dx,) * 3, dx)
+    mat = pdnet.PMB(PLA["c"], m * dx, PLA["s00"], density=PLA["density"])
+    return body, pdnet.Simulation(body, mat, volume_correction=vc)
+
+
+def _force_scale(sim, eps=1e-3):
+    """Typical |f| of a bond family under a strain eps: c eps sum_j V_j."""
+    return sim.material.c * eps * sim.body.volumes.sum() / sim.body.n * np.diff(sim.bonds.indptr).max()
+
+
+def test_zero_force_at_rest_is_exact():
+    body, sim = _block()
+    np.testing.assert_array_equal(sim.force_density_at(body.positions), 0.0)
+
+
+def test_no_force_under_rigid_translation_and_rotation():
+    body, sim = _block()
+    scale = _force_scale(sim)
+    x = body.positions + np.array([3.3e-6, -1.7e-6, 2.9e-6])
+    assert np.abs(sim.force_density_at(x)).max() < 1e-9 * scale
+    t = 0.3
+    R = np.array([[math.cos(t), -math.sin(t), 0], [math.sin(t), math.cos(t), 0], [0, 0, 1.0]])
+    R = R @ np.array([[1, 0, 0], [0, math.cos(0.7), -math.sin(0.7)], [0, math.sin(0.7), math.cos(0.7)]])
+    centre = body.positions.mean(axis=0)
+    x = (body.positions - centre) @ R.T + centre
+    assert np.abs(sim.force_density_at(x)).max() < 1e-9 * scale
+
+
+def test_net_internal_force_is_zero():
+    body, sim = _block()
+    rng = np.random.default_rng(1)
+    x = body.positions + rng.normal(0.0, 1e-3 * 5 * UM, body.positions.shape)
+    f = sim.force_density_at(x)
+    total = (body.volumes[:, None] * f).sum(axis=0)
+    gross = (body.volumes[:, None] * np.abs(f)).sum(axis=0)
+    assert np.all(np.abs(total) < 1e-12 * gross)
+
+
+@pytest.mark.parametrize("volume_correction, bound", [(False, 0.08), (True, 0.16)])
+def test_dilatation_energy_density_matches_9K_eps2_over_2(volume_correction, bound):
+    """W = 9/2 K eps^2 in the continuum (Silling & Askari 2005) for a point deeper than delta.
+
+    Discretisation error on a simple-cubic grid with m = delta/dx = 4 (measured,
+    see docs/validation.md): -5.7 % with whole volumes and -13.7 % with LAMMPS'
+    linear partial-volume factor, which only removes volume inside the horizon
+    and never adds the part of the cells beyond it; the bounds are 8 % and 16 %.
+    """
+    n, m, dx = 13, 4.0, 5 * UM
+    body, sim = _block(n=n, m=m, dx=dx, vc=volume_correction)
+    eps = 1e-3
+    centre = body.positions.mean(axis=0)
+    x = centre + (1 + eps) * (body.positions - centre)
+    w = sim.strain_energy_at(x)
+    i = int(np.argmin(np.linalg.norm(body.positions - centre, axis=1)))
+    K = sim.material.bulk_modulus
+    rel = abs(w[i] / (4.5 * K * eps**2) - 1)
+    assert rel < bound, f"W/(9/2 K eps^2) - 1 = {rel:.3g}"
+
+
+def test_line_stiffness_matches_closed_form_sum():
+    """A line of points under uniform stretch eps: the force across a section is
+    F = c eps V^2 sum_k k nu_k (k bonds of length k dx cross it; nu_k the volume factor)."""
+    dx, m = 5 * UM, 12
+    body = scenes.fibre(100 * 5 * UM, dx)
+    mat = pdnet.PMB(PLA["c"], m * dx, PLA["s00"], density=PLA["density"])
+    sim = pdnet.Simulation(body, mat)
+    eps = 1e-3
+    x = body.positions.copy()
+    x[:, 0] *= 1 + eps
+    f = sim.force_density_at(x)
+    V = dx**3
+    left = body.positions[:, 0] < 250 * UM
+    F = (V * f[left, 0]).sum()          # the right half pulls the left half in +x
+    nu = np.ones(m)
+    nu[-1] = 0.5                         # LAMMPS' linear factor at r0 = delta
+    expected = mat.c * eps * V**2 * np.sum(np.arange(1, m + 1) * nu)
+    assert F == pytest.approx(expected, rel=1e-9)
+
+
+def test_energy_is_conserved_without_breaking():
+    """Velocity Verlet without breaking: energy error bounded, second order in dt, no drift.
+
+    White-noise initial velocities (the worst case: every mode excited), 216
+    points, s00 = 1 so nothing breaks. Measured at dt = 0.5 x the Silling-Askari
+    bound: |E/E0 - 1| <= 1.5 %, oscillating without drift; at dt/2 the error is
+    4x smaller (second order). Bounds: 3 %, a drift of the running mean below
+    0.2 %, and an error ratio between 3 and 5.
+    """
+    body = scenes.block((6 * 5 * UM,) * 3, 5 * UM)
+    mat = pdnet.PMB(PLA["c"], 3 * 5 * UM, 1.0, alpha=0.0, density=PLA["density"])
+    rng = np.random.default_rng(2)
+    v0 = rng.normal(0.0, 0.05, (body.n, 3))
+    bound = pdnet.Simulation(body, mat).dt_bound
+    errors = []
+    for frac, steps in ((0.5, 2000), (0.25, 4000)):
+        sim = pdnet.Simulation(body, mat, initial_velocity=v0, dt=frac * bound)
+        res = sim.run(steps=steps, every=20)
+        E = res.series["kinetic_energy"] + res.series["strain_energy"]
+        assert res.series["strain_energy"].max() > 0.1 * E[0]   # energy really moves between the two
+        assert sim.broken_bonds() == 0
+        dev = E[1:] / E[0] - 1
+        half = dev.size // 2
+        assert abs(dev[half:].mean() - dev[:half].mean()) < 2e-3, "energy drifts"
+        errors.append(np.abs(dev).max())
+    assert errors[0] < 3e-2
+    assert 3.0 < errors[0] / errors[1] < 5.0, f"error ratio {errors[0] / errors[1]:.3g} is not second order"
+
+
+def _pulled_plate(steps=300, crack=True):
+    body = scenes.plate(60 * UM, 60 * UM, 5 * UM, 5 * UM)
+    if crack:
+        body.cracks.append(pdnet.SegmentCrack((15 * UM, 30 * UM), (45 * UM, 30 * UM)))
+    scenes.add_strips(body, 1, 10 * UM)
+    mat = pdnet.PMB(PLA["c"] * 256, 15 * UM, 0.00296, density=PLA["density"])
+    v0 = scenes.linear_profile(body, 1, 2.0, 10 * UM)
+    sim = pdnet.Simulation(body, mat, [pdnet.Velocity("bottom", (0, -2.0, 0)), pdnet.Velocity("top", (0, 2.0, 0))],
+                           initial_velocity=v0)
+    return sim
+
+
+def test_breaking_is_symmetric_irreversible_and_damage_in_unit_interval():
+    sim = _pulled_plate()
+    mirror = sim.bonds.mirror()
+    broken_before = np.zeros(sim.bonds.n_directed, dtype=bool)
+    for _ in range(12):
+        sim.run(steps=50, every=50)
+        alive = sim.bonds.alive
+        np.testing.assert_array_equal(alive, alive[mirror])
+        broken = alive == 0
+        assert not np.any(broken_before & ~broken), "a broken bond healed"
+        broken_before = broken
+        d = sim.damage()
+        assert d.min() >= 0.0 and d.max() <= 1.0
+    assert broken_before.sum() > 0, "the test must break bonds"
+    # reverse the grips: compression does not heal anything
+    sim.vfix *= -1
+    sim.run(steps=200, every=50)
+    assert not np.any(broken_before & (sim.bonds.alive == 1))
+
+
+def test_isolated_point_stays_finite():
+    body = scenes.block((4 * 5 * UM,) * 3, 5 * UM)
+    pos = np.vstack([body.positions, [[1e-3, 1e-3, 1e-3]]])
+    lonely = pdnet.Body(pos, np.full(pos.shape[0], (5 * UM) ** 3), lattice_constant=5 * UM)
+    mat = pdnet.PMB(PLA["c"], 3 * 5 * UM, PLA["s00"], density=PLA["density"])
+    v0 = np.zeros((lonely.n, 3))
+    v0[-1] = (0.5, 0.0, 0.0)
+    sim = pdnet.Simulation(lonely, mat, initial_velocity=v0)
+    sim.run(steps=100, every=100)
+    assert np.isfinite(sim.positions).all()
+    assert sim.damage()[-1] == 0.0
+    assert sim.positions[-1, 0] == pytest.approx(1e-3 + 0.5 * sim.time, rel=1e-12)
+
+
+def test_pure_python_kernel_equals_compiled():
+    """The Numba kernel against its own Python source run by the interpreter."""
+    from pdnet import kernels as K
+    sim = _pulled_plate()
+    rng = np.random.default_rng(3)
+    x = sim.x0 + rng.normal(0, 0.02, sim.x0.shape)
+    s0 = np.full(sim.body.n, 0.004)
+    outs = []
+    for fn in (K.bond_forces, K.bond_forces.py_func):
+        alive = sim.bonds.alive.copy()
+        f = np.zeros_like(x)
+        s0n = np.empty(sim.body.n)
+        fn(x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, alive, s0, s0n, f,
+           sim.c, sim.horizon, sim.half_lc, sim.s00, sim.alpha, np.zeros(sim.body.n, np.uint8))
+        outs.append((f, alive, s0n))
+    assert outs[0][1].sum() < sim.bonds.n_directed     # some bonds broke
+    np.testing.assert_allclose(outs[0][0], outs[1][0], rtol=1e-13, atol=1e-13 * np.abs(outs[1][0]).max())
+    np.testing.assert_array_equal(outs[0][1], outs[1][1])
+    np.testing.assert_allclose(outs[0][2], outs[1][2], rtol=1e-15)
+
+
+def test_one_and_two_threads_are_bitwise_equal():
+    import numba
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("needs 2 Numba threads")
+    results = []
+    for threads in (1, 2):
+        numba.set_num_threads(threads)
+        try:
+            sim = _pulled_plate()
+            res = sim.run(steps=600, every=100)
+        finally:
+            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+        results.append((sim.x.copy(), sim.v.copy(), sim.bonds.alive.copy(), res.series["reaction"]))
+    assert results[0][2].sum() < results[0][2].size     # cracks grew
+    for a, b in zip(results[0], results[1]):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_pmb_from_bulk_reproduces_paper_table_2():
+    """Paper Table 1 -> Table 2: K = 1.5424 GPa, G0 = 365 mJ/m^2, delta = 60 um ->
+    c = 0.6819 pg/(us^2 um^5), s0 = 0.00148 (doped: 1.503 GPa, 496 mJ/m^2 -> 0.6643, 0.00175)."""
+    from pdnet.units import to_si
+    u = pdnet.PMB.from_bulk(K=1.5424e9, G0=0.365, horizon=60e-6, density=1250.0)
+    assert u.c == pytest.approx(to_si(0.6819, "pg/(us^2 um^5)"), rel=1e-4)
+    assert round(u.s00, 5) == 0.00148
+    d = pdnet.PMB.from_bulk(K=1.503e9, G0=0.496, horizon=60e-6, density=1250.0)
+    assert d.c == pytest.approx(to_si(0.6643, "pg/(us^2 um^5)"), rel=1e-3)
+    assert round(d.s00, 5) == 0.00175
+    assert u.bulk_modulus == pytest.approx(1.5424e9, rel=1e-12)
+    assert u.fracture_energy == pytest.approx(0.365, rel=1e-12)
