@@ -164,13 +164,13 @@ class Body:
         if self.n < 2:
             return
         from scipy.spatial import cKDTree
-        d, j = cKDTree(self.positions).query(self.positions, k=2)
         scale = np.cbrt(self.volumes.min())
-        close = np.flatnonzero(d[:, 1] <= 1e-9 * scale)
-        if close.size:
-            i = close[0]
-            raise ValueError(f"Body: points {i} and {j[i, 1]} coincide at {self.positions[i].tolist()} "
-                             f"(distance {d[i, 1]:.3g} m); remove or merge duplicate points")
+        pairs = cKDTree(self.positions).query_pairs(1e-9 * scale, output_type="ndarray")
+        if pairs.size:
+            i, j = sorted(pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))][0])
+            d = float(np.linalg.norm(self.positions[i] - self.positions[j]))
+            raise ValueError(f"Body: points {i} and {j} coincide at {self.positions[i].tolist()} "
+                             f"(distance {d:.3g} m); remove or merge duplicate points")
 
     @property
     def n(self) -> int:
