@@ -20,7 +20,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from llvmlite import ir
+from numba import njit, prange, types
+from numba.extending import intrinsic
 
 # LAMMPS' NEAR_ZERO in pair_peri_pmb.cpp (a stretch below it is taken as zero)
 NEAR_ZERO = 2.2204e-16
@@ -41,27 +43,109 @@ def volume_factor(r0, horizon, half_lc):
     return 1.0
 
 
-@njit(inline="always")
-def _bond(xi, yi, zi, x0i, y0i, z0i, j, x, x0, vol, c, horizon, half_lc):
-    """One directed bond i->j: (stretch, force density / (x_i - x_j) factor, delx, dely, delz).
+# ---- the bond force kernel ------------------------------------------------------
+#
+# Speed: the loop over a row is written so that LLVM vectorises it (gathers +
+# packed sqrt/div): no stores inside it (breaking is counted, then done by a
+# second, exact pass over the rare rows where a bond may break), no branches (a
+# broken bond contributes through a select), and the minimum stretch kept as an
+# integer minimum of an order-preserving integer image of the double (LLVM does
+# not vectorise floating-point min reductions). Only the sums are reassociated
+# (fastmath 'reassoc' + 'nsz'): each bond's stretch is computed with plain IEEE
+# operations, in LAMMPS' order, so it is bitwise the same from both ends.
 
-    The operations are LAMMPS' (pair_peri_pmb.cpp), in its order.
-    """
-    delx = xi - x[j, 0]
-    dely = yi - x[j, 1]
-    delz = zi - x[j, 2]
+_SIGN_OFF = np.int64(0x7FFFFFFFFFFFFFFF)
+_KEY_NONE = np.int64(0x7FFFFFFFFFFFFFFF)
+# a row is re-examined by the exact breaking pass when one of its stretches is
+# within this of its limit (far above any round-off of the fast pass, ~1e-16)
+_BREAK_MARGIN = 1e-12
+
+
+@intrinsic
+def _f64_bits(typingctx, x):
+    """The IEEE-754 bit pattern of a double as int64 (an LLVM bitcast)."""
+    sig = types.int64(types.float64)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+    return sig, codegen
+
+
+@intrinsic
+def _bits_f64(typingctx, x):
+    """The double with the given IEEE-754 bit pattern (an LLVM bitcast)."""
+    sig = types.float64(types.int64)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+    return sig, codegen
+
+
+@njit(inline="always")
+def order_key(v):
+    """An int64 whose order is the order of the double v (negatives reversed); its own inverse."""
+    b = _f64_bits(v)
+    return b ^ ((b >> 63) & _SIGN_OFF)
+
+
+@njit(inline="always")
+def from_order_key(key):
+    """The double whose :func:`order_key` is ``key``."""
+    return _bits_f64(key ^ ((key >> 63) & _SIGN_OFF))
+
+
+@njit(fastmath={"reassoc", "nsz"}, error_model="numpy", cache=True)
+def _row_forces(k0, k1, xi, yi, zi, x0i, y0i, z0i, x, x0, vol, indices, alive, s0i, s0,
+                c, horizon, half_lc, nu_slope, nu_offset):
+    """Sum the bond forces of one row: (fx, fy, fz, order key of the min stretch, break candidates)."""
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    kmin = _KEY_NONE
+    ncand = 0
+    for k in range(k0, k1):
+        j = indices[k]
+        intact = alive[k] != 0
+        delx = xi - x[j, 0]
+        dely = yi - x[j, 1]
+        delz = zi - x[j, 2]
+        r = math.sqrt(delx * delx + dely * dely + delz * delz)
+        delx0 = x0i - x0[j, 0]
+        dely0 = y0i - x0[j, 1]
+        delz0 = z0i - x0[j, 2]
+        r0 = math.sqrt(delx0 * delx0 + dely0 * dely0 + delz0 * delz0)
+        dr = r - r0
+        dr = 0.0 if math.fabs(dr) < NEAR_ZERO else dr
+        stretch = dr / r0
+        nu = nu_slope * r0 + nu_offset if math.fabs(r0 - horizon) <= half_lc else 1.0
+        rk = (c * vol[j]) * nu * stretch
+        fbond = -(rk / r) if (intact and r > 0.0) else 0.0
+        fx += delx * fbond
+        fy += dely * fbond
+        fz += delz * fbond
+        s0j = s0[j]
+        lim = s0i if s0i < s0j else s0j
+        ncand += 1 if (intact and stretch > lim - _BREAK_MARGIN) else 0
+        key = order_key(stretch) if intact else _KEY_NONE
+        kmin = key if key < kmin else kmin
+    return fx, fy, fz, kmin, ncand
+
+
+@njit(inline="always")
+def bond_stretch(i, j, x, x0):
+    """The stretch of bond i-j with LAMMPS' exact operations (bitwise equal from both ends)."""
+    delx = x[i, 0] - x[j, 0]
+    dely = x[i, 1] - x[j, 1]
+    delz = x[i, 2] - x[j, 2]
     r = math.sqrt(delx * delx + dely * dely + delz * delz)
-    delx0 = x0i - x0[j, 0]
-    dely0 = y0i - x0[j, 1]
-    delz0 = z0i - x0[j, 2]
+    delx0 = x0[i, 0] - x0[j, 0]
+    dely0 = x0[i, 1] - x0[j, 1]
+    delz0 = x0[i, 2] - x0[j, 2]
     r0 = math.sqrt(delx0 * delx0 + dely0 * dely0 + delz0 * delz0)
     dr = r - r0
     if math.fabs(dr) < NEAR_ZERO:
         dr = 0.0
-    stretch = dr / r0
-    rk = (c * vol[j]) * volume_factor(r0, horizon, half_lc) * stretch
-    fbond = -(rk / r) if r > 0.0 else 0.0
-    return stretch, fbond, delx, dely, delz
+    return dr / r0
 
 
 @njit(parallel=True, cache=True)
@@ -71,64 +155,47 @@ def bond_forces(x, x0, vol, indptr, indices, alive, s0, s0_new, f,
 
     For each point i and intact bond i-j (LAMMPS pair peri/pmb, steps 2-4):
     ``s = (r - r0)/r0``; ``f_i += c s nu V_j (x_j - x_i)/r``; the bond breaks if
-    ``s > min(s0_i, s0_j)`` (s0 of the previous call, so the j->i copy, which
-    computes a bitwise equal stretch, breaks in the same call);
+    ``s > min(s0_i, s0_j)`` with s0 of the previous call (so the j->i copy, whose
+    stretch is bitwise the same, breaks in the same call); and
     ``s0_new_i = s00 - alpha min_j s_ij`` over the bonds intact at the start of
-    the call (``inf`` when there are none).
-
-    ``half_lc`` = 0 switches the volume factor off. ``bad[i]`` is set to 1 when
-    the force on i is not finite.
-
-    The main loop over a row only reads (a store to ``alive`` inside it would
-    make the compiler reload every array after it); breaking is counted there
-    and done by a second pass over the rare rows where a bond breaks.
+    the call (``inf`` when there are none). ``half_lc`` = 0 switches the volume
+    factor off. ``bad[i]`` is set when the force on i is not finite.
     """
     n = x.shape[0]
+    if half_lc > 0.0:
+        # LAMMPS: nu = (-1/(2 half_lc)) r0 + (1 + (delta - half_lc)/(2 half_lc))
+        nu_slope = -1.0 / (2.0 * half_lc)
+        nu_offset = 1.0 + ((horizon - half_lc) / (2.0 * half_lc))
+    else:
+        nu_slope = 0.0
+        nu_offset = 1.0
+    cand = np.zeros(n, dtype=np.int32)
     for i in prange(n):
-        xi = x[i, 0]
-        yi = x[i, 1]
-        zi = x[i, 2]
-        x0i = x0[i, 0]
-        y0i = x0[i, 1]
-        z0i = x0[i, 2]
-        fx = f[i, 0]
-        fy = f[i, 1]
-        fz = f[i, 2]
-        s0i = s0[i]
-        smin = np.inf
-        nbreak = 0
-        k0 = indptr[i]
-        k1 = indptr[i + 1]
-        for k in range(k0, k1):
-            if alive[k] == 0:
-                continue
-            j = indices[k]
-            stretch, fbond, delx, dely, delz = _bond(xi, yi, zi, x0i, y0i, z0i, j, x, x0, vol,
-                                                     c, horizon, half_lc)
-            fx += delx * fbond
-            fy += dely * fbond
-            fz += delz * fbond
-            s0j = s0[j]
-            if stretch > (s0i if s0i < s0j else s0j):
-                nbreak += 1
-            if stretch < smin:
-                smin = stretch
-        if nbreak > 0:
-            for k in range(k0, k1):
-                if alive[k] == 0:
-                    continue
-                j = indices[k]
-                stretch, fbond, delx, dely, delz = _bond(xi, yi, zi, x0i, y0i, z0i, j, x, x0, vol,
-                                                         c, horizon, half_lc)
-                s0j = s0[j]
-                if stretch > (s0i if s0i < s0j else s0j):
-                    alive[k] = 0
+        fx, fy, fz, kmin, ncand = _row_forces(indptr[i], indptr[i + 1], x[i, 0], x[i, 1], x[i, 2],
+                                              x0[i, 0], x0[i, 1], x0[i, 2], x, x0, vol, indices, alive,
+                                              s0[i], s0, c, horizon, half_lc, nu_slope, nu_offset)
+        fx += f[i, 0]
+        fy += f[i, 1]
+        fz += f[i, 2]
         f[i, 0] = fx
         f[i, 1] = fy
         f[i, 2] = fz
-        s0_new[i] = s00 - alpha * smin if smin < np.inf else np.inf
+        s0_new[i] = np.inf if kmin == _KEY_NONE else s00 - alpha * from_order_key(kmin)
+        cand[i] = ncand
         if not (math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)):
             bad[i] = 1
+    # exact breaking, each row writing only its own slots (rows read s0, never alive, of others)
+    for i in prange(n):
+        if cand[i] == 0:
+            continue
+        s0i = s0[i]
+        for k in range(indptr[i], indptr[i + 1]):
+            if alive[k] == 0:
+                continue
+            j = indices[k]
+            s0j = s0[j]
+            if bond_stretch(i, j, x, x0) > (s0i if s0i < s0j else s0j):
+                alive[k] = 0
 
 
 @njit(parallel=True, cache=True)

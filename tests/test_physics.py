@@ -168,25 +168,47 @@ def test_isolated_point_stays_finite():
     assert sim.positions[-1, 0] == pytest.approx(1e-3 + 0.5 * sim.time, rel=1e-12)
 
 
-def test_pure_python_kernel_equals_compiled():
-    """The Numba kernel against its own Python source run by the interpreter."""
+def _reference_bond_forces(x, x0, vol, indptr, indices, alive, s0, c, horizon, half_lc, s00, alpha):
+    """PMB forces, breaking and critical stretch written plainly in NumPy, bond by bond."""
+    n = x.shape[0]
+    rows = np.repeat(np.arange(n), np.diff(indptr))
+    j = indices.astype(np.int64)
+    d = x[rows] - x[j]
+    d0 = x0[rows] - x0[j]
+    r = np.sqrt((d * d).sum(axis=1))
+    r0 = np.sqrt((d0 * d0).sum(axis=1))
+    s = (r - r0) / r0
+    nu = np.where(np.abs(r0 - horizon) <= half_lc, (horizon + half_lc - r0) / (2 * half_lc), 1.0)
+    on = alive == 1
+    fb = np.where(on, -c * vol[j] * nu * s / r, 0.0)
+    f = np.zeros_like(x)
+    np.add.at(f, rows, d * fb[:, None])
+    new_alive = np.where(on & (s > np.minimum(s0[rows], s0[j])), 0, alive).astype(np.uint8)
+    smin = np.full(n, np.inf)
+    np.minimum.at(smin, rows[on], s[on])
+    return f, new_alive, np.where(np.isfinite(smin), s00 - alpha * smin, np.inf)
+
+
+def test_kernel_equals_plain_numpy_form():
+    """The Numba kernel (vectorised, two-pass breaking) against a plain NumPy form of the model."""
     from pdnet import kernels as K
     sim = _pulled_plate()
     rng = np.random.default_rng(3)
     x = sim.x0 + rng.normal(0, 0.02, sim.x0.shape)
-    s0 = np.full(sim.body.n, 0.004)
-    outs = []
-    for fn in (K.bond_forces, K.bond_forces.py_func):
-        alive = sim.bonds.alive.copy()
-        f = np.zeros_like(x)
-        s0n = np.empty(sim.body.n)
-        fn(x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, alive, s0, s0n, f,
-           sim.c, sim.horizon, sim.half_lc, sim.s00, sim.alpha, np.zeros(sim.body.n, np.uint8))
-        outs.append((f, alive, s0n))
-    assert outs[0][1].sum() < sim.bonds.n_directed     # some bonds broke
-    np.testing.assert_allclose(outs[0][0], outs[1][0], rtol=1e-13, atol=1e-13 * np.abs(outs[1][0]).max())
-    np.testing.assert_array_equal(outs[0][1], outs[1][1])
-    np.testing.assert_allclose(outs[0][2], outs[1][2], rtol=1e-15)
+    s0 = rng.uniform(0.002, 0.006, sim.body.n)
+    alive = sim.bonds.alive.copy()
+    alive[rng.random(alive.size) < 0.1] = 0          # some bonds broken already (one copy is enough here)
+    f = np.zeros_like(x)
+    s0n = np.empty(sim.body.n)
+    got_alive = alive.copy()
+    K.bond_forces(x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, got_alive, s0, s0n, f,
+                  sim.c, sim.horizon, sim.half_lc, sim.s00, sim.alpha, np.zeros(sim.body.n, np.uint8))
+    rf, ralive, rs0 = _reference_bond_forces(x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, alive, s0,
+                                             sim.c, sim.horizon, sim.half_lc, sim.s00, sim.alpha)
+    assert (ralive == 0).sum() > (alive == 0).sum()    # bonds broke in this call
+    np.testing.assert_array_equal(got_alive, ralive)
+    np.testing.assert_allclose(f, rf, rtol=1e-12, atol=1e-12 * np.abs(rf).max())
+    np.testing.assert_allclose(s0n, rs0, rtol=1e-14)
 
 
 def test_one_and_two_threads_are_bitwise_equal():
