@@ -9,6 +9,7 @@ _DESC = """pdnet: bond-based (PMB) peridynamics of nanofibrous mats.
 
 commands:
   run SCENE.toml -o RUN.h5   run a scene (or a shipped one by name: fibre, plate)
+  run --resume RUN.h5        continue an interrupted run from its last checkpoint
   info RUN.h5                summarise a run file
 """
 
@@ -19,8 +20,13 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="store_true", help="print the version and exit")
     sub = p.add_subparsers(dest="command")
     r = sub.add_parser("run", help="run a scene file")
-    r.add_argument("scene", help="scene TOML file, or the name of a shipped scene (fibre, plate)")
-    r.add_argument("-o", "--output", required=True, help="HDF5 run file to write")
+    r.add_argument("scene", nargs="?", help="scene TOML file, or the name of a shipped scene (fibre, plate)")
+    r.add_argument("-o", "--output", help="HDF5 run file to write")
+    r.add_argument("--resume", metavar="RUN.h5", help="continue this run file from its last complete checkpoint")
+    r.add_argument("--checkpoint-every", type=int, default=None, metavar="N",
+                   help="write a checkpoint every N steps (overrides the scene's [output] checkpoint_every)")
+    r.add_argument("--checkpoint-minutes", type=float, default=None, metavar="M",
+                   help="write a checkpoint every M minutes of wall time")
     r.add_argument("--threads", type=int, default=None, help="Numba threads (default: all cores)")
     r.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
     i = sub.add_parser("info", help="summarise a run file")
@@ -33,12 +39,40 @@ def _fail(msg: str) -> int:
     return 2
 
 
+def _cmd_resume(args) -> int:
+    import numba
+    if args.threads:
+        numba.set_num_threads(args.threads)
+    from .io.hdf5 import resume
+    from .solver import BlowUpError
+    try:
+        sim, res = resume(args.resume, progress=None if not args.quiet else False)
+    except BlowUpError as e:
+        return _fail(f"{e} (run file kept: {e.path})")
+    except (ValueError, KeyError, OSError) as e:
+        return _fail(f"{args.resume}: {e}")
+    if not args.quiet:
+        print(f"resumed    {args.resume} to step {sim.step} (t = {sim.time:.4g} s), "
+              f"{sim.broken_bonds()} broken bonds, {res.wall_time:.2f} s")
+    return 0
+
+
 def _cmd_run(args) -> int:
     from .scene import load_scene, SceneError
+    if args.resume:
+        if args.scene or args.output:
+            return _fail("--resume takes only the run file (the scene is stored in it)")
+        return _cmd_resume(args)
+    if not args.scene or not args.output:
+        return _fail("run needs a scene and -o RUN.h5 (or --resume RUN.h5)")
     try:
         scene = load_scene(args.scene)
     except SceneError as e:
         return _fail(str(e))
+    if args.checkpoint_every is not None:
+        scene.output["checkpoint_every"] = args.checkpoint_every
+    if args.checkpoint_minutes is not None:
+        scene.output["checkpoint_minutes"] = args.checkpoint_minutes
     threads = args.threads if args.threads is not None else scene.solver.get("threads")
     import numba
     if threads:

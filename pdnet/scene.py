@@ -29,7 +29,7 @@ _SCHEMA = {
     "loading": {"axis", "strip", "speed", "profile"},
     "solver": {"compat", "dt", "safety", "t_end", "steps", "contact", "volume_correction", "setup_bonds",
                "seed", "threads"},
-    "output": {"every", "fields_every", "fields"},
+    "output": {"every", "fields_every", "fields", "checkpoint_every", "checkpoint_minutes"},
 }
 _AXES = {"x": 0, "y": 1, "z": 2}
 
@@ -45,6 +45,8 @@ class Scene:
     solver: dict = field(default_factory=dict)
     output: dict = field(default_factory=dict)
     source: str = "<dict>"
+    text: str | None = None
+    base: str = "."
 
     def simulation(self):
         """A :class:`pdnet.Simulation` of this scene."""
@@ -56,6 +58,7 @@ class Scene:
     def run(self, output: str | None = None, progress: bool | None = None):
         """Build the simulation and run it as the scene's solver and output tables say."""
         sim = self.simulation()
+        sim.scene_base = self.base
         kw = {}
         if "steps" in self.solver:
             kw["steps"] = self.solver["steps"]
@@ -64,7 +67,8 @@ class Scene:
         res = sim.run(output=output, every=self.output.get("every", 100),
                       fields_every=self.output.get("fields_every", 0),
                       fields=tuple(self.output.get("fields", ("displacement", "velocity", "damage"))),
-                      progress=progress, **kw)
+                      progress=progress, checkpoint_every=self.output.get("checkpoint_every", 0),
+                      checkpoint_minutes=self.output.get("checkpoint_minutes"), scene_text=self.text, **kw)
         return sim, res
 
 
@@ -81,12 +85,17 @@ def load_scene(path) -> Scene:
         path = builtin_scene_path(path)
     try:
         with open(path, "rb") as fh:
-            data = tomllib.load(fh)
+            text = fh.read().decode()
+        data = tomllib.loads(text)
     except FileNotFoundError:
         raise SceneError(f"{path}: no such scene file (shipped scenes: fibre, plate)") from None
+    except UnicodeDecodeError:
+        raise SceneError(f"{path}: not a text (UTF-8) file") from None
     except tomllib.TOMLDecodeError as e:
         raise SceneError(f"{path}: not valid TOML: {e}") from None
-    return parse_scene(data, source=path, base=os.path.dirname(os.path.abspath(path)))
+    scene = parse_scene(data, source=path, base=os.path.dirname(os.path.abspath(path)))
+    scene.text = text
+    return scene
 
 
 def parse_scene(data: dict, source: str = "<dict>", base: str = ".") -> Scene:
@@ -243,7 +252,11 @@ def parse_scene(data: dict, source: str = "<dict>", base: str = ".") -> Scene:
         raise err("[solver] give exactly one of t_end and steps")
 
     out = dict(tables["output"])
-    for k in ("every", "fields_every"):
+    for k in ("every", "fields_every", "checkpoint_every"):
         if k in out and (not isinstance(out[k], int) or isinstance(out[k], bool) or out[k] < 0):
             raise err(f"[output] {k} must be a non-negative integer, got {out[k]!r}")
-    return Scene(body, material, boundary, v0, solver, out, source)
+    if "checkpoint_minutes" in out:
+        cm = out["checkpoint_minutes"]
+        if isinstance(cm, bool) or not isinstance(cm, (int, float)) or not cm > 0:
+            raise err(f"[output] checkpoint_minutes must be > 0, got {cm!r}")
+    return Scene(body, material, boundary, v0, solver, out, source, base=base)

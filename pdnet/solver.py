@@ -413,12 +413,24 @@ class Simulation:
     # ------------------------------------------------------------------ run
     def run(self, *, steps: int | None = None, t_end: float | None = None, output: str | None = None,
             every: int = 100, fields_every: int = 0, fields=("displacement", "velocity", "damage"),
-            progress: bool | None = None) -> RunResult:
+            progress: bool | None = None, checkpoint_every: int = 0,
+            checkpoint_minutes: float | None = None, scene_text: str | None = None,
+            _writer=None) -> RunResult:
         """Advance ``steps`` steps (or until ``t_end`` [s]) and record observables every ``every`` steps.
 
-        ``output``: an HDF5 run file (see :mod:`pdnet.io.hdf5`), ``fields_every``:
-        snapshot interval of ``fields`` (0: none). Raises :class:`BlowUpError`
-        on non-finite or runaway values, after closing the file with what was written.
+        Parameters
+        ----------
+        output : HDF5 run file (see :mod:`pdnet.io.hdf5`) or None.
+        every : the time series is recorded at the steps that are multiples of ``every``
+            (and at the first and last step of the run).
+        fields_every : snapshot interval of ``fields`` in steps (0: none).
+        checkpoint_every, checkpoint_minutes : write the full state into the run
+            file every N steps and/or every M minutes of wall time (at the next
+            output step), so that :func:`pdnet.io.hdf5.resume` can continue it
+            bit for bit. ``scene_text`` (the scene TOML) is stored for ``pdnet run --resume``.
+
+        Raises :class:`BlowUpError` on non-finite or runaway values, after closing
+        the file with what was written.
         """
         if (steps is None) == (t_end is None):
             raise ValueError("give exactly one of steps and t_end")
@@ -432,13 +444,26 @@ class Simulation:
             raise ValueError(f"every must be a positive integer, got {every!r}")
         if int(fields_every) != fields_every or fields_every < 0:
             raise ValueError(f"fields_every must be a non-negative integer, got {fields_every!r}")
+        if int(checkpoint_every) != checkpoint_every or checkpoint_every < 0:
+            raise ValueError(f"checkpoint_every must be a non-negative integer, got {checkpoint_every!r}")
+        if checkpoint_minutes is not None and not (checkpoint_minutes > 0):
+            raise ValueError(f"checkpoint_minutes must be > 0, got {checkpoint_minutes!r}")
         unknown = set(fields) - {"displacement", "velocity", "damage", "force"}
         if unknown:
             raise ValueError(f"unknown field(s) {sorted(unknown)}; known: displacement, velocity, damage, force")
-        writer = None
-        if output is not None:
+        checkpointing = bool(checkpoint_every) or checkpoint_minutes is not None
+        end = self.step + steps
+        writer = _writer
+        if writer is None and output is not None:
             from .io.hdf5 import RunWriter
-            writer = RunWriter(output, self, fields=tuple(fields) if fields_every else ())
+            writer = RunWriter(output, self, fields=tuple(fields) if fields_every else (),
+                               checkpoints=checkpointing,
+                               run_options={"end_step": end, "every": every, "fields_every": fields_every,
+                                            "fields": list(fields), "checkpoint_every": checkpoint_every,
+                                            "checkpoint_minutes": checkpoint_minutes or 0.0},
+                               scene_text=scene_text)
+        if checkpointing and writer is None:
+            raise ValueError("checkpoints need an output run file")
         series = {k: [] for k in ("step", "time", "reaction", "kinetic_energy", "strain_energy",
                                   "broken_bonds", "max_damage")}
 
@@ -458,13 +483,16 @@ class Simulation:
             from tqdm import tqdm
             bar = tqdm(total=steps, unit="step", leave=False)
         t0 = _time.perf_counter()
-        end = self.step + steps
+        last_checkpoint = t0
         try:
-            record()
+            if _writer is None:
+                record()
             while self.step < end:
-                chunk = min(every - self.step % every, end - self.step)
+                stop = min(every - self.step % every, end - self.step)
+                if checkpoint_every:
+                    stop = min(stop, checkpoint_every - self.step % checkpoint_every)
                 before = self.step
-                bad = self._advance(chunk)
+                bad = self._advance(stop)
                 if bar is not None:
                     bar.update(self.step - before)
                 if bad >= 0:
@@ -479,6 +507,14 @@ class Simulation:
                                       writer.path if writer else None)
                 if self.step % every == 0 or self.step == end:
                     record()
+                if checkpointing:
+                    now = _time.perf_counter()
+                    due = (checkpoint_every and self.step % checkpoint_every == 0) or (
+                        checkpoint_minutes is not None and now - last_checkpoint >= 60.0 * checkpoint_minutes
+                        and (self.step % every == 0 or self.step == end))
+                    if due:
+                        writer.write_checkpoint(self)
+                        last_checkpoint = now
         finally:
             if bar is not None:
                 bar.close()
@@ -486,7 +522,38 @@ class Simulation:
                 writer.close(wall_time=self.wall_time + (_time.perf_counter() - t0))
         self.wall_time += _time.perf_counter() - t0
         out = {k: np.asarray(v) for k, v in series.items()}
-        return RunResult(out, list(self.driven), output, self.wall_time, steps)
+        return RunResult(out, list(self.driven), writer.path if writer else None, self.wall_time, steps)
+
+    # ------------------------------------------------------------------ checkpoints
+    #: the arrays that make up the full dynamic state (everything a resumed run needs)
+    STATE_ARRAYS = ("x", "v", "f", "s0", "internal", "vfix", "fixed", "bforce")
+
+    def get_state(self) -> dict:
+        """The full dynamic state (kernel units) as a dict of arrays + ``step`` (a copy)."""
+        st = {k: np.array(getattr(self, k)) for k in self.STATE_ARRAYS}
+        st["indptr"] = self.bonds.indptr.copy()
+        st["indices"] = self.bonds.indices.copy()
+        st["alive"] = self.bonds.alive.copy()
+        st["step"] = self.step
+        return st
+
+    def set_state(self, st: dict):
+        """Restore a state from :meth:`get_state` (for the same body, material and bonds)."""
+        for k in self.STATE_ARRAYS:
+            cur = getattr(self, k)
+            val = np.asarray(st[k], dtype=cur.dtype)
+            if val.shape != cur.shape:
+                raise ValueError(f"state array {k!r} has shape {val.shape}, this simulation {cur.shape}")
+            cur[...] = val
+        if st["indices"].shape != self.bonds.indices.shape:
+            raise ValueError("the checkpoint's bond family does not match this simulation's")
+        self.bonds.indptr[...] = st["indptr"]
+        self.bonds.indices[...] = st["indices"]
+        self.bonds.alive[...] = st["alive"]
+        self.step = int(st["step"])
+        self.has_body_force = bool(np.any(self.bforce))
+        if self.contact:
+            self._build_contact()
 
     def provenance(self) -> dict:
         """Version, git commit, threads, seed, modes: what the run file records."""

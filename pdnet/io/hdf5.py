@@ -37,13 +37,18 @@ _FIELD_UNITS = {"displacement": "m", "velocity": "m/s", "damage": "1", "force": 
 class RunWriter:
     """Append-only writer of one run file (see the module docstring for the layout)."""
 
-    def __init__(self, path, sim, fields=()):
+    def __init__(self, path, sim, fields=(), checkpoints=False, run_options=None, scene_text=None):
         self.path = os.fspath(path)
         self.fields = tuple(fields)
         n = sim.body.n
         self.n = n
         f = h5py.File(self.path, "w", libver="latest")
         self.f = f
+        for k, v in (run_options or {}).items():
+            f.attrs[f"run.{k}"] = v
+        if scene_text is not None:
+            f.attrs["scene_toml"] = scene_text
+            f.attrs["scene_base"] = os.path.abspath(getattr(sim, "scene_base", "."))
         f.attrs["schema"] = SCHEMA
         f.attrs["schema_version"] = SCHEMA_VERSION
         f.attrs["status"] = "running"
@@ -85,6 +90,17 @@ class RunWriter:
             ds = fl.create_dataset(name, shape=(0,) + shape, maxshape=(None,) + shape,
                                    dtype=np.float64, chunks=(1,) + shape)
             ds.attrs["units"] = _FIELD_UNITS[name]
+        if checkpoints:
+            # two slots written alternately: one always holds the last complete checkpoint
+            cp = f.create_group("checkpoint")
+            for slot in ("A", "B"):
+                g = cp.create_group(slot)
+                meta = g.create_dataset("meta", data=np.array([0, -1], dtype=np.int64))
+                meta.attrs["meaning"] = "[complete (0/1), step]"
+                for name, arr in sim.get_state().items():
+                    if name != "step":
+                        g.create_dataset(name, data=arr)
+            cp.attrs["units"] = "kernel units (LAMMPS micro: pg, um, us)"
         f.swmr_mode = True
         f.flush()
         self._snapshots = 0
@@ -118,6 +134,63 @@ class RunWriter:
         self.f.flush()
         self._snapshots += 1
         write_xdmf(self.path, self.n, self._snapshots, self.fields, fl["time"][:])
+
+    def write_checkpoint(self, sim):
+        """Write the full state into the older checkpoint slot; mark it complete last."""
+        cp = self.f["checkpoint"]
+        steps = {k: cp[k]["meta"][:] for k in ("A", "B")}
+        slot = "A" if steps["A"][1] <= steps["B"][1] else "B"
+        g = cp[slot]
+        g["meta"][...] = np.array([0, -1], dtype=np.int64)
+        self.f.flush()
+        for name, arr in sim.get_state().items():
+            if name != "step":
+                g[name][...] = arr
+        self.f.flush()
+        g["meta"][...] = np.array([1, sim.step], dtype=np.int64)
+        self.f.flush()
+
+    @classmethod
+    def reopen(cls, path, sim, fields=()):
+        """Continue an existing run file (see :func:`resume`).
+
+        A writer killed by a signal leaves the file flagged as open for writing,
+        and HDF5 then refuses to open it for writing again. So its content is
+        copied, through a SWMR reader, into a new file that atomically replaces
+        the old one; nothing in it is lost.
+        """
+        path = os.fspath(path)
+        tmp = path + ".resume"
+        with h5py.File(path, "r", libver="latest", swmr=True) as src, \
+                h5py.File(tmp, "w", libver="latest") as dst:
+            for k, v in src.attrs.items():
+                dst.attrs[k] = v
+            for name in src:
+                src.copy(src[name], dst, name=name)
+        os.replace(tmp, path)
+        self = cls.__new__(cls)
+        self.path = path
+        self.fields = tuple(fields)
+        self.n = sim.body.n
+        self.f = h5py.File(path, "r+", libver="latest")
+        self._snapshots = int(self.f["fields"]["step"].shape[0])
+        return self
+
+    def truncate_after(self, step: int):
+        """Drop the outputs after ``step`` (they were written after the last checkpoint)."""
+        se = self.f["series"]
+        keep = int(np.searchsorted(se["step"][:], step, side="right"))
+        for name in se:
+            se[name].resize(keep, axis=0)
+        fl = self.f["fields"]
+        keepf = int(np.searchsorted(fl["step"][:], step, side="right"))
+        for name in fl:
+            fl[name].resize(keepf, axis=0)
+        self._snapshots = keepf
+        self.f.attrs["status"] = "running"
+        self.f.attrs["message"] = ""
+        self.f.swmr_mode = True
+        self.f.flush()
 
     def mark_failed(self, message: str):
         self.f.attrs["status"] = "failed"
@@ -162,6 +235,61 @@ def write_xdmf(h5path: str, n: int, nsnap: int, fields, times) -> str:
     with open(path, "w") as fh:
         fh.write("\n".join(lines) + "\n")
     return path
+
+
+def last_checkpoint(path) -> tuple[dict, dict]:
+    """The last complete checkpoint of a run file: (state dict, run attributes)."""
+    path = os.fspath(path)
+    with h5py.File(path, "r", libver="latest", swmr=True) as f:
+        if "checkpoint" not in f:
+            raise ValueError(f"{path}: has no checkpoints (run with checkpoint_every / --checkpoint-every)")
+        best = None
+        for slot in ("A", "B"):
+            complete, step = f["checkpoint"][slot]["meta"][:]
+            if complete and (best is None or step > best[1]):
+                best = (slot, int(step))
+        if best is None:
+            raise ValueError(f"{path}: no complete checkpoint yet")
+        g = f["checkpoint"][best[0]]
+        state = {k: g[k][:] for k in g if k != "meta"}
+        state["step"] = best[1]
+        attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+    return state, attrs
+
+
+def resume(path, sim=None, progress=None):
+    """Continue a run file from its last complete checkpoint, bit for bit.
+
+    ``sim``: the same Simulation, freshly built (same body, material, boundary
+    conditions, dt); None builds it from the scene TOML stored in the file
+    (runs started by ``pdnet run``). The outputs written after the checkpoint
+    are recomputed (identically); everything up to the checkpoint stays as it was.
+    Returns (sim, RunResult of the resumed part).
+    """
+    state, attrs = last_checkpoint(path)
+    if attrs.get("status") == "complete":
+        raise ValueError(f"{path}: the run is already complete")
+    if sim is None:
+        if "scene_toml" not in attrs:
+            raise ValueError(f"{path}: no scene stored in the file; pass the Simulation to resume()")
+        import tomllib
+        from ..scene import parse_scene
+        scene = parse_scene(tomllib.loads(attrs["scene_toml"]), source=f"{path}:scene_toml",
+                            base=attrs.get("scene_base", "."))
+        sim = scene.simulation()
+    if abs(sim.dt - float(attrs["provenance.dt"])) > 1e-15 * sim.dt:
+        raise ValueError(f"{path}: the simulation's dt {sim.dt!r} differs from the run's {attrs['provenance.dt']!r}")
+    sim.set_state(state)
+    all_fields = tuple(v.decode() if isinstance(v, bytes) else str(v) for v in attrs["run.fields"])
+    fields = all_fields if int(attrs["run.fields_every"]) else ()
+    writer = RunWriter.reopen(path, sim, fields=fields)
+    writer.truncate_after(sim.step)
+    end = int(attrs["run.end_step"])
+    cm = float(attrs["run.checkpoint_minutes"])
+    res = sim.run(steps=end - sim.step, every=int(attrs["run.every"]), fields_every=int(attrs["run.fields_every"]),
+                  fields=all_fields, checkpoint_every=int(attrs["run.checkpoint_every"]),
+                  checkpoint_minutes=cm if cm > 0 else None, progress=progress, _writer=writer)
+    return sim, res
 
 
 def read_run(path) -> dict:
