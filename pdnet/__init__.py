@@ -3,7 +3,8 @@
 The public API (imported lazily, so ``pdnet --help`` does not load Numba)::
 
     PMB, Body, SegmentCrack, BandCrack, Simulation, Velocity, Fixed, BodyForce,
-    BlowUpError, PDNetWarning, scenes, units, read_run, read_lammps_data, write_lammps_data
+    BlowUpError, PDNetWarning, scenes, units, read_run, resume, read_lammps_data,
+    write_lammps_data, load_scene, ensemble
 """
 from __future__ import annotations
 
@@ -26,6 +27,8 @@ _LAZY = {
     "read_lammps_data": ("pdnet.io.lammps_data", "read_lammps_data"),
     "write_lammps_data": ("pdnet.io.lammps_data", "write_lammps_data"),
     "load_scene": ("pdnet.scene", "load_scene"),
+    "ensemble": ("pdnet.ensembles", "ensemble"),
+    "resume": ("pdnet.io.hdf5", "resume"),
 }
 
 __all__ = sorted(_LAZY) + ["scenes", "units", "__version__"]

@@ -11,6 +11,8 @@ commands:
   run SCENE.toml -o RUN.h5   run a scene (or a shipped one by name: fibre, plate)
   run --resume RUN.h5        continue an interrupted run from its last checkpoint
   info RUN.h5                summarise a run file
+  ensemble SCENE.toml --seeds 0:32 [--vary table.key=v1,v2] -o DIR
+                             every (seed, parameter) combination as a Dask task
 """
 
 
@@ -29,6 +31,15 @@ def _parser() -> argparse.ArgumentParser:
                    help="write a checkpoint every M minutes of wall time")
     r.add_argument("--threads", type=int, default=None, help="Numba threads (default: all cores)")
     r.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    e = sub.add_parser("ensemble", help="run seeds x parameter values of a scene on Dask")
+    e.add_argument("scene", help="scene TOML file (or a shipped scene name)")
+    e.add_argument("--seeds", default="0:1", help="'A:B' (A..B-1) or 'a,b,c' (default 0:1)")
+    e.add_argument("--vary", action="append", default=[], metavar="TABLE.KEY=V1,V2",
+                   help="a scene key and its values, e.g. material.horizon='60 um','50 um' (repeatable)")
+    e.add_argument("--scheduler", default=None, help="address of a running Dask scheduler (default: a LocalCluster)")
+    e.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: cores / --numba-threads)")
+    e.add_argument("--numba-threads", type=int, default=1, help="Numba threads per task (default 1)")
+    e.add_argument("-o", "--output", required=True, help="folder for run files and the summary")
     i = sub.add_parser("info", help="summarise a run file")
     i.add_argument("run", help="HDF5 run file")
     return p
@@ -138,6 +149,29 @@ def _cmd_info(args) -> int:
     return 0
 
 
+def _cmd_ensemble(args) -> int:
+    from .ensembles import ensemble, parse_seeds, parse_vary
+    from .scene import SceneError
+    try:
+        seeds = parse_seeds(args.seeds)
+        vary = parse_vary(args.vary)
+        res = ensemble(args.scene, seeds, vary, out_dir=args.output, scheduler=args.scheduler,
+                       n_workers=args.workers, numba_threads=args.numba_threads, progress=True)
+    except (SceneError, ValueError, OSError) as e:
+        return _fail(str(e))
+    done = [r for r in res.rows if r["status"] == "complete"]
+    print(f"{len(done)} of {len(res.rows)} tasks complete "
+          f"({sum(bool(r.get('skipped')) for r in res.rows)} skipped as already done), {res.wall_time:.1f} s")
+    for r in res.failed():
+        print(f"FAILED {r['task']}: {r['error']}")
+    for s in res.summary:
+        case = ", ".join(f"{k}={s[k]}" for k in s if "." in k)
+        print(f"{case or 'all':30s} {s['quantity']:15s} {s['mean']:.5g} +- {s['std']:.3g} {s['unit']} "
+              f"(95 % CI {s['ci95_low']:.5g}..{s['ci95_high']:.5g}, n = {s['n']})")
+    print(f"wrote {args.output}/tasks.csv, summary.csv, summary.json, distributions.png")
+    return 0 if not res.failed() else 1
+
+
 def main(argv=None) -> int:
     p = _parser()
     args = p.parse_args(argv)
@@ -149,6 +183,8 @@ def main(argv=None) -> int:
         return _cmd_run(args)
     if args.command == "info":
         return _cmd_info(args)
+    if args.command == "ensemble":
+        return _cmd_ensemble(args)
     p.print_help()
     return 0
 

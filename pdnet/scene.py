@@ -47,6 +47,7 @@ class Scene:
     source: str = "<dict>"
     text: str | None = None
     base: str = "."
+    loading: dict = field(default_factory=dict)
 
     def simulation(self):
         """A :class:`pdnet.Simulation` of this scene."""
@@ -205,7 +206,7 @@ def parse_scene(data: dict, source: str = "<dict>", base: str = ".") -> Scene:
         body.cracks.append(crack)
 
     # ---- loading: two strips driven apart along an axis
-    boundary, v0 = [], None
+    boundary, v0, loading = [], None, {}
     lo = tables["loading"]
     if lo:
         axis_name = lo.get("axis", load_axis_default)
@@ -221,6 +222,13 @@ def parse_scene(data: dict, source: str = "<dict>", base: str = ".") -> Scene:
         vel = [0.0, 0.0, 0.0]
         vel[axis] = speed
         boundary = [Velocity("bottom", tuple(-v for v in vel)), Velocity("top", tuple(vel))]
+        x = body.positions
+        pad = body.lattice_constant or 0.0
+        extent = x.max(axis=0) - x.min(axis=0) + pad
+        others = [d for d in range(3) if d != axis]
+        loading = {"axis": axis, "strip": strip, "speed": speed,
+                   "gauge_length": float(extent[axis] - 2 * strip),
+                   "cross_section": float(extent[others[0]] * extent[others[1]])}
         profile = lo.get("profile", "linear")
         if profile == "linear":
             v0 = scenes.linear_profile(body, axis, speed, strip)
@@ -259,4 +267,4 @@ def parse_scene(data: dict, source: str = "<dict>", base: str = ".") -> Scene:
         cm = out["checkpoint_minutes"]
         if isinstance(cm, bool) or not isinstance(cm, (int, float)) or not cm > 0:
             raise err(f"[output] checkpoint_minutes must be > 0, got {cm!r}")
-    return Scene(body, material, boundary, v0, solver, out, source, base=base)
+    return Scene(body, material, boundary, v0, solver, out, source, base=base, loading=loading)
