@@ -1,0 +1,248 @@
+"""The paper's Table 2 columns from the four network cases: E, strength, K_IC, K_IIC, theta_0.
+
+``python -m pdnet.paper_table --out results/`` (or ``pdnet paper-table``, or
+``benchmarks/paper_table.py``) builds, for each case (aligned / random x untreated / Ag-doped,
+the PMB constants of the paper's Table 2), the 500 x 500 x 5 um network and runs three strip-loaded
+tensile tests to complete failure: intact (E, tensile strength), a mode-I centre crack 2a = 200 um
+(K_IC, Eq. 24) and a crack at beta = 60 deg from the load (K_IIC, Eq. 25; theta_0). It prints the
+results beside the paper's values with the wall time and bond count of every run, and writes
+``table.json``, one ``<case>_<run>.npz`` per run (curve, damage snapshots) and the figures.
+
+See ``docs/networks.md`` for what was run and how long it took.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+
+import numpy as np
+
+__all__ = ["MATERIALS", "CASES", "PAPER", "build_case", "run_case", "main"]
+
+# The paper's Table 2 PMB constants (c in pg/(us^2 um^5) = 1e27 N/m^6) and density (PLA).
+MATERIALS = {
+    "untreated": {"c": 0.6819e27, "s00": 0.00148},
+    "doped": {"c": 0.6643e27, "s00": 0.00175},
+}
+HORIZON = 60e-6          # [m]
+DENSITY = 1250.0         # [kg/m^3], PLA (the decks' 1.25 pg/um^3)
+CASES = [("aligned", "untreated"), ("aligned", "doped"), ("random", "untreated"), ("random", "doped")]
+
+#: The paper's Table 2 rows 1-4 (SI) and its theta_0 (section 4.3: 70 deg in the aligned network;
+#: 45 deg for a homogeneous isotropic plate; none given for the random one).
+PAPER = {
+    ("aligned", "untreated"): {"E": 432e6, "strength": 4.71e6, "K_IC": 0.0927e6, "K_IIC": 0.0575e6, "theta0": 70.0},
+    ("aligned", "doped"): {"E": 421e6, "strength": 4.65e6, "K_IC": 0.0915e6, "K_IIC": 0.0568e6, "theta0": 70.0},
+    ("random", "untreated"): {"E": 411e6, "strength": 4.63e6, "K_IC": 0.0910e6, "K_IIC": 0.0570e6, "theta0": None},
+    ("random", "doped"): {"E": 402e6, "strength": 4.57e6, "K_IC": 0.0898e6, "K_IIC": 0.0562e6, "theta0": None},
+}
+SIZE = (500e-6, 500e-6, 5e-6)
+CRACK_LENGTH = 200e-6    # 2a [m]
+BETA = 60.0              # [deg] mixed-mode crack angle from the load
+STRIP = 50e-6            # [m]
+SPEED = 1.0              # [m/s] = 1 um/us
+
+
+def build_case(orientation: str, run: str, *, fibres: int = 150, seed: int = 1, spacing: float = 5e-6):
+    """(body, info) of one case: the network, with the run's pre-crack ("intact", "mode1", "mixed").
+
+    The aligned network takes the point count of the random network of the same seed and
+    ``fibres`` (the paper keeps the densities equal). With ``fibres < 150`` the cross-section is
+    scaled by 150 / fibres, so the reduced mat keeps the paper-size mat's solid volume (hence its
+    density and, to first order, its stiffness): a coarser discretisation of the same mat.
+    """
+    from .scenes import random_network, aligned_network, centre_crack
+    area = spacing**2 * 150.0 / fibres
+    body, info = random_network(SIZE, fibres, spacing, rng=seed, cross_section=area)
+    if orientation == "aligned":
+        body, info = aligned_network(SIZE, n_points=info.n_points, spacing=spacing, cross_section=area)
+    elif orientation != "random":
+        raise ValueError(f"orientation must be 'aligned' or 'random', got {orientation!r}")
+    if run == "mode1":
+        body.cracks.append(centre_crack(SIZE, CRACK_LENGTH, 90.0))
+    elif run == "mixed":
+        body.cracks.append(centre_crack(SIZE, CRACK_LENGTH, BETA))
+    elif run != "intact":
+        raise ValueError(f"run must be 'intact', 'mode1' or 'mixed', got {run!r}")
+    return body, info
+
+
+def _stage_indices(run):
+    """Snapshot indices of the four stages of Figs. 14-16: linear, peak, propagation, severe damage."""
+    c = run.curve
+    k = int(np.argmax(c.stress))
+    pk = c.stress[k]
+    t_lin = c.time[np.flatnonzero(c.stress[:k + 1] >= 0.5 * pk)[0]]
+    after = np.flatnonzero(c.stress[k:] <= 0.5 * pk)
+    t_prop = c.time[k + after[0]] if after.size else c.time[-1]
+    times = [t_lin, c.time[k], t_prop, c.time[-1]]
+    return [int(np.argmin(np.abs(run.snapshot_times - t))) for t in times]
+
+
+def run_case(orientation, material, run, *, fibres=150, seed=1, safety=0.5, t_end=2e-6, every=1,
+             snapshot_every=5, out=None, log=print):
+    """Run one tensile test of the table; returns a dict of results (SI) and the TensileRun."""
+    from . import PMB
+    from .analysis import (tensile_test, young_modulus, tensile_strength, extension_angle,
+                           crack_tips)
+    body, info = build_case(orientation, run, fibres=fibres, seed=seed)
+    mat = PMB(MATERIALS[material]["c"], HORIZON, MATERIALS[material]["s00"], density=DENSITY)
+    t0 = time.perf_counter()
+    res = tensile_test(body, mat, speed=SPEED, strip=STRIP, area=SIZE[0] * SIZE[2], t_end=t_end,
+                       safety=safety, every=every, snapshot_every=snapshot_every)
+    wall = time.perf_counter() - t0
+    peak, strain_pk = tensile_strength(res.curve)
+    row = {"orientation": orientation, "material": material, "run": run, "points": body.n,
+           "bonds": res.n_bonds, "neighbours_per_point": res.n_directed / body.n, "dt": res.dt,
+           "dt_bound": res.dt_bound, "steps": res.steps, "wall_time": wall, "step_time": res.wall_time,
+           "setup_time": res.setup_time, "stopped": res.stopped, "peak_stress": peak,
+           "strain_at_peak": strain_pk, "network": info.summary(), "fibres": fibres, "seed": seed}
+    fit = young_modulus(res.curve)
+    row.update(E=fit.E, E_r2=fit.r2, E_window=list(fit.strain_range), E_points=fit.n_points,
+               E_criterion=fit.criterion)
+    if run == "mixed":
+        stages = _stage_indices(res)
+        dmg = res.snapshots[stages[2]]
+        region = ((HORIZON, STRIP + HORIZON), (SIZE[0] - HORIZON, SIZE[1] - STRIP - HORIZON))
+        try:
+            row["theta0"] = extension_angle(res.positions, dmg, body.cracks[0], r_min=0.5 * HORIZON,
+                                            r_max=1.5 * HORIZON, region=region)
+        except ValueError as e:
+            row["theta0"] = None
+            row["theta0_error"] = str(e)
+        row["tips_at_propagation"] = crack_tips(res.positions, dmg, body.cracks[0], region=region).tolist()
+    if out:
+        np.savez_compressed(os.path.join(out, f"{orientation}_{material}_{run}.npz"),
+                            time=res.curve.time, strain=res.curve.strain, stress=res.curve.stress,
+                            broken=res.curve.broken_bonds, snapshot_times=res.snapshot_times,
+                            snapshots=res.snapshots, positions=res.positions,
+                            crack=np.array(body.cracks[0].p0 + body.cracks[0].p1) if body.cracks else np.zeros(0))
+    log(f"  {orientation:7s} {material:9s} {run:6s}: {body.n} points, {res.n_bonds} bonds "
+        f"({res.n_directed / body.n:.0f} neighbours/point), dt {res.dt:.3g} s ({res.dt / res.dt_bound:.2f} x bound), "
+        f"{res.steps} steps, {wall:.0f} s wall ({res.setup_time:.0f} s setup), peak {peak / 1e6:.3f} MPa, "
+        f"E {fit.E / 1e6:.0f} MPa, {res.stopped}")
+    return row, res
+
+
+def derive(rows: dict, orientation: str, material: str) -> dict:
+    """E, strength, K_IC, K_IIC (paper F and Tada closed forms) for one case from its runs."""
+    from .analysis import k_i_centre_crack, k_iic_elliptical, mixed_mode_factors, PAPER_FACTORS
+    a, W = 0.5 * CRACK_LENGTH, 0.5 * SIZE[0]
+    r = {k: rows.get((orientation, material, k)) for k in ("intact", "mode1", "mixed")}
+    d = {}
+    if r["intact"]:
+        d["E"] = r["intact"]["E"]
+        d["strength"] = r["intact"]["peak_stress"]
+    if r["mode1"]:
+        d["mode1_peak"] = r["mode1"]["peak_stress"]
+        d["K_IC"] = k_i_centre_crack(r["mode1"]["peak_stress"], a, W)
+    if r["mixed"] and "K_IC" in d:
+        s = r["mixed"]["peak_stress"]
+        d["mixed_peak"] = s
+        for name, (fi, fii) in (("paper_F", (PAPER_FACTORS["F_I"], PAPER_FACTORS["F_II"])),
+                                ("tada_F", mixed_mode_factors(BETA, a / W, correction="tada"))):
+            try:
+                d[f"K_IIC_{name}"] = k_iic_elliptical(s, a, d["K_IC"], fi, fii)
+            except ValueError as e:
+                d[f"K_IIC_{name}"] = None
+                d[f"K_IIC_{name}_error"] = str(e)
+        d["theta0"] = r["mixed"].get("theta0")
+    return d
+
+
+def _fmt(v, scale, digits):
+    return "-" if v is None else f"{v / scale:.{digits}f}"
+
+
+def print_table(rows, log=print):
+    """The table: each quantity with the paper's value beside it."""
+    from .analysis import mts_angle_for_crack
+    log("")
+    log(f"{'case':19s} {'E [MPa]':>13s} {'strength [MPa]':>15s} {'K_IC [MPa m^.5]':>17s} "
+        f"{'K_IIC [MPa m^.5]':>24s} {'theta0 [deg]':>13s}")
+    log(f"{'':19s} {'ours / paper':>13s} {'ours / paper':>15s} {'ours / paper':>17s} "
+        f"{'ours(paper F, Tada F) / paper':>24s} {'ours / paper':>13s}")
+    for o, m in CASES:
+        d = derive(rows, o, m)
+        if not d:
+            continue
+        p = PAPER[(o, m)]
+        th = d.get("theta0")
+        log(f"{o + ' ' + m:19s} {_fmt(d.get('E'), 1e6, 0):>6s} / {p['E'] / 1e6:4.0f} "
+            f"{_fmt(d.get('strength'), 1e6, 2):>7s} / {p['strength'] / 1e6:4.2f} "
+            f"{_fmt(d.get('K_IC'), 1e6, 4):>8s} / {p['K_IC'] / 1e6:.4f} "
+            f"{_fmt(d.get('K_IIC_paper_F'), 1e6, 4):>6s},{_fmt(d.get('K_IIC_tada_F'), 1e6, 4):>6s} / {p['K_IIC'] / 1e6:.4f} "
+            f"{'-' if th is None else f'{abs(th):.0f}':>5s} / {'-' if p['theta0'] is None else int(p['theta0'])}")
+    log(f"MTS theta0 for a homogeneous isotropic plate at beta = {BETA:.0f} deg: {abs(mts_angle_for_crack(BETA)):.1f} deg")
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="pdnet paper-table", description=__doc__.split("\n\n")[0])
+    p.add_argument("--out", default="paper_table_out", help="folder for table.json, run files, figures")
+    p.add_argument("--fibres", type=int, default=150, help="fibres per face pair (paper: 150)")
+    p.add_argument("--seed", type=int, default=1, help="random network seed")
+    p.add_argument("--safety", type=float, default=0.5, help="dt as a fraction of the stable bound")
+    p.add_argument("--t-end", type=float, default=2.0, help="longest simulated time [us]")
+    p.add_argument("--cases", default="all", help="comma list of orientation-material, e.g. random-doped")
+    p.add_argument("--runs", default="intact,mode1,mixed", help="comma list of intact, mode1, mixed")
+    p.add_argument("--threads", type=int, default=None, help="Numba threads")
+    p.add_argument("--no-figures", action="store_true")
+    args = p.parse_args(argv)
+    if args.fibres < 1:
+        print(f"pdnet paper-table: error: --fibres must be >= 1, got {args.fibres}", file=sys.stderr)
+        return 2
+    if not 0 < args.safety <= 1:
+        print(f"pdnet paper-table: error: --safety must be in (0, 1], got {args.safety}", file=sys.stderr)
+        return 2
+    cases = CASES if args.cases == "all" else [tuple(c.split("-")) for c in args.cases.split(",")]
+    for c in cases:
+        if c not in CASES:
+            print(f"pdnet paper-table: error: unknown case {'-'.join(c)!r}; known: "
+                  f"{', '.join('-'.join(k) for k in CASES)}", file=sys.stderr)
+            return 2
+    runs = args.runs.split(",")
+    bad = set(runs) - {"intact", "mode1", "mixed"}
+    if bad:
+        print(f"pdnet paper-table: error: unknown run(s) {sorted(bad)}; known: intact, mode1, mixed", file=sys.stderr)
+        return 2
+    if args.threads:
+        import numba
+        numba.set_num_threads(args.threads)
+    os.makedirs(args.out, exist_ok=True)
+    jpath = os.path.join(args.out, "table.json")
+    rows = {}
+    if os.path.exists(jpath):
+        with open(jpath) as f:
+            for r in json.load(f)["runs"]:
+                rows[(r["orientation"], r["material"], r["run"])] = r
+
+    def save():
+        with open(jpath, "w") as f:
+            json.dump({"runs": list(rows.values()),
+                       "derived": {f"{o}-{m}": derive(rows, o, m) for o, m in CASES},
+                       "paper": {f"{o}-{m}": PAPER[(o, m)] for o, m in CASES}}, f, indent=1)
+
+    print(f"pdnet paper-table: {len(cases)} case(s) x {runs}, {args.fibres} fibres per face pair, seed {args.seed}, "
+          f"dt = {args.safety} x stable bound", flush=True)
+    t0 = time.perf_counter()
+    for o, m in cases:
+        for r in runs:
+            row, _ = run_case(o, m, r, fibres=args.fibres, seed=args.seed, safety=args.safety,
+                              t_end=args.t_end * 1e-6, out=args.out, log=lambda s: print(s, flush=True))
+            rows[(o, m, r)] = row
+            save()
+    print_table(rows)
+    print(f"total wall time {time.perf_counter() - t0:.0f} s; results in {jpath}")
+    if not args.no_figures:
+        from .analysis.figures import table_figures
+        for path in table_figures(args.out):
+            print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
