@@ -1,0 +1,230 @@
+"""From the MD fibre to PD constants: the PMB constants and the calibrated horizon (paper section 3.2).
+
+* :func:`pmb_constants` turns (K or E + nu, G0) and a horizon into ``PMB(c, s00)``
+  (``c = 18 K/(pi delta^4)``, ``s00 = sqrt(5 G0/(9 K delta))``), from numbers,
+  ``"<number> <unit>"`` strings or mdparams' ``FibreParameters``.
+* :func:`fibre_test` pulls the paper's single PD fibre to failure and reports its
+  peak force, strength and strain at the peak.
+* :func:`calibrate_horizon` finds the horizon whose PD fibre strength matches the
+  MD fibre's, c and s0 recomputed from K and G0 at every trial (Brent's method on
+  a bracket), and reports every trial.
+* :func:`strain_scale` is the explicit factor the paper applies to PD strains so
+  that the failure strains of PD and MD agree.
+"""
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .material import PMB
+from .units import parse_quantity, to_si
+
+__all__ = ["pmb_constants", "pmb_from_md", "fibre_test", "calibrate_horizon", "Calibration",
+           "strain_scale", "PAPER_TABLE1"]
+
+#: The paper's Table 1 (MD of PLA nanofibres): E [GPa], nu, K [GPa], G0 [mJ/m^2]
+PAPER_TABLE1 = {
+    "pristine": {"E": "2.6 GPa", "nu": 0.22, "K": "1.542 GPa", "G0": "365 mJ/m^2"},
+    "doped": {"E": "2.8 GPa", "nu": 0.19, "K": "1.503 GPa", "G0": "496 mJ/m^2"},
+}
+#: The paper's PD fibre: 500 um long, 5 um grid, 50 um strips at 1 um/us, PLA density
+PAPER_FIBRE = {"length": 500e-6, "spacing": 5e-6, "strip": 50e-6, "speed": 1.0, "density": 1250.0}
+
+
+def _si(value, name, unit_kind=None):
+    """A number (SI), a '<number> <unit>' string, or an mdparams Quantity -> SI float."""
+    if value is None:
+        return None
+    if hasattr(value, "value") and hasattr(value, "unit"):          # mdparams Quantity
+        if value.value is None:
+            raise ValueError(f"{name} is not defined in the MD result ({value})")
+        unit = value.unit
+        if unit in ("1", "", "-"):
+            return float(value.value)
+        try:
+            return to_si(float(value.value), unit)
+        except ValueError:
+            raise ValueError(f"{name} is in {unit!r}, which is not an SI-convertible unit: reduced LJ "
+                             f"results need the LJ scales (sigma, epsilon, mass) in mdparams") from None
+    return parse_quantity(value, name=name)
+
+
+def pmb_constants(*, G0, horizon, density, K=None, E=None, nu=None, alpha: float = 0.25,
+                  warn: bool = True) -> PMB:
+    """The 3D PMB material of the paper from bulk data.
+
+    Give ``K``, or ``E`` and ``nu`` (then ``K = E / (3 (1 - 2 nu))``). Values are
+    SI numbers, ``"<number> <unit>"`` strings or mdparams Quantities.
+
+    A 3D bond-based model has a fixed Poisson ratio of 1/4: matching K (as the
+    paper does) makes the PD Young's modulus 3K/2, not the MD E; a warning says
+    by how much when ``nu`` is given and is not 1/4.
+    """
+    G0 = _si(G0, "G0")
+    delta = _si(horizon, "horizon")
+    rho = _si(density, "density")
+    if K is None:
+        if E is None or nu is None:
+            raise ValueError("give K, or E and nu")
+        E = _si(E, "E")
+        nu = _si(nu, "nu")
+        if not 0 <= nu < 0.5:
+            raise ValueError(f"nu = {nu} gives no finite bulk modulus (need 0 <= nu < 0.5)")
+        K = E / (3.0 * (1.0 - 2.0 * nu))
+    else:
+        K = _si(K, "K")
+        E = _si(E, "E") if E is not None else None
+        nu = _si(nu, "nu") if nu is not None else None
+    if warn and nu is not None and abs(nu - 0.25) > 1e-3:
+        e_pd = 1.5 * K
+        msg = (f"a 3D bond-based PMB model has Poisson ratio 1/4, not the MD nu = {nu:.3g}: matching "
+               f"K = {K / 1e9:.4g} GPa gives a PD Young's modulus 3K/2 = {e_pd / 1e9:.4g} GPa")
+        if E is not None:
+            msg += f" ({(e_pd / E - 1) * 100:+.1f} % from the MD E = {E / 1e9:.4g} GPa)"
+        warnings.warn(msg + "; the bulk (dilatational) response is the one kept", UserWarning, stacklevel=2)
+    return PMB.from_bulk(K=K, G0=G0, horizon=delta, density=rho, alpha=alpha)
+
+
+def pmb_from_md(params, horizon, density, alpha: float = 0.25, warn: bool = True) -> PMB:
+    """:func:`pmb_constants` from mdparams' ``FibreParameters`` (K, nu, E and G0 with their units)."""
+    return pmb_constants(K=params.K, E=params.E, nu=params.nu, G0=params.G0, horizon=horizon,
+                         density=density, alpha=alpha, warn=warn)
+
+
+def fibre_test(material: PMB, *, length=PAPER_FIBRE["length"], spacing=PAPER_FIBRE["spacing"],
+               strip=PAPER_FIBRE["strip"], speed=PAPER_FIBRE["speed"], dt=None, every=10,
+               t_end=None) -> dict:
+    """Pull the paper's single PD fibre (a line of points) to failure.
+
+    The fibre runs along x; its strips move at -/+speed with the linear initial
+    profile. dt defaults to min(0.8 x the Silling-Askari bound, 1e-4 us): the
+    fibre fails after ~0.25 us, and the peak force is converged to 1e-5 at
+    dt = 1e-4 us (PERI_SEMANTICS.md: 1e-5 reproduces 1e-6 to six digits).
+
+    Returns ``peak_force`` [N], ``strength`` = peak force / dx^2 [Pa],
+    ``strain_at_peak`` (grip separation / gauge length), ``elongation`` [m] and
+    ``force`` [N] curves, ``steps``, ``dt`` [s], ``wall_time`` [s].
+    """
+    from . import scenes
+    from .solver import Simulation, Velocity
+    body = scenes.fibre(length, spacing)
+    scenes.add_strips(body, 0, strip)
+    v0 = scenes.linear_profile(body, 0, speed, strip)
+    bcs = [Velocity("bottom", (-speed, 0.0, 0.0)), Velocity("top", (speed, 0.0, 0.0))]
+    probe = Simulation(body, material, bcs, initial_velocity=v0)
+    if dt is None:
+        dt = min(probe.dt, 1e-10)
+    sim = Simulation(body, material, bcs, initial_velocity=v0, dt=dt)
+    gauge = length - 2 * strip
+    if t_end is None:
+        # well past failure: 3 x the time to reach the uniform-tension failure strain s00/(1+alpha)
+        t_end = 3.0 * material.s00 / (1 + material.alpha) * gauge / (2 * speed)
+    total = int(round(t_end / dt))
+    chunk = max(every, (total // 20) // every * every)
+    t0 = time.perf_counter()
+    times, forces = [], []
+    while sim.step < total:
+        res = sim.run(steps=min(chunk, total - sim.step), every=every)
+        first = 0 if not times else 1          # each run records its first step again
+        times.extend(res.series["time"][first:])
+        forces.extend(res.series["reaction"][first:, 1, 0])
+        peak = max(forces)
+        # stop once the fibre has failed: the force fell to 2 % of a peak reached before
+        if peak > 0 and forces[-1] < 0.02 * peak and sim.broken_bonds() > 0:
+            break
+    f = np.asarray(forces)
+    elong = 2 * speed * np.asarray(times)
+    k = int(np.argmax(f))
+    return {"peak_force": float(f[k]), "strength": float(f[k]) / spacing**2,
+            "strain_at_peak": float(elong[k] / gauge), "elongation": elong, "force": f,
+            "strain": elong / gauge, "steps": sim.step, "dt": dt, "wall_time": time.perf_counter() - t0,
+            "horizon": material.horizon, "c": material.c, "s00": material.s00}
+
+
+@dataclass
+class Calibration:
+    """The result of :func:`calibrate_horizon` (SI)."""
+
+    horizon: float
+    material: PMB
+    target_strength: float
+    strength: float
+    rel_error: float
+    trials: list = field(default_factory=list)
+    wall_time: float = 0.0
+
+    def table(self) -> str:
+        lines = ["trial  horizon [um]  c [pg/(us^2 um^5)]  s00        strength [MPa]  vs target"]
+        for k, t in enumerate(self.trials):
+            lines.append(f"{k:5d}  {t['horizon'] * 1e6:12.4f}  {t['c'] / 1e27:18.6g}  {t['s00']:.6f}  "
+                         f"{t['strength'] / 1e6:14.6g}  {t['strength'] / self.target_strength - 1:+.2e}")
+        return "\n".join(lines)
+
+
+def calibrate_horizon(*, K, G0, density, target_strength, bracket=(20e-6, 120e-6), rtol: float = 1e-3,
+                      alpha: float = 0.25, fibre: dict | None = None, max_trials: int = 30) -> Calibration:
+    """The horizon at which the PD fibre's strength equals ``target_strength`` (paper section 3.2).
+
+    Each evaluation is a PD run of :func:`fibre_test` with c and s00 recomputed
+    from K and G0 at the trial horizon. The strength falls with the horizon
+    (about as delta^-2.5 for a line: c ~ delta^-4 over ~delta^2 bonds, s0 ~ delta^-1/2),
+    so ``bracket`` (in m) must contain the root; Brent's method on
+    log(strength / target) stops when the strength is within ``rtol`` of the target.
+
+    On a grid the strength is a staircase in delta, not a smooth function: the
+    bond family changes whenever delta crosses a lattice distance (for a line,
+    every multiple of dx), so the root found is one delta of the step where the
+    strength crosses the target, and a target inside a jump cannot be met (an error).
+    """
+    from scipy.optimize import brentq
+    K = _si(K, "K")
+    G0 = _si(G0, "G0")
+    rho = _si(density, "density")
+    target = _si(target_strength, "target_strength")
+    if not (target > 0 and math.isfinite(target)):
+        raise ValueError(f"target_strength must be > 0, got {target}")
+    lo, hi = (_si(b, "bracket") for b in bracket)
+    if not 0 < lo < hi:
+        raise ValueError(f"bracket must be 0 < lo < hi, got {bracket}")
+    trials = []
+    cache = {}
+    t0 = time.perf_counter()
+
+    def g(delta):
+        if delta in cache:
+            return cache[delta]
+        if len(trials) >= max_trials:
+            raise RuntimeError(f"no convergence in {max_trials} PD runs")
+        mat = PMB.from_bulk(K=K, G0=G0, horizon=delta, density=rho, alpha=alpha)
+        r = fibre_test(mat, **(fibre or {}))
+        trials.append({k: r[k] for k in ("horizon", "c", "s00", "peak_force", "strength", "strain_at_peak",
+                                         "steps", "wall_time")})
+        cache[delta] = math.log(r["strength"] / target)
+        return cache[delta]
+
+    g_lo, g_hi = g(lo), g(hi)
+    if g_lo * g_hi > 0:
+        raise ValueError(f"the bracket {lo * 1e6:.4g}..{hi * 1e6:.4g} um gives strengths "
+                         f"{trials[0]['strength'] / 1e6:.4g}..{trials[1]['strength'] / 1e6:.4g} MPa, "
+                         f"which do not contain the target {target / 1e6:.4g} MPa: widen it")
+    delta = brentq(g, lo, hi, xtol=1e-6 * lo, rtol=rtol / 10)
+    best = min(trials, key=lambda t: abs(t["strength"] / target - 1))
+    if abs(best["horizon"] - delta) > 1e-6 * delta:
+        g(delta)
+        best = trials[-1]
+    mat = PMB.from_bulk(K=K, G0=G0, horizon=best["horizon"], density=rho, alpha=alpha)
+    err = best["strength"] / target - 1
+    if abs(err) > rtol:
+        raise RuntimeError(f"calibration reached {err:+.2e}, not the tolerance {rtol}")
+    return Calibration(best["horizon"], mat, target, best["strength"], err, trials, time.perf_counter() - t0)
+
+
+def strain_scale(md_strain_at_peak: float, pd_strain_at_peak: float) -> float:
+    """The paper's PD strain scale: the factor that maps the PD strain at the peak force onto the MD one."""
+    if not (md_strain_at_peak > 0 and pd_strain_at_peak > 0):
+        raise ValueError("strains at the peak must be > 0")
+    return md_strain_at_peak / pd_strain_at_peak
