@@ -23,7 +23,8 @@ class SceneError(ValueError):
 
 _SCHEMA = {
     "body": {"kind", "length", "spacing", "points_across", "width", "height", "thickness", "size",
-             "path", "units", "lattice_constant"},
+             "path", "units", "lattice_constant", "seed", "fibres_per_pair", "cross_section",
+             "merge_tolerance", "n_points", "fibres"},
     "material": {"c", "K", "G0", "horizon", "s00", "alpha", "density"},
     "crack": {"kind", "p0", "p1", "center", "half_length", "axis"},
     "loading": {"axis", "strip", "speed", "profile"},
@@ -152,6 +153,29 @@ def parse_scene(data: dict, source: str = "<dict>", base: str = ".") -> Scene:
                     raise err("[body] size must be a list of 3 lengths for kind = 'block'")
                 body = scenes.block([parse_quantity(s, f"[body] size[{i}]") for i, s in enumerate(size)], sp)
             load_axis_default = "y"
+        elif kind in ("random_network", "aligned_network"):
+            from .scenes import networks
+            size = b.get("size", None)
+            if size is None:
+                size = networks.PAPER_NETWORK["size"]
+            elif not isinstance(size, list) or len(size) != 3:
+                raise err("[body] size must be a list of 3 lengths (2W, 2L, t)")
+            else:
+                size = [parse_quantity(v, f"[body] size[{i}]") for i, v in enumerate(size)]
+            sp = q("body", "spacing", default=networks.PAPER_NETWORK["spacing"])
+            area = q("body", "cross_section", required=False)
+            if kind == "random_network":
+                seed = b.get("seed", 0)
+                if not isinstance(seed, int) or isinstance(seed, bool):
+                    raise err(f"[body] seed must be an integer, got {seed!r}")
+                m = b.get("fibres_per_pair", networks.PAPER_NETWORK["fibres_per_pair"])
+                body, _info = networks.random_network(size, m, sp, rng=seed, cross_section=area,
+                                                      merge_tolerance=q("body", "merge_tolerance", required=False))
+            else:
+                fib = b.get("fibres")
+                body, _info = networks.aligned_network(size, b.get("n_points"), sp, cross_section=area,
+                                                       fibres=tuple(fib) if fib is not None else None)
+            load_axis_default = "y"
         elif kind == "lammps_data":
             from .io.lammps_data import read_lammps_data
             p = b.get("path")
@@ -161,7 +185,8 @@ def parse_scene(data: dict, source: str = "<dict>", base: str = ".") -> Scene:
                                            lattice_constant=q("body", "lattice_constant", required=False))
             load_axis_default = "y"
         else:
-            raise err(f"[body] kind must be 'fibre', 'plate', 'block' or 'lammps_data', got {kind!r}")
+            raise err(f"[body] kind must be 'fibre', 'plate', 'block', 'random_network', 'aligned_network' "
+                      f"or 'lammps_data', got {kind!r}")
     except SceneError:
         raise
     except ValueError as e:

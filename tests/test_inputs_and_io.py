@@ -223,3 +223,20 @@ def test_cli_errors_are_one_line(tmp_path):
     assert out.returncode == 2
     assert "Traceback" not in out.stderr
     assert "unknown key 'lenght' in [body]" in out.stderr
+
+
+def test_network_scenes_from_toml_are_seeded():
+    d = {"body": {"kind": "random_network", "size": ["100 um", "100 um", "5 um"], "fibres_per_pair": 8,
+                  "spacing": "5 um", "seed": 4},
+         "material": {"c": "0.6819 pg/(us^2 um^5)", "horizon": "15 um", "s00": 0.00148, "density": 1250.0},
+         "loading": {"strip": "15 um", "speed": "1 um/us"}, "solver": {"steps": 1}}
+    a = parse_scene(d)
+    b = parse_scene(d)
+    np.testing.assert_array_equal(a.body.positions, b.body.positions)
+    d["body"]["seed"] = 5
+    c = parse_scene(d)
+    assert c.body.n != a.body.n or not np.array_equal(c.body.positions, a.body.positions)
+    assert a.loading["axis"] == 1 and a.body.lattice_constant is None
+    d["body"] = {"kind": "aligned_network", "size": ["100 um", "100 um", "5 um"], "fibres": [5, 1], "spacing": "5 um"}
+    al = parse_scene(d)
+    assert al.body.n == 5 * 20
