@@ -114,21 +114,26 @@ def _rng(rng) -> tuple[np.random.Generator, int | None]:
 
 
 def _merge(points: np.ndarray, volumes: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
-    """Merge clusters of points closer than tol into their volume-weighted centroids."""
+    """Merge clusters of points closer than tol into their volume-weighted centroids.
+
+    Repeated until no two points are closer than tol (a merged centroid can land within tol of
+    another point); each pass strictly reduces the point count, so this ends.
+    """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree
 
-    pairs = cKDTree(points).query_pairs(tol, output_type="ndarray")
-    if pairs.size == 0:
-        return points, volumes
-    n = points.shape[0]
-    graph = coo_matrix((np.ones(pairs.shape[0]), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
-    ncomp, label = connected_components(graph, directed=False)
-    vol = np.bincount(label, weights=volumes, minlength=ncomp)
-    pos = np.column_stack([np.bincount(label, weights=volumes * points[:, k], minlength=ncomp)
-                           for k in range(3)]) / vol[:, None]
-    return pos, vol
+    while True:
+        pairs = cKDTree(points).query_pairs(tol, output_type="ndarray")
+        if pairs.size == 0:
+            return points, volumes
+        n = points.shape[0]
+        graph = coo_matrix((np.ones(pairs.shape[0]), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+        ncomp, label = connected_components(graph, directed=False)
+        vol = np.bincount(label, weights=volumes, minlength=ncomp)
+        points = np.column_stack([np.bincount(label, weights=volumes * points[:, k], minlength=ncomp)
+                                  for k in range(3)]) / vol[:, None]
+        volumes = vol
 
 
 def _discretise(p: np.ndarray, q: np.ndarray, spacing: float, area: float):

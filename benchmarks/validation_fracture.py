@@ -1,0 +1,151 @@
+"""Fracture validation of the engine on a homogeneous PMB plate (makes docs/validation.md's tables).
+
+1. Mode I: a single-layer plate 500 x 500 um (thickness t = dx) with a centre crack 2a = 200 um,
+   pulled at 1 um/us; K_IC = Eq. 24 at the peak stress, against the LEFM value sqrt(E G0) of the
+   plate's own constants, for a horizon refinement (delta/a -> 0 at m = delta/dx = 4) and a grid
+   refinement (m = 4, 6, 8 at delta = 20 um).
+2. Mixed mode: the crack at beta = 60 deg from the load; the measured extension angle theta_0
+   against the maximum-tangential-stress angle.
+
+Closed forms for a single layer of points (in-plane bonds only, dV = t dA, t << delta), from the
+PMB pair potential w = c s^2 |xi| / 2:
+  uniaxial-strain modulus  C11 = pi c t delta^3 / 8,  2D bond-based nu = 1/3 (plane stress),
+  so E = C11 (1 - nu^2) = pi c t delta^3 / 9;
+  fracture energy (work to break every bond crossing a unit crack area at s00)
+  G0 = c s00^2 t delta^4 / 4.
+The plate constants are chosen for E = 257 MPa, G0 = 0.0242 J/m^2 (the paper's PLA c and s00 at
+delta = 60 um, t = 5 um), with alpha = 0 (a constant critical stretch, which is what G0 assumes).
+
+    .venv/bin/python benchmarks/validation_fracture.py            # about 5 minutes on 2 cores
+"""
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+import pdnet  # noqa: E402
+from pdnet import scenes  # noqa: E402
+from pdnet import analysis as A  # noqa: E402
+
+E_TARGET = 257e6       # [Pa]
+G_TARGET = 0.0242      # [J/m^2]
+RHO = 1250.0           # [kg/m^3]
+L = 500e-6             # plate side [m]
+A_HALF = 100e-6        # a [m]
+STRIP = 50e-6          # [m]
+SPEED = 0.05           # [m/s] strip speed of the validation runs (quasi-static; see the rate table)
+
+
+def slab_material(delta: float, t: float, *, E: float = E_TARGET, G: float = G_TARGET) -> pdnet.PMB:
+    """PMB constants of a single layer (thickness t) with in-plane E and G0 (closed forms above)."""
+    c = 9.0 * E / (math.pi * t * delta**3)
+    s00 = math.sqrt(4.0 * G / (c * t * delta**4))
+    return pdnet.PMB(c, delta, s00, alpha=0.0, density=RHO)
+
+
+def plate_run(dx: float, delta: float, beta: float | None, t_end: float = 1.2e-6, safety: float = 0.5,
+              speed: float = 1.0):
+    body = scenes.plate(L, L, dx, dx)
+    if beta is not None:
+        body.cracks.append(scenes.centre_crack((L, L, dx), 2 * A_HALF, beta))
+    mat = slab_material(delta, dx)
+    run = A.tensile_test(body, mat, speed=speed, strip=STRIP, area=L * dx, t_end=t_end / speed, safety=safety,
+                         every=max(1, int(round(2 / speed))), snapshot_every=5)
+    return body, mat, run
+
+
+def mode_one(dx, delta, speed=SPEED):
+    t0 = time.perf_counter()
+    body, mat, run = plate_run(dx, delta, 90.0, speed=speed)
+    peak, _ = A.tensile_strength(run.curve)
+    k = A.k_i_centre_crack(peak, A_HALF, 0.5 * L)
+    return {"dx": dx, "delta": delta, "m": delta / dx, "points": body.n, "bonds": run.n_bonds,
+            "peak": peak, "K": k, "K_lefm": A.lefm_toughness(E_TARGET, G_TARGET), "steps": run.steps,
+            "wall": time.perf_counter() - t0}
+
+
+def intact_modulus(dx, delta, speed=SPEED):
+    body, mat, run = plate_run(dx, delta, None, t_end=0.25e-6, speed=speed)
+    fit = A.young_modulus(run.curve)
+    return fit
+
+
+def mixed(dx, delta, speed=SPEED):
+    t0 = time.perf_counter()
+    body, mat, run = plate_run(dx, delta, 60.0, t_end=1.5e-6, speed=speed)
+    c = run.curve
+    k = int(np.argmax(c.stress))
+    region = ((delta, STRIP + delta), (L - delta, L - STRIP - delta))
+    out = []
+    # the path when each tip has grown by about 3 horizons (before the far edges interfere)
+    track = A.track_tips(run.positions, run.snapshots, run.snapshot_times, body.cracks[0], region=region)
+    ext = track.extension().min(axis=1)
+    j = int(np.argmax(ext >= 3.0 * delta)) if np.any(ext >= 3.0 * delta) else len(ext) - 1
+    theta = A.extension_angle(run.positions, run.snapshots[j], body.cracks[0], r_min=delta,
+                              r_max=3.0 * delta, region=region)
+    out = {"dx": dx, "delta": delta, "theta0": theta, "t": run.snapshot_times[j], "peak": c.stress[k],
+           "points": body.n, "bonds": run.n_bonds, "wall": time.perf_counter() - t0,
+           "positions": run.positions, "damage": run.snapshots[j], "crack": body.cracks[0]}
+    return out
+
+
+def main(argv=None):
+    outdir = (argv or sys.argv[1:] or ["docs/figures"])[0]
+    os.makedirs(outdir, exist_ok=True)
+    print("## Mode I: K_IC (Eq. 24 at the peak stress) vs sqrt(E G0) =", f"{A.lefm_toughness(E_TARGET, G_TARGET):.1f} Pa m^0.5")
+    print()
+    print("### Loading rate (dx = 10 um, delta = 40 um)")
+    print()
+    print("| strip speed [m/s] | steps | K_IC / sqrt(E G0) | wall [s] |")
+    print("|---|---|---|---|")
+    for v in (1.0, 0.2, 0.05, 0.02):
+        r = mode_one(10e-6, 40e-6, speed=v)
+        print(f"| {v:g} | {r['steps']} | {r['K'] / r['K_lefm']:.3f} | {r['wall']:.0f} |", flush=True)
+    print()
+    print(f"### Refinement at {SPEED} m/s")
+    print()
+    print("| family | dx [um] | delta [um] | m | delta/a | points | bonds | peak stress [MPa] | K_IC [Pa m^0.5] | K_IC / sqrt(E G0) | wall [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for family, cases in (("horizon (m = 4)", [(10e-6, 40e-6), (5e-6, 20e-6), (2.5e-6, 10e-6)]),
+                          ("grid (delta = 20 um)", [(5e-6, 20e-6), (10e-6 / 3, 20e-6), (2.5e-6, 20e-6)])):
+        for dx, delta in cases:
+            r = mode_one(dx, delta)
+            print(f"| {family} | {dx * 1e6:.3g} | {delta * 1e6:.3g} | {r['m']:.0f} | {delta / A_HALF:.2f} | "
+                  f"{r['points']} | {r['bonds']} | {r['peak'] / 1e6:.4f} | {r['K']:.1f} | "
+                  f"{r['K'] / r['K_lefm']:.3f} | {r['wall']:.0f} |", flush=True)
+    print()
+    print(f"## Intact plate at {SPEED} m/s: E from the 10-50 % window vs the closed form {E_TARGET / 1e6:.0f} MPa")
+    print()
+    print("| dx [um] | delta [um] | E [MPa] | E / closed form | r2 |")
+    print("|---|---|---|---|---|")
+    for dx, delta in ((5e-6, 20e-6), (2.5e-6, 10e-6)):
+        fit = intact_modulus(dx, delta)
+        print(f"| {dx * 1e6:.3g} | {delta * 1e6:.3g} | {fit.E / 1e6:.1f} | {fit.E / E_TARGET:.3f} | {fit.r2:.4f} |", flush=True)
+    print()
+    mts_inf = A.mts_angle_for_crack(60.0)
+    fi, fii = A.PAPER_FACTORS["F_I"], A.PAPER_FACTORS["F_II"]
+    mts_fin = A.mts_angle(fi, fii)
+    print(f"## Mixed mode at {SPEED} m/s, beta = 60 deg: MTS theta_0 = {mts_inf:.1f} deg (infinite plate), "
+          f"{mts_fin:.1f} deg (with the paper's F_I, F_II at a/W = 0.4)")
+    print()
+    print("| dx [um] | delta [um] | points | bonds | theta_0 measured [deg] | at t [us] | wall [s] |")
+    print("|---|---|---|---|---|---|---|")
+    for dx, delta in ((5e-6, 20e-6), (2.5e-6, 10e-6)):
+        r = mixed(dx, delta)
+        print(f"| {dx * 1e6:.3g} | {delta * 1e6:.3g} | {r['points']} | {r['bonds']} | {r['theta0']:.1f} | "
+              f"{r['t'] * 1e6:.3f} | {r['wall']:.0f} |", flush=True)
+        from pdnet.analysis.figures import crack_angle_figure
+        p = crack_angle_figure(r["positions"], r["damage"], r["crack"], r["theta0"], mts_inf,
+                               os.path.join(outdir, f"validation_mixed_dx{dx * 1e6:.3g}.png"),
+                               title=f"homogeneous plate, dx {dx * 1e6:.3g} um, delta {delta * 1e6:.3g} um")
+        print(f"\nfigure: {p}\n")
+
+
+if __name__ == "__main__":
+    main()
