@@ -382,3 +382,417 @@ def stable_dt_points(x0, vol, rho, indptr, indices, c, horizon, half_lc, out):
             r0 = math.sqrt(dx0 * dx0 + dy0 * dy0 + dz0 * dz0)
             ssum += vol[j] * c * volume_factor(r0, horizon, half_lc) / r0
         out[i] = math.sqrt(2.0 * rho[i] / ssum) if ssum > 0.0 else np.inf
+
+
+@njit(parallel=True, cache=True)
+def linear_bond_forces(x0, vol, indptr, indices, alive, c, horizon, half_lc, u, out):
+    """The bond force density linearised about the reference state: ``out = -K u``.
+
+    ``out_i = sum_j c nu V_j (e_ij . (u_j - u_i)) e_ij / |xi_ij|`` over the intact
+    bonds, ``e_ij = xi_ij/|xi_ij|`` (the tangent stiffness of PMB at rest; the
+    stiffness of the stretched state differs by O(s)). Used by
+    :mod:`pdnet.stability` (largest eigenfrequency) and :mod:`pdnet.quasistatic`.
+    """
+    n = x0.shape[0]
+    for i in prange(n):
+        fx = 0.0
+        fy = 0.0
+        fz = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            ex = x0[j, 0] - x0[i, 0]
+            ey = x0[j, 1] - x0[i, 1]
+            ez = x0[j, 2] - x0[i, 2]
+            r0sq = ex * ex + ey * ey + ez * ez
+            r0 = math.sqrt(r0sq)
+            nu = volume_factor(r0, horizon, half_lc)
+            proj = ex * (u[j, 0] - u[i, 0]) + ey * (u[j, 1] - u[i, 1]) + ez * (u[j, 2] - u[i, 2])
+            kk = (c * vol[j] * nu / (r0 * r0sq)) * proj if alive[k] else 0.0
+            fx += kk * ex
+            fy += kk * ey
+            fz += kk * ez
+        out[i, 0] = fx
+        out[i, 1] = fy
+        out[i, 2] = fz
+
+
+@njit(parallel=True, cache=True)
+def bond_stiffness_sums(x0, vol, indptr, indices, alive, c, horizon, half_lc, out):
+    """Per point and component, the absolute row sum of the linearised stiffness (Gershgorin).
+
+    ``out[i, d] = sum_j k_ij |e_d| (|e_x| + |e_y| + |e_z|) * 2`` with
+    ``k_ij = c nu V_j/|xi|`` over the intact bonds (the diagonal block plus the
+    off-diagonal blocks of row (i, d)): the fictitious density of adaptive
+    dynamic relaxation is 1/4 of it (Kilic & Madenci 2010).
+    """
+    n = x0.shape[0]
+    for i in prange(n):
+        sx = 0.0
+        sy = 0.0
+        sz = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            if alive[k] == 0:
+                continue
+            j = indices[k]
+            ex = x0[j, 0] - x0[i, 0]
+            ey = x0[j, 1] - x0[i, 1]
+            ez = x0[j, 2] - x0[i, 2]
+            r0 = math.sqrt(ex * ex + ey * ey + ez * ez)
+            ex = math.fabs(ex / r0)
+            ey = math.fabs(ey / r0)
+            ez = math.fabs(ez / r0)
+            kk = 2.0 * c * vol[j] * volume_factor(r0, horizon, half_lc) / r0 * (ex + ey + ez)
+            sx += kk * ex
+            sy += kk * ey
+            sz += kk * ez
+        out[i, 0] = sx
+        out[i, 1] = sy
+        out[i, 2] = sz
+
+
+# ---- option kernels (results equal to bond_forces up to the reassociation of the sums) ----------
+#
+# ``bond_forces_opt`` is bond_forces with two options of the solver:
+# * alpha = 0 (``track_min`` False): s0 is the constant s00, so the row loop
+#   gathers no s0[j] and keeps no minimum stretch (s0_new_i = s00 while the
+#   point has an intact bond, as the general kernel gives bitwise);
+# * compaction: the rows hold only the bonds intact at the last compaction;
+#   ``slot[k]`` is the slot of bond k in the full family, whose ``alive_all``
+#   the exact breaking pass keeps up to date (empty ``slot``: no mapping).
+# The exact breaking pass is the same as bond_forces'.
+
+@njit(fastmath={"reassoc", "nsz"}, error_model="numpy", cache=True)
+def _row_forces_const(k0, k1, xi, yi, zi, x0i, y0i, z0i, x, x0, vol, indices, alive, lim,
+                      c, horizon, half_lc, nu_slope, nu_offset):
+    """_row_forces for alpha = 0: (fx, fy, fz, intact bonds, break candidates)."""
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    nalive = 0
+    ncand = 0
+    for k in range(k0, k1):
+        j = indices[k]
+        intact = alive[k] != 0
+        delx = xi - x[j, 0]
+        dely = yi - x[j, 1]
+        delz = zi - x[j, 2]
+        r = math.sqrt(delx * delx + dely * dely + delz * delz)
+        delx0 = x0i - x0[j, 0]
+        dely0 = y0i - x0[j, 1]
+        delz0 = z0i - x0[j, 2]
+        r0 = math.sqrt(delx0 * delx0 + dely0 * dely0 + delz0 * delz0)
+        dr = r - r0
+        dr = 0.0 if math.fabs(dr) < NEAR_ZERO else dr
+        stretch = dr / r0
+        nu = nu_slope * r0 + nu_offset if math.fabs(r0 - horizon) <= half_lc else 1.0
+        rk = (c * vol[j]) * nu * stretch
+        fbond = -(rk / r) if (intact and r > 0.0) else 0.0
+        fx += delx * fbond
+        fy += dely * fbond
+        fz += delz * fbond
+        nalive += 1 if intact else 0
+        ncand += 1 if (intact and stretch > lim - _BREAK_MARGIN) else 0
+    return fx, fy, fz, nalive, ncand
+
+
+@njit(parallel=True, cache=True)
+def _exact_break(x, x0, indptr, indices, alive, s0, cand, slot, alive_all):
+    """Break every intact bond of the candidate rows with s > min(s0_i, s0_j); returns the count."""
+    n = x.shape[0]
+    mapped = slot.shape[0] > 0
+    nbroken = 0
+    for i in prange(n):
+        if cand[i] == 0:
+            continue
+        s0i = s0[i]
+        for k in range(indptr[i], indptr[i + 1]):
+            if alive[k] == 0:
+                continue
+            j = indices[k]
+            s0j = s0[j]
+            if bond_stretch(i, j, x, x0) > (s0i if s0i < s0j else s0j):
+                alive[k] = 0
+                if mapped:
+                    alive_all[slot[k]] = 0
+                nbroken += 1
+    return nbroken
+
+
+@njit(parallel=True, cache=True)
+def _forces_pass(x, x0, vol, indptr, indices, alive, s0, s0_new, f, c, horizon, half_lc, s00, alpha,
+                 track_min, bad, cand):
+    n = x.shape[0]
+    if half_lc > 0.0:
+        nu_slope = -1.0 / (2.0 * half_lc)
+        nu_offset = 1.0 + ((horizon - half_lc) / (2.0 * half_lc))
+    else:
+        nu_slope = 0.0
+        nu_offset = 1.0
+    for i in prange(n):
+        if track_min:
+            fx, fy, fz, kmin, ncand = _row_forces(indptr[i], indptr[i + 1], x[i, 0], x[i, 1], x[i, 2],
+                                                  x0[i, 0], x0[i, 1], x0[i, 2], x, x0, vol, indices, alive,
+                                                  s0[i], s0, c, horizon, half_lc, nu_slope, nu_offset)
+            s0_new[i] = np.inf if kmin == _KEY_NONE else s00 - alpha * from_order_key(kmin)
+        else:
+            fx, fy, fz, nalive, ncand = _row_forces_const(indptr[i], indptr[i + 1], x[i, 0], x[i, 1], x[i, 2],
+                                                          x0[i, 0], x0[i, 1], x0[i, 2], x, x0, vol, indices,
+                                                          alive, s0[i], c, horizon, half_lc, nu_slope, nu_offset)
+            s0_new[i] = s00 if nalive > 0 else np.inf
+        fx += f[i, 0]
+        fy += f[i, 1]
+        fz += f[i, 2]
+        f[i, 0] = fx
+        f[i, 1] = fy
+        f[i, 2] = fz
+        cand[i] = ncand
+        if not (math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)):
+            bad[i] = 1
+
+
+def bond_forces_opt(x, x0, vol, indptr, indices, alive, slot, alive_all, s0, s0_new, f,
+                    c, horizon, half_lc, s00, alpha, bad, cand):
+    """bond_forces with the alpha = 0 fast path and compacted rows (see above); returns bonds broken."""
+    _forces_pass(x, x0, vol, indptr, indices, alive, s0, s0_new, f, c, horizon, half_lc, s00, alpha,
+                 alpha != 0.0, bad, cand)
+    return _exact_break(x, x0, indptr, indices, alive, s0, cand, slot, alive_all)
+
+
+@njit(cache=True)
+def compact_rows(indptr, indices, alive, slot_in):
+    """CSR of the intact bonds only: (indptr, indices, alive, slot into the full family)."""
+    n = indptr.shape[0] - 1
+    out_ptr = np.zeros(n + 1, dtype=np.int64)
+    for i in range(n):
+        cnt = 0
+        for k in range(indptr[i], indptr[i + 1]):
+            cnt += alive[k] != 0
+        out_ptr[i + 1] = out_ptr[i] + cnt
+    m = out_ptr[n]
+    out_idx = np.empty(m, dtype=indices.dtype)
+    out_slot = np.empty(m, dtype=np.int64)
+    p = 0
+    for k in range(indptr[n]):
+        if alive[k] != 0:
+            out_idx[p] = indices[k]
+            out_slot[p] = slot_in[k] if slot_in.shape[0] > 0 else k
+            p += 1
+    return out_ptr, out_idx, np.ones(m, dtype=np.uint8), out_slot
+
+
+# ---- float32 bond arithmetic ------------------------------------------------------------------
+#
+# State mirrors in float32: the displacement u = x - x0 and x0 (the integrator
+# and every observer stay float64). The stretch is computed without the
+# cancellation of r - r0: s = (2 xi.eta + eta.eta)/(r0 (r + r0)), with
+# xi = x0_j - x0_i and eta = u_j - u_i (both negate exactly from the other end,
+# so the two copies of a bond see bitwise the same stretch). Only the bond sums
+# and the gathers are float32: half the bytes per gathered point.
+
+_BREAK_MARGIN32 = np.float32(1e-5)
+_KEY32_NONE = np.int32(0x7FFFFFFF)
+_SIGN_OFF32 = np.int32(0x7FFFFFFF)
+
+
+@intrinsic
+def _f32_bits(typingctx, x):
+    sig = types.int32(types.float32)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(32))
+    return sig, codegen
+
+
+@intrinsic
+def _bits_f32(typingctx, x):
+    sig = types.float32(types.int32)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.FloatType())
+    return sig, codegen
+
+
+@njit(inline="always")
+def _order_key32(v):
+    b = _f32_bits(v)
+    return b ^ ((b >> np.int32(31)) & _SIGN_OFF32)
+
+
+@njit(inline="always")
+def _from_order_key32(key):
+    return _bits_f32(key ^ ((key >> np.int32(31)) & _SIGN_OFF32))
+
+
+@njit(inline="always")
+def _stretch32(i, j, u, x0):
+    ex = x0[j, 0] - x0[i, 0]
+    ey = x0[j, 1] - x0[i, 1]
+    ez = x0[j, 2] - x0[i, 2]
+    hx = u[j, 0] - u[i, 0]
+    hy = u[j, 1] - u[i, 1]
+    hz = u[j, 2] - u[i, 2]
+    dx = ex + hx
+    dy = ey + hy
+    dz = ez + hz
+    r0 = math.sqrt(ex * ex + ey * ey + ez * ez)
+    r = math.sqrt(dx * dx + dy * dy + dz * dz)
+    num = np.float32(2.0) * (ex * hx + ey * hy + ez * hz) + (hx * hx + hy * hy + hz * hz)
+    return num / (r0 * (r + r0)), r, dx, dy, dz, r0
+
+
+@njit(fastmath={"reassoc", "nsz"}, error_model="numpy", cache=True)
+def _row_forces32(i, k0, k1, u, x0, vol, indices, alive, s0i, s0, c, horizon, half_lc, nu_slope, nu_offset):
+    fx = np.float32(0.0)
+    fy = np.float32(0.0)
+    fz = np.float32(0.0)
+    zero = np.float32(0.0)
+    one = np.float32(1.0)
+    kmin = _KEY32_NONE
+    ncand = 0
+    for k in range(k0, k1):
+        j = indices[k]
+        intact = alive[k] != 0
+        s, r, dx, dy, dz, r0 = _stretch32(i, j, u, x0)
+        nu = nu_slope * r0 + nu_offset if math.fabs(r0 - horizon) <= half_lc else one
+        rk = (c * vol[j]) * nu * s
+        fbond = rk / r if (intact and r > zero) else zero
+        fx += dx * fbond
+        fy += dy * fbond
+        fz += dz * fbond
+        s0j = s0[j]
+        lim = s0i if s0i < s0j else s0j
+        ncand += 1 if (intact and s > lim - _BREAK_MARGIN32) else 0
+        key = _order_key32(s) if intact else _KEY32_NONE
+        kmin = key if key < kmin else kmin
+    return fx, fy, fz, kmin, ncand
+
+
+@njit(parallel=True, cache=True)
+def bond_forces32(u, x0, vol, indptr, indices, alive, slot, alive_all, s0, s0_32, s0_new, f,
+                  c, horizon, half_lc, s00, alpha, bad, cand):
+    """bond_forces in float32 arithmetic (u, x0, vol, s0_32 float32; f, s0, s0_new float64).
+
+    Adds the force densities to f (float64), breaks (exact pass in float32
+    arithmetic against the float64 s0), writes s0_new; returns bonds broken.
+    """
+    n = u.shape[0]
+    if half_lc > 0.0:
+        nu_slope = np.float32(-1.0 / (2.0 * half_lc))
+        nu_offset = np.float32(1.0 + ((horizon - half_lc) / (2.0 * half_lc)))
+    else:
+        nu_slope = np.float32(0.0)
+        nu_offset = np.float32(1.0)
+    c32 = np.float32(c)
+    h32 = np.float32(horizon)
+    hl32 = np.float32(half_lc)
+    for i in prange(n):
+        fx, fy, fz, kmin, ncand = _row_forces32(i, indptr[i], indptr[i + 1], u, x0, vol, indices, alive,
+                                                s0_32[i], s0_32, c32, h32, hl32, nu_slope, nu_offset)
+        gx = f[i, 0] + fx
+        gy = f[i, 1] + fy
+        gz = f[i, 2] + fz
+        f[i, 0] = gx
+        f[i, 1] = gy
+        f[i, 2] = gz
+        s0_new[i] = np.inf if kmin == _KEY32_NONE else s00 - alpha * np.float64(_from_order_key32(kmin))
+        cand[i] = ncand
+        if not (math.isfinite(gx) and math.isfinite(gy) and math.isfinite(gz)):
+            bad[i] = 1
+    mapped = slot.shape[0] > 0
+    nbroken = 0
+    for i in prange(n):
+        if cand[i] == 0:
+            continue
+        s0i = s0[i]
+        for k in range(indptr[i], indptr[i + 1]):
+            if alive[k] == 0:
+                continue
+            j = indices[k]
+            s0j = s0[j]
+            s = _stretch32(i, j, u, x0)[0]
+            if np.float64(s) > (s0i if s0i < s0j else s0j):
+                alive[k] = 0
+                if mapped:
+                    alive_all[slot[k]] = 0
+                nbroken += 1
+    return nbroken
+
+
+@njit(parallel=True, cache=True)
+def contact_gap(x, x0, cptr, cidx, lc):
+    """min over the contact list of r - d_ij (d_ij = min(0.9 |xi|, 1.35 lc)); inf if empty."""
+    n = x.shape[0]
+    out = np.full(n, np.inf)
+    for i in prange(n):
+        g = np.inf
+        for k in range(cptr[i], cptr[i + 1]):
+            j = cidx[k]
+            dx = x[i, 0] - x[j, 0]
+            dy = x[i, 1] - x[j, 1]
+            dz = x[i, 2] - x[j, 2]
+            dx0 = x0[i, 0] - x0[j, 0]
+            dy0 = x0[i, 1] - x0[j, 1]
+            dz0 = x0[i, 2] - x0[j, 2]
+            d = min(0.9 * math.sqrt(dx0 * dx0 + dy0 * dy0 + dz0 * dz0), 1.35 * lc)
+            gap = math.sqrt(dx * dx + dy * dy + dz * dz) - d
+            g = gap if gap < g else g
+        out[i] = g
+    return out.min() if n > 0 else np.inf
+
+
+@njit(parallel=True, cache=True)
+def max_speed_sq(v):
+    n = v.shape[0]
+    out = np.zeros(n)
+    for i in prange(n):
+        out[i] = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] + v[i, 2] * v[i, 2]
+    return out.max() if n > 0 else 0.0
+
+
+# ---- adaptive dynamic relaxation (pdnet.quasistatic) --------------------------------------------
+
+@njit(cache=True)
+def adr_norms(f, fixed):
+    """(|f| over the free components, |f| over the fixed components), Euclidean; serial (deterministic)."""
+    a = 0.0
+    b = 0.0
+    for i in range(f.shape[0]):
+        for d in range(3):
+            if fixed[i, d]:
+                b += f[i, d] * f[i, d]
+            else:
+                a += f[i, d] * f[i, d]
+    return math.sqrt(a), math.sqrt(b)
+
+
+@njit(cache=True)
+def adr_damping(x, x0, f, f_old, v, lam, fixed):
+    """Kilic-Madenci damping c = 2 sqrt(u.K1 u/u.u), K1_ii = -(f_i - f_old_i)/(lam_i v_i), clipped to [0, 1.999]."""
+    num = 0.0
+    den = 0.0
+    for i in range(x.shape[0]):
+        for d in range(3):
+            if fixed[i, d]:
+                continue
+            u = x[i, d] - x0[i, d]
+            den += u * u
+            if v[i, d] != 0.0:
+                num += u * u * (-(f[i, d] - f_old[i, d]) / (lam[i, d] * v[i, d]))
+    if den > 0.0 and num > 0.0:
+        c = 2.0 * math.sqrt(num / den)
+        return c if c < 1.999 else 1.999
+    return 0.0
+
+
+@njit(parallel=True, cache=True)
+def adr_step(x, v, f, lam, fixed, c, first):
+    """v <- ((2 - c) v + 2 f/lam)/(2 + c) (first: v = f/(2 lam)), x += v on the free components."""
+    for i in prange(x.shape[0]):
+        for d in range(3):
+            if fixed[i, d]:
+                continue
+            if first:
+                v[i, d] = 0.5 * f[i, d] / lam[i, d]
+            else:
+                v[i, d] = ((2.0 - c) * v[i, d] + 2.0 * f[i, d] / lam[i, d]) / (2.0 + c)
+            x[i, d] += v[i, d]

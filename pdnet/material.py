@@ -30,10 +30,23 @@ class PMB:
     ``s > min(s0_i, s0_j)`` with the variable critical stretch
     ``s0_i = s00 - alpha * min_j s_ij`` (taken from the previous step).
 
+    Three dimensions of the model (the constructors derive ``c`` and ``s00``):
+
+    * 3D (:meth:`from_bulk`): ``c = 18 K/(pi delta^4)``, Poisson ratio 1/4;
+    * 2D plane stress (:meth:`plane_stress`, a single layer of points of
+      thickness t): ``c = 9 E/(pi t delta^3)``, Poisson ratio 1/3 (Ha & Bobaru);
+    * 1D bar (:meth:`bar`, a line of points of cross-section A):
+      ``c = 2 E/(A delta^2)`` (Bobaru et al. 2009).
+
+    The kernels are the same for the three: a force density ``c s nu V_j e``
+    summed over the bonds; only the constants differ. Point volumes must be
+    ``t dx^2`` (2D) and ``A dx`` (1D) for the constants to mean E.
+
     Parameters (all SI)
     ----------
     c : float
-        Micromodulus [N/m^6] (3D).
+        Micromodulus [N/m^6] (3D; the 2D and 1D constants have the same unit,
+        the thickness or area is folded in).
     horizon : float
         Horizon delta [m].
     s00 : float
@@ -42,6 +55,9 @@ class PMB:
         Coefficient of the variable critical stretch [-] (0 gives a constant s0).
     density : float
         Mass density [kg/m^3] (keyword only).
+    dimension : 3, 2 or 1 (keyword only, default 3)
+        Which model the constants belong to (used for E, nu, G0 and the wave speed).
+    thickness : float [m] (2D only) ; area : float [m^2] (1D only)
     """
 
     c: float
@@ -49,6 +65,9 @@ class PMB:
     s00: float
     alpha: float = 0.25
     density: float = field(default=None, kw_only=True)
+    dimension: int = field(default=3, kw_only=True)
+    thickness: float | None = field(default=None, kw_only=True)
+    area: float | None = field(default=None, kw_only=True)
 
     def __post_init__(self):
         if self.density is None:
@@ -56,6 +75,20 @@ class PMB:
         for name in ("c", "horizon", "s00", "density"):
             object.__setattr__(self, name, _check(name, getattr(self, name)))
         object.__setattr__(self, "alpha", _check("alpha", self.alpha, positive=False))
+        if self.dimension not in (1, 2, 3):
+            raise ValueError(f"PMB: dimension must be 1, 2 or 3, got {self.dimension!r}")
+        if self.dimension == 2:
+            if self.thickness is None:
+                raise ValueError("PMB: a 2D (plane stress) model needs thickness [m]")
+            object.__setattr__(self, "thickness", _check("thickness", self.thickness))
+        elif self.thickness is not None:
+            raise ValueError("PMB: thickness is for the 2D model only (dimension=2)")
+        if self.dimension == 1:
+            if self.area is None:
+                raise ValueError("PMB: a 1D (bar) model needs area [m^2]")
+            object.__setattr__(self, "area", _check("area", self.area))
+        elif self.area is not None:
+            raise ValueError("PMB: area is for the 1D model only (dimension=1)")
 
     @classmethod
     def from_bulk(cls, *, K: float, G0: float, horizon: float, density: float,
@@ -78,27 +111,97 @@ class PMB:
                    s00=math.sqrt(5.0 * G0 / (9.0 * K * delta)),
                    alpha=alpha, density=density)
 
+    @classmethod
+    def plane_stress(cls, *, E: float, G0: float, thickness: float, horizon: float, density: float,
+                     alpha: float = 0.25) -> "PMB":
+        """The 2D plane-stress PMB of a single layer of points (Ha & Bobaru 2010).
+
+        ``c = 9 E/(pi t delta^3)`` and ``s00 = sqrt(4 pi G0/(9 E delta))``; the
+        Poisson ratio is fixed at 1/3. Point volumes must be ``t dx^2``.
+
+        Parameters
+        ----------
+        E : Young's modulus [Pa]; G0 : critical energy release rate [J/m^2];
+        thickness : t [m]; horizon : [m]; density : [kg/m^3]; alpha : [-].
+        """
+        E = _check("E", E)
+        G0 = _check("G0", G0)
+        t = _check("thickness", thickness)
+        delta = _check("horizon", horizon)
+        return cls(c=9.0 * E / (math.pi * t * delta**3), horizon=delta,
+                   s00=math.sqrt(4.0 * math.pi * G0 / (9.0 * E * delta)),
+                   alpha=alpha, density=density, dimension=2, thickness=t)
+
+    @classmethod
+    def bar(cls, *, E: float, G0: float, area: float, horizon: float, density: float,
+            alpha: float = 0.25) -> "PMB":
+        """The 1D PMB bar of a line of points of cross-section A (Bobaru et al. 2009).
+
+        ``c = 2 E/(A delta^2)`` (the force across a section under a uniform
+        strain eps is ``E A eps``) and ``s00 = sqrt(3 G0/(E delta))`` (breaking
+        every bond across a section takes ``G0 A``). Point volumes must be ``A dx``.
+
+        Parameters
+        ----------
+        E : Young's modulus [Pa]; G0 : critical energy release rate [J/m^2];
+        area : A [m^2]; horizon : [m]; density : [kg/m^3]; alpha : [-].
+        """
+        E = _check("E", E)
+        G0 = _check("G0", G0)
+        A = _check("area", area)
+        delta = _check("horizon", horizon)
+        return cls(c=2.0 * E / (A * delta**2), horizon=delta,
+                   s00=math.sqrt(3.0 * G0 / (E * delta)),
+                   alpha=alpha, density=density, dimension=1, area=A)
+
     @property
     def bulk_modulus(self) -> float:
-        """K = pi c delta^4 / 18 [Pa] (the inverse of :meth:`from_bulk`)."""
-        return math.pi * self.c * self.horizon**4 / 18.0
+        """K [Pa]: 3D ``pi c delta^4 / 18`` (the inverse of :meth:`from_bulk`); 2D/1D: ``E/(3(1 - 2 nu))``."""
+        if self.dimension == 3:
+            return math.pi * self.c * self.horizon**4 / 18.0
+        if self.dimension == 2:
+            return self.young_modulus          # nu = 1/3: E/(3 (1 - 2/3)) = E
+        raise ValueError("PMB: a 1D bar has no bulk modulus (only E)")
 
     @property
     def poisson_ratio(self) -> float:
-        """The Poisson ratio of a 3D bond-based model is fixed at 1/4."""
-        return 0.25
+        """Fixed by the bond-based model: 1/4 (3D), 1/3 (2D plane stress); a 1D bar has none (0)."""
+        return {3: 0.25, 2: 1.0 / 3.0, 1: 0.0}[self.dimension]
 
     @property
     def young_modulus(self) -> float:
-        """E = 3 K (1 - 2 nu) = 3/2 K [Pa] (3D, nu = 1/4)."""
-        return 1.5 * self.bulk_modulus
+        """E [Pa]: 3D ``3/2 K``; 2D ``pi c t delta^3/9``; 1D ``c A delta^2/2``."""
+        if self.dimension == 3:
+            return 1.5 * self.bulk_modulus
+        if self.dimension == 2:
+            return math.pi * self.c * self.thickness * self.horizon**3 / 9.0
+        return 0.5 * self.c * self.area * self.horizon**2
 
     @property
     def fracture_energy(self) -> float:
-        """G0 = 9 K delta s00^2 / 5 [J/m^2] (the inverse of :meth:`from_bulk`)."""
-        return 9.0 * self.bulk_modulus * self.horizon * self.s00**2 / 5.0
+        """G0 [J/m^2]: 3D ``9 K delta s00^2/5``; 2D ``9 E delta s00^2/(4 pi)``; 1D ``E delta s00^2/3``."""
+        if self.dimension == 3:
+            return 9.0 * self.bulk_modulus * self.horizon * self.s00**2 / 5.0
+        if self.dimension == 2:
+            return 9.0 * self.young_modulus * self.horizon * self.s00**2 / (4.0 * math.pi)
+        return self.young_modulus * self.horizon * self.s00**2 / 3.0
+
+    @property
+    def wave_speed(self) -> float:
+        """The long-wave longitudinal speed of the continuum model [m/s].
+
+        3D: ``sqrt((lambda + 2 mu)/rho) = sqrt(6/5 E/rho)`` (nu = 1/4); 2D plane
+        stress: ``sqrt(E/((1 - nu^2) rho)) = sqrt(9/8 E/rho)``; 1D: ``sqrt(E/rho)``.
+        """
+        factor = {3: 1.2, 2: 9.0 / 8.0, 1: 1.0}[self.dimension]
+        return math.sqrt(factor * self.young_modulus / self.density)
 
     def to_dict(self) -> dict:
-        """The constants as a plain dict (SI)."""
-        return {"c": self.c, "horizon": self.horizon, "s00": self.s00,
-                "alpha": self.alpha, "density": self.density}
+        """The constants as a plain dict (SI); 2D/1D add dimension and thickness or area."""
+        d = {"c": self.c, "horizon": self.horizon, "s00": self.s00,
+             "alpha": self.alpha, "density": self.density}
+        if self.dimension != 3:
+            d["dimension"] = self.dimension
+            d["thickness" if self.dimension == 2 else "area"] = \
+                self.thickness if self.dimension == 2 else self.area
+        return d

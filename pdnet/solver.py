@@ -132,17 +132,23 @@ class Simulation:
     initial_velocity : (N, 3) [m/s] or None
         E.g. :func:`pdnet.scenes.linear_profile`; prescribed groups take their
         prescribed value whatever is given here.
-    dt : float [s] or None
-        None: ``safety`` x the Silling-Askari bound. A dt above the bound warns
-        (the bound is conservative by 1.3-2x on lattices, see docs).
+    dt : float [s], "silling-askari", "power" or None
+        None or "silling-askari": ``safety`` x the Silling-Askari bound. "power":
+        ``safety`` x the von Neumann limit 2/omega_max of the linearised bonds
+        (:mod:`pdnet.stability`, 1.3-2x larger on lattices; ``dt_critical`` holds
+        it; the contact force is not in it). A float dt above the Silling-Askari
+        bound warns (the bound is conservative by 1.3-2x on lattices, see docs).
     safety : float, default 0.8
     compat : "native" or "lammps"
         "lammps" reproduces LAMMPS pair peri/pmb (``../shared/lammps/PERI_SEMANTICS.md``):
         contact force on, volume factor from ``body.lattice_constant``, and the
         LAMMPS setup order (no bond term in the setup force, so no bond can break
         on step 1) unless ``setup_bonds=True`` (a deck with ``run 0`` first).
-    contact : bool or None
-        The short-range contact force (None: on in LAMMPS mode only).
+    contact : bool, "auto" or None
+        The short-range contact force (None: on in LAMMPS mode only). "auto": the
+        contact list is kept, but the contact pass runs only while a pair can be
+        within its contact distance (checked from the smallest gap and the
+        fastest point); the results are those of ``contact=True``.
     volume_correction : bool or None
         LAMMPS' linear partial-volume factor for bonds within lc/2 of the
         horizon (None: on when the body has a lattice constant).
@@ -151,12 +157,27 @@ class Simulation:
         (None: True natively, False in LAMMPS mode).
     seed : int or None
         Recorded in the run file (the core engine itself draws no random numbers).
+    precision : "float64" (default) or "float32"
+        "float32": the bond arithmetic and its gathers in single precision (the
+        stretch without the cancellation of r - r0; integrator and observers stay
+        float64). Changes results at ~1e-6 relative; see docs/tradeoffs.md.
+    compact : bool, default False
+        Drop broken bonds from the force loop (the rows are compacted when 5 %
+        of the bonds in them are broken): a damaged body costs only its intact
+        bonds. Changes the force sums' round-off (1e-16) only.
+
+    fast_alpha0 : bool, default False
+        With alpha = 0, a force loop that keeps no minimum stretch and gathers no
+        s0 of the partners (s0 = s00 is constant). Same results up to the
+        reassociation of the force sums (3e-17 relative); compaction and float32
+        use it by themselves when alpha = 0.
     """
 
     def __init__(self, body: Body, material: PMB, boundary=(), *, initial_velocity=None,
                  dt: float | None = None, safety: float = 0.8, compat: str = "native",
                  contact: bool | None = None, volume_correction: bool | None = None,
-                 setup_bonds: bool | None = None, seed: int | None = None, bonds: Bonds | None = None):
+                 setup_bonds: bool | None = None, seed: int | None = None, bonds: Bonds | None = None,
+                 precision: str = "float64", compact: bool = False, fast_alpha0: bool = False):
         if not isinstance(body, Body):
             raise TypeError(f"body must be a pdnet.Body, got {type(body).__name__}")
         if not isinstance(material, PMB):
@@ -170,7 +191,14 @@ class Simulation:
         self.compat = compat
         self.seed = seed
         lammps = compat == "lammps"
+        if isinstance(contact, str) and contact != "auto":
+            raise ValueError(f"contact must be True, False, 'auto' or None, got {contact!r}")
+        self._contact_auto = contact == "auto"
         self.contact = lammps if contact is None else bool(contact)
+        if precision not in ("float64", "float32"):
+            raise ValueError(f"precision must be 'float64' or 'float32', got {precision!r}")
+        self.precision = precision
+        self.compact = bool(compact)
         if volume_correction is None:
             volume_correction = body.lattice_constant is not None
         if (volume_correction or self.contact) and body.lattice_constant is None:
@@ -244,6 +272,22 @@ class Simulation:
         K.stable_dt_points(self.x0, self.vol, self.rho, self.bonds.indptr, self.bonds.indices,
                            self.c, self.horizon, self.half_lc, dtp)
         self.dt_bound = float(dtp.min()) * KU.time          # [s]
+        self.dt_critical = None
+        if isinstance(dt, str):
+            if dt not in ("silling-askari", "power"):
+                raise ValueError(f"dt must be a number [s], 'silling-askari', 'power' or None, got {dt!r}")
+            if dt == "power":
+                if not math.isfinite(self.dt_bound):
+                    raise ValueError("no bonds: the stable time step is undefined; give dt "
+                                     "(is the horizon smaller than the point spacing?)")
+                from .stability import largest_eigenfrequency_arrays
+                om, _ = largest_eigenfrequency_arrays(self.x0, self.vol, self.rho, self.bonds.indptr,
+                                                      self.bonds.indices, self.bonds.alive, self.c,
+                                                      self.horizon, self.half_lc)
+                self.dt_critical = 2.0 / om * KU.time
+                dt = safety * self.dt_critical
+            else:
+                dt = None
         if dt is None:
             if not math.isfinite(self.dt_bound):
                 raise ValueError("no bonds: the stable time step is undefined; give dt "
@@ -257,8 +301,11 @@ class Simulation:
                           PDNetWarning, stacklevel=2)
         self.dt = float(dt)
         self._dtk = cv.time(dt)
-        E = 1.5 * math.pi * self.c * self.horizon**4 / 18.0
-        wave = math.sqrt(E / self.rho.min()) if E > 0 else 0.0
+        if material.dimension == 3:
+            E = 1.5 * math.pi * self.c * self.horizon**4 / 18.0
+            wave = math.sqrt(E / self.rho.min()) if E > 0 else 0.0
+        else:
+            wave = float(cv.velocity(material.wave_speed))
         self.speed_limit = 10.0 * (wave + float(np.abs(self.vfix).max(initial=0.0))
                                    + float(np.abs(self.v).max(initial=0.0))) + 1.0
 
@@ -272,6 +319,20 @@ class Simulation:
         self._cidx = np.zeros(0, dtype=np.int32)
         self._xbuild = self.x.copy()
         self._skin = self.lc if self.lc > 0 else 0.1 * self.horizon
+        self._contact_on = True
+        self._contact_check_step = 0
+        self._cand = np.zeros(n, dtype=np.int32)
+        self._opt = self.precision == "float32" or self.compact or (bool(fast_alpha0) and self.alpha == 0.0)
+        self._slot = np.zeros(0, dtype=np.int64)
+        self._rows = self.bonds                 # the rows the force loop runs over
+        self._dead_in_rows = 0
+        if self.compact:
+            self._recompact()
+        if self.precision == "float32":
+            self._x032 = self.x0.astype(np.float32)
+            self._u32 = np.zeros((n, 3), dtype=np.float32)
+            self._vol32 = self.vol.astype(np.float32)
+            self._s032 = np.empty(n, dtype=np.float32)
         if self.contact:
             self._build_contact()
         self._forces(bonds=self.setup_bonds)
@@ -282,18 +343,59 @@ class Simulation:
         pairs = pair_list(self.x, 1.35 * self.lc + self._skin)
         self._cptr, self._cidx = csr_from_pairs(self.body.n, pairs)
         self._xbuild = self.x.copy()
+        self._contact_check_step = self.step
+
+    def _contact_check(self):
+        """contact="auto": is a pair within (or able to reach before the next check) its contact distance?
+
+        The gap g = min(r - d_ij) over the contact list; two points approach by at
+        most 2 v_max dt per step, so the pass is skipped for a quarter of the steps
+        that closing the gap at twice the current fastest speed would take
+        (at most 50 steps; 0 steps, i.e. the pass runs, when g is below that).
+        """
+        K = self._K
+        gap = K.contact_gap(self.x, self.x0, self._cptr, self._cidx, self.lc)
+        vmax = math.sqrt(K.max_speed_sq(self.v)) + 1e-300
+        safe = int(min(gap / (4.0 * vmax * self._dtk), 1e9)) if gap > 0 else 0
+        self._contact_on = safe < 4
+        self._contact_check_step = self.step + (1 if self._contact_on else min(safe // 4, 50))
+
+    def _recompact(self):
+        """Rebuild the force loop's rows from the bonds intact now (compact=True)."""
+        K = self._K
+        ptr, idx, alive, slot = K.compact_rows(self.bonds.indptr, self.bonds.indices, self.bonds.alive,
+                                               np.zeros(0, dtype=np.int64))
+        self._rows = Bonds(ptr, idx, alive)
+        self._slot = slot
+        self._dead_in_rows = 0
+        self._alive_total = int(alive.shape[0])
 
     def _forces(self, bonds: bool = True):
         K = self._K
-        if self.contact:
+        if self.contact and self._contact_on:
             K.contact_forces(self.x, self.x0, self.vol, self._cptr, self._cidx, self.f,
                              self.c, self.horizon, self.lc)
         else:
             self.f[:] = 0.0
-        if bonds:
+        if bonds and not self._opt:
             K.bond_forces(self.x, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
                           self.bonds.alive, self.s0, self.s0_new, self.f, self.c, self.horizon,
                           self.half_lc, self.s00, self.alpha, self.bad)
+            self.s0, self.s0_new = self.s0_new, self.s0
+        elif bonds:
+            rows = self._rows
+            if self.precision == "float32":
+                np.subtract(self.x, self.x0, out=self._u32, casting="unsafe")
+                self._s032[:] = self.s0
+                nb = K.bond_forces32(self._u32, self._x032, self._vol32, rows.indptr, rows.indices, rows.alive,
+                                     self._slot, self.bonds.alive, self.s0, self._s032, self.s0_new, self.f,
+                                     self.c, self.horizon, self.half_lc, self.s00, self.alpha, self.bad,
+                                     self._cand)
+            else:
+                nb = K.bond_forces_opt(self.x, self.x0, self.vol, rows.indptr, rows.indices, rows.alive,
+                                       self._slot, self.bonds.alive, self.s0, self.s0_new, self.f, self.c,
+                                       self.horizon, self.half_lc, self.s00, self.alpha, self.bad, self._cand)
+            self._dead_in_rows += nb
             self.s0, self.s0_new = self.s0_new, self.s0
         if self.has_body_force:
             K.add_body_force(self.f, self.bforce)
@@ -303,10 +405,15 @@ class Simulation:
         """Advance up to nsteps; returns the first bad point (or -1)."""
         K = self._K
         dt = self._dtk
+        if self.compact and (int(self.bonds.alive.sum(dtype=np.int64)) != self._alive_total - self._dead_in_rows
+                             or self._dead_in_rows > 0.05 * max(self._alive_total, 1)):
+            self._recompact()        # 5 % of the rows' bonds broken, or the state was restored
         for _ in range(nsteps):
             K.half_kick_drift(self.x, self.v, self.f, self.rho, dt, self.fixed, self.vfix)
             if self.contact and K.max_displacement_sq(self.x, self._xbuild) > (0.5 * self._skin) ** 2:
                 self._build_contact()
+            if self._contact_auto and self.step >= self._contact_check_step:
+                self._contact_check()
             self._forces()
             K.half_kick(self.v, self.f, self.rho, dt, self.fixed, self.vfix, self.speed_limit, self.bad)
             self.step += 1
