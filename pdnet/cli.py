@@ -11,6 +11,8 @@ commands:
   run SCENE.toml -o RUN.h5   run a scene (or a shipped one by name: fibre, plate)
   run --resume RUN.h5        continue an interrupted run from its last checkpoint
   info RUN.h5                summarise a run file
+  paper [-o REPORT] [--quick|--full] [--md-pristine DIR --md-doped DIR --lj-sigma ...]
+                             the paper's chain: MD fibre -> PD constants -> networks -> report
   ensemble SCENE.toml --seeds 0:32 [--vary table.key=v1,v2] -o DIR
                              every (seed, parameter) combination as a Dask task
 """
@@ -40,6 +42,22 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: cores / --numba-threads)")
     e.add_argument("--numba-threads", type=int, default=1, help="Numba threads per task (default 1)")
     e.add_argument("-o", "--output", required=True, help="folder for run files and the summary")
+    pp = sub.add_parser("paper", help="the paper's pipeline: fibre parameters -> PD constants -> networks -> report")
+    pp.add_argument("-o", "--output", default="paper_report", help="report folder (default paper_report)")
+    size = pp.add_mutually_exclusive_group()
+    size.add_argument("--quick", action="store_true", help="reduced networks that keep the geometry (default)")
+    size.add_argument("--full", action="store_true", help="the paper's network sizes (150 fibres per face pair)")
+    pp.add_argument("--md-pristine", metavar="DIR", help="LAMMPS tensile run (log.lammps + dump) of the pristine fibre")
+    pp.add_argument("--md-doped", metavar="DIR", help="LAMMPS tensile run of the doped fibre")
+    pp.add_argument("--md-types", default=None, help="atom types of the fibre cross-section, e.g. 1 (default all)")
+    pp.add_argument("--lj-sigma", type=float, help="LJ length scale sigma [m] (LJ runs only)")
+    pp.add_argument("--lj-epsilon", type=float, help="LJ energy scale epsilon [J]")
+    pp.add_argument("--lj-mass", type=float, help="LJ mass scale [kg]")
+    pp.add_argument("--fibres", type=int, default=None, help="fibres per face pair (overrides --quick/--full)")
+    pp.add_argument("--seed", type=int, default=1, help="random network seed (default 1)")
+    pp.add_argument("--from", dest="from_stage", default=None,
+                    help="re-run from this stage on: parameters, calibration, networks, report")
+    pp.add_argument("--threads", type=int, default=None, help="Numba threads")
     i = sub.add_parser("info", help="summarise a run file")
     i.add_argument("run", help="HDF5 run file")
     return p
@@ -172,6 +190,44 @@ def _cmd_ensemble(args) -> int:
     return 0 if not res.failed() else 1
 
 
+def _cmd_paper(args) -> int:
+    from .pipeline import Pipeline, PipelineError
+    md = None
+    if args.md_pristine or args.md_doped:
+        if not (args.md_pristine and args.md_doped):
+            return _fail("give both --md-pristine and --md-doped")
+        md = {"pristine": args.md_pristine, "doped": args.md_doped}
+        for k, d in md.items():
+            if not os.path.isdir(d):
+                return _fail(f"--md-{k} {d}: not a folder")
+    lj = None
+    given = [args.lj_sigma, args.lj_epsilon, args.lj_mass]
+    if any(v is not None for v in given):
+        if not all(v is not None and v > 0 for v in given):
+            return _fail("--lj-sigma, --lj-epsilon and --lj-mass go together, each > 0")
+        lj = tuple(given)
+    types = None
+    if args.md_types:
+        try:
+            types = [int(t) for t in args.md_types.split(",")]
+        except ValueError:
+            return _fail(f"--md-types must be a comma list of integers, got {args.md_types!r}")
+    if args.threads:
+        import numba
+        numba.set_num_threads(args.threads)
+    import time
+    t0 = time.perf_counter()
+    try:
+        pipe = Pipeline(args.output, mode="full" if args.full else "quick", md=md, lj_scales=lj, md_types=types,
+                        seed=args.seed, fibres=args.fibres, log=lambda s: print(s, flush=True))
+        pipe.run(from_stage=args.from_stage)
+    except PipelineError as e:
+        return _fail(str(e))
+    print(f"report: {os.path.join(args.output, 'summary.md')} (and summary.html, results.json, figures/, runs/); "
+          f"{time.perf_counter() - t0:.0f} s")
+    return 0
+
+
 def main(argv=None) -> int:
     p = _parser()
     args = p.parse_args(argv)
@@ -185,6 +241,8 @@ def main(argv=None) -> int:
         return _cmd_info(args)
     if args.command == "ensemble":
         return _cmd_ensemble(args)
+    if args.command == "paper":
+        return _cmd_paper(args)
     p.print_help()
     return 0
 
