@@ -13,6 +13,8 @@ commands:
   info RUN.h5                summarise a run file
   paper [-o REPORT] [--quick|--full] [--md-pristine DIR --md-doped DIR --lj-sigma ...]
                              the paper's chain: MD fibre -> PD constants -> networks -> report
+  paper-table [--out DIR] [--fibres M] [--runs intact,mode1,mixed] ...
+                             the four Table 2 cases with the paper's PMB constants, beside its values
   ensemble SCENE.toml --seeds 0:32 [--vary table.key=v1,v2] -o DIR
                              every (seed, parameter) combination as a Dask task
 """
@@ -42,6 +44,9 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: cores / --numba-threads)")
     e.add_argument("--numba-threads", type=int, default=1, help="Numba threads per task (default 1)")
     e.add_argument("-o", "--output", required=True, help="folder for run files and the summary")
+    pt = sub.add_parser("paper-table", add_help=False,
+                        help="Table 2: E, strength, K_IC, K_IIC, theta_0 of the four network cases")
+    pt.add_argument("args", nargs=argparse.REMAINDER, help="options of pdnet.paper_table (see --help)")
     pp = sub.add_parser("paper", help="the paper's pipeline: fibre parameters -> PD constants -> networks -> report")
     pp.add_argument("-o", "--output", default="paper_report", help="report folder (default paper_report)")
     size = pp.add_mutually_exclusive_group()
@@ -229,6 +234,10 @@ def _cmd_paper(args) -> int:
 
 
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["paper-table"]:          # its own option parser (pdnet.paper_table)
+        from .paper_table import main as paper_table_main
+        return paper_table_main(argv[1:])
     p = _parser()
     args = p.parse_args(argv)
     if args.version:

@@ -85,12 +85,21 @@ def _stage_indices(run):
 
 def run_case(orientation, material, run, *, fibres=150, seed=1, safety=0.5, t_end=2e-6, every=1,
              snapshot_every=5, out=None, log=print):
-    """Run one tensile test of the table; returns a dict of results (SI) and the TensileRun."""
+    """Run one tensile test of the table; returns a dict of results (SI) and the TensileRun.
+
+    ``material``: a name of :data:`MATERIALS` ("untreated", "doped": the paper's Table 2 constants)
+    or a :class:`pdnet.PMB` (e.g. constants calibrated from the user's MD runs).
+    """
     from . import PMB
     from .analysis import (tensile_test, young_modulus, tensile_strength, extension_angle,
                            crack_tips)
     body, info = build_case(orientation, run, fibres=fibres, seed=seed)
-    mat = PMB(MATERIALS[material]["c"], HORIZON, MATERIALS[material]["s00"], density=DENSITY)
+    if isinstance(material, PMB):
+        mat, material = material, "custom"
+    elif material in MATERIALS:
+        mat = PMB(MATERIALS[material]["c"], HORIZON, MATERIALS[material]["s00"], density=DENSITY)
+    else:
+        raise ValueError(f"material must be a PMB or one of {sorted(MATERIALS)}, got {material!r}")
     t0 = time.perf_counter()
     res = tensile_test(body, mat, speed=SPEED, strip=STRIP, area=SIZE[0] * SIZE[2], t_end=t_end,
                        safety=safety, every=every, snapshot_every=snapshot_every)

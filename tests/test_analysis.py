@@ -177,3 +177,26 @@ def test_figures_are_written(tmp_path):
     for f in (p, q, r):
         with open(f, "rb") as fh:
             assert fh.read(8) == b"\x89PNG\r\n\x1a\n"
+
+
+# ---------------------------------------------------------------- the table driver
+def test_paper_table_bad_options_name_themselves(capsys):
+    from pdnet.paper_table import main
+    assert main(["--cases", "random-bogus"]) == 2
+    assert "random-bogus" in capsys.readouterr().err
+    assert main(["--runs", "mode3"]) == 2
+    assert "mode3" in capsys.readouterr().err
+
+
+def test_paper_table_one_reduced_run(tmp_path):
+    import json
+    from pdnet.paper_table import main
+    assert main(["--fibres", "4", "--cases", "random-untreated", "--runs", "mode1", "--t-end", "0.8",
+                 "--out", str(tmp_path), "--no-figures"]) == 0
+    t = json.load(open(tmp_path / "table.json"))
+    row = t["runs"][0]
+    assert row["run"] == "mode1" and row["bonds"] > 0 and row["steps"] > 0
+    # K_IC is Eq. 24 at the recorded peak stress (2a = 200 um, 2W = 500 um)
+    assert t["derived"]["random-untreated"]["K_IC"] == pytest.approx(
+        A.k_i_centre_crack(row["peak_stress"], 100e-6, 250e-6), rel=1e-12)
+    assert (tmp_path / "random_untreated_mode1.npz").exists()

@@ -1,0 +1,70 @@
+"""Engine runs against closed forms: E and K_IC of a homogeneous PMB plate, MTS angle, networks.
+
+Small, fast versions of ``benchmarks/validation_fracture.py`` (whose full tables are in
+docs/validation.md). Closed forms for a single layer of points (thickness t, in-plane bonds):
+``E = pi c t delta^3 / 9`` and ``G0 = c s00^2 t delta^4 / 4`` (derived in that script's docstring).
+"""
+import math
+
+import numpy as np
+import pytest
+
+import pdnet
+from pdnet import scenes
+from pdnet import analysis as A
+
+E_T, G_T, RHO = 257e6, 0.0242, 1250.0
+
+
+def slab(delta, t, alpha=0.0):
+    c = 9.0 * E_T / (math.pi * t * delta**3)
+    return pdnet.PMB(c, delta, math.sqrt(4.0 * G_T / (c * t * delta**4)), alpha=alpha, density=RHO)
+
+
+def test_slab_constants_invert():
+    m = slab(20e-6, 5e-6)
+    assert math.pi * m.c * 5e-6 * (20e-6) ** 3 / 9 == pytest.approx(E_T, rel=1e-12)
+    assert m.c * m.s00**2 * 5e-6 * (20e-6) ** 4 / 4 == pytest.approx(G_T, rel=1e-12)
+
+
+def test_intact_plate_modulus_matches_the_closed_form():
+    dx, delta = 5e-6, 20e-6
+    body = scenes.plate(250e-6, 250e-6, dx, dx)
+    run = A.tensile_test(body, slab(delta, dx), speed=0.05, strip=25e-6, area=250e-6 * dx,
+                         t_end=1.5e-6, safety=0.5, every=10, snapshot_every=100, volume_correction=False)
+    fit = A.young_modulus(run.curve)
+    # measured (docs/validation.md): -8.7 % here, -6.2 % on a 500 um plate (free-edge surface
+    # effect and m = 4 quadrature; LAMMPS' volume factor makes it -17 %): the engine, strips and
+    # stress definition agree with pi c t delta^3 / 9 to about 10 %
+    assert fit.E == pytest.approx(E_T, rel=0.12)
+    assert fit.r2 > 0.99
+    assert run.curve.broken_bonds[-1] == 0          # t_end is before any failure: linear only
+
+
+def test_mode_one_toughness_is_close_to_lefm():
+    # a/W = 0.4 and delta/a = 0.4: the coarsest 500 um benchmark plate at half size (strain rate kept)
+    dx, delta, a = 5e-6, 20e-6, 50e-6
+    body = scenes.plate(250e-6, 250e-6, dx, dx)
+    body.cracks.append(scenes.centre_crack((250e-6, 250e-6, dx), 2 * a, 90.0))
+    run = A.tensile_test(body, slab(delta, dx), speed=0.025, strip=25e-6, area=250e-6 * dx,
+                         t_end=40e-6, safety=0.5, every=10, snapshot_every=20)
+    peak, _ = A.tensile_strength(run.curve)
+    assert run.curve.stress[-1] < 0.5 * peak          # the crack ran: the peak is the failure load
+    ratio = A.k_i_centre_crack(peak, a, 125e-6) / A.lefm_toughness(E_T, G_T)
+    # the 500 um benchmark plate at the same delta/a = 0.4 and strain rate gives 0.86, and
+    # converges to 1.00 at delta/a = 0.1 (docs/validation.md); here: within 20 % of LEFM, below it
+    assert 0.80 < ratio < 1.0, ratio
+
+
+def test_aligned_network_is_stiffer_than_random():
+    # the paper's section 4.2 finding, on a small mat of equal point count
+    box = (200e-6, 200e-6, 5e-6)
+    mat = pdnet.PMB(0.6819e27, 30e-6, 0.00148, density=1250.0)
+    E = {}
+    rnd, info = scenes.random_network(box, 12, 5e-6, rng=11)
+    aln, _ = scenes.aligned_network(box, n_points=info.n_points)
+    for name, body in (("random", rnd), ("aligned", aln)):
+        run = A.tensile_test(body, mat, speed=1.0, strip=25e-6, area=box[0] * box[2], t_end=1.0e-6,
+                             safety=0.5, every=1, snapshot_every=50)
+        E[name] = A.young_modulus(run.curve).E
+    assert E["aligned"] > 1.1 * E["random"], E
