@@ -189,6 +189,61 @@ def print_table(rows, log=print):
     log(f"MTS theta0 for a homogeneous isotropic plate at beta = {BETA:.0f} deg: {abs(mts_angle_for_crack(BETA)):.1f} deg")
 
 
+def qualitative_checks(folder: str, log=print) -> dict:
+    """The paper's qualitative findings, checked on the runs in ``folder`` (its npz files).
+
+    - aligned stiffer than random (E of the intact runs, each material);
+    - the random network's crack path deviates from straight more than the aligned one's (RMS
+      distance of the mode-I damage beyond the tips from the crack line, at the propagation stage);
+    - doped slightly less stiff, but tougher after initiation: strain at which the mode-I stress
+      has fallen to 10 % of its peak, and the work of fracture (area under the mode-I curve after
+      the peak), doped vs untreated.
+    """
+    from .analysis import path_deviation
+    from .body import SegmentCrack
+    jp = os.path.join(folder, "table.json")
+    rows = {}
+    if os.path.exists(jp):
+        with open(jp) as f:
+            for r in json.load(f)["runs"]:
+                rows[(r["orientation"], r["material"], r["run"])] = r
+    res = {}
+
+    def npz(o, m, r):
+        f = os.path.join(folder, f"{o}_{m}_{r}.npz")
+        return np.load(f) if os.path.exists(f) else None
+
+    for m in MATERIALS:
+        a, r = rows.get(("aligned", m, "intact")), rows.get(("random", m, "intact"))
+        if a and r:
+            res[f"E aligned / random, {m}"] = a["E"] / r["E"]
+    for o in ("aligned", "random"):
+        for m in MATERIALS:
+            d = npz(o, m, "mode1")
+            if d is None:
+                continue
+            s, e, t = d["stress"], d["strain"], d["time"]
+            k = int(np.argmax(s))
+            after = np.flatnonzero(s[k:] <= 0.5 * s[k])
+            tp = t[k + after[0]] if after.size else t[-1]
+            j = int(np.argmin(np.abs(d["snapshot_times"] - tp)))
+            c = d["crack"]
+            region = ((HORIZON, STRIP + HORIZON), (SIZE[0] - HORIZON, SIZE[1] - STRIP - HORIZON))
+            res[f"path RMS deviation [um], {o} {m}"] = 1e6 * path_deviation(
+                d["positions"], d["snapshots"][j], SegmentCrack((c[0], c[1]), (c[2], c[3])), region=region)
+            low = np.flatnonzero(s[k:] <= 0.1 * s[k])
+            res[f"strain at 10% of peak (mode I), {o} {m}"] = float(e[k + low[0]]) if low.size else None
+            post = slice(k, None)
+            res[f"post-peak work (mode I) [kJ/m^3], {o} {m}"] = float(np.trapezoid(s[post], e[post])) / 1e3
+    for o in ("aligned", "random"):
+        u, dd = rows.get((o, "untreated", "intact")), rows.get((o, "doped", "intact"))
+        if u and dd:
+            res[f"E doped / untreated, {o}"] = dd["E"] / u["E"]
+    for k, v in res.items():
+        log(f"  {k:52s} {'-' if v is None else f'{v:.4g}'}")
+    return res
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="pdnet paper-table", description=__doc__.split("\n\n")[0])
     p.add_argument("--out", default="paper_table_out", help="folder for table.json, run files, figures")
@@ -200,6 +255,7 @@ def main(argv=None) -> int:
     p.add_argument("--runs", default="intact,mode1,mixed", help="comma list of intact, mode1, mixed")
     p.add_argument("--threads", type=int, default=None, help="Numba threads")
     p.add_argument("--no-figures", action="store_true")
+    p.add_argument("--report", action="store_true", help="only print the table and checks of --out's runs")
     args = p.parse_args(argv)
     if args.fibres < 1:
         print(f"pdnet paper-table: error: --fibres must be >= 1, got {args.fibres}", file=sys.stderr)
@@ -235,6 +291,11 @@ def main(argv=None) -> int:
                        "derived": {f"{o}-{m}": derive(rows, o, m) for o, m in CASES},
                        "paper": {f"{o}-{m}": PAPER[(o, m)] for o, m in CASES}}, f, indent=1)
 
+    if args.report:
+        print_table(rows)
+        print("\nqualitative findings of the paper, checked:")
+        qualitative_checks(args.out)
+        return 0
     print(f"pdnet paper-table: {len(cases)} case(s) x {runs}, {args.fibres} fibres per face pair, seed {args.seed}, "
           f"dt = {args.safety} x stable bound", flush=True)
     t0 = time.perf_counter()
@@ -245,6 +306,8 @@ def main(argv=None) -> int:
             rows[(o, m, r)] = row
             save()
     print_table(rows)
+    print("\nqualitative findings of the paper, checked:")
+    qualitative_checks(args.out)
     print(f"total wall time {time.perf_counter() - t0:.0f} s; results in {jpath}")
     if not args.no_figures:
         from .analysis.figures import table_figures

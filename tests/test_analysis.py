@@ -200,3 +200,13 @@ def test_paper_table_one_reduced_run(tmp_path):
     assert t["derived"]["random-untreated"]["K_IC"] == pytest.approx(
         A.k_i_centre_crack(row["peak_stress"], 100e-6, 250e-6), rel=1e-12)
     assert (tmp_path / "random_untreated_mode1.npz").exists()
+
+
+def test_path_deviation_of_straight_and_wandering_paths():
+    x, dmg, crack = _kinked_damage(0.0)
+    assert A.path_deviation(x, dmg, crack) < 3e-6       # along its own line: only the band half-width
+    x, dmg, crack = _kinked_damage(-45.0)
+    # a branch at 45 deg from the line, 100 um long, sampled beyond the tip: RMS = sqrt(mean(
+    # (s sin 45)^2)) over s with along-distance beyond the tip, about 100 um / sqrt(6)
+    assert A.path_deviation(x, dmg, crack) == pytest.approx(100e-6 / math.sqrt(6), rel=0.1)
+    assert math.isnan(A.path_deviation(x, np.zeros_like(dmg), crack))

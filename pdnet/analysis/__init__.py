@@ -5,10 +5,10 @@ Figures live in :mod:`pdnet.analysis.figures` (matplotlib, imported only there).
 from .mechanics import StressStrain, stress_strain, young_modulus, ModulusFit, tensile_strength, DEFAULT_WINDOW
 from .fracture import (tada_factor, k_i_centre_crack, mixed_mode_factors, PAPER_FACTORS, k_iic_elliptical,
                        mts_angle, mts_angle_for_crack, lefm_toughness)
-from .crack import crack_points, crack_tips, TipTrack, track_tips, extension_angle
+from .crack import crack_points, crack_tips, TipTrack, track_tips, extension_angle, path_deviation
 from .experiment import TensileRun, tensile_test
 
 __all__ = ["StressStrain", "stress_strain", "young_modulus", "ModulusFit", "tensile_strength",
            "DEFAULT_WINDOW", "tada_factor", "k_i_centre_crack", "mixed_mode_factors", "PAPER_FACTORS",
            "k_iic_elliptical", "mts_angle", "mts_angle_for_crack", "lefm_toughness", "crack_points",
-           "crack_tips", "TipTrack", "track_tips", "extension_angle", "TensileRun", "tensile_test"]
+           "crack_tips", "TipTrack", "track_tips", "extension_angle", "path_deviation", "TensileRun", "tensile_test"]

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["crack_points", "crack_tips", "TipTrack", "track_tips", "extension_angle"]
+__all__ = ["crack_points", "crack_tips", "TipTrack", "track_tips", "extension_angle", "path_deviation"]
 
 
 def _crack_frame(crack):
@@ -136,3 +136,23 @@ def extension_angle(positions, damage, crack, *, branch=None, threshold: float =
     mag = float(np.mean([abs(a) for a in angles.values()]))
     sign = math.copysign(1.0, angles.get(1, angles.get(0)))
     return sign * mag
+
+
+def path_deviation(positions, damage, crack, threshold: float = 0.4, region=None) -> float:
+    """RMS distance [m] of the damaged points beyond the pre-crack tips from the pre-crack's line.
+
+    0 for a crack that runs straight on along its own line; a measure of how far a crack path
+    wanders (the paper's random network vs aligned, section 4.3). Only points whose projection
+    on the crack direction lies beyond a tip count (the new crack, not the pre-crack flanks).
+    Returns nan when there are none.
+    """
+    p0, p1, c, d = _crack_frame(crack)
+    x = np.asarray(positions, dtype=float)[:, :2]
+    idx = crack_points(positions, damage, threshold, region)
+    rel = x[idx] - c
+    along = rel @ d
+    beyond = np.abs(along) > 0.5 * np.linalg.norm(p1 - p0)
+    if not np.any(beyond):
+        return float("nan")
+    perp = rel[beyond] @ np.array([-d[1], d[0]])
+    return float(np.sqrt(np.mean(perp**2)))
