@@ -295,7 +295,7 @@ class Simulation:
             dt = safety * self.dt_bound
         elif not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be > 0, got {dt!r}")
-        elif dt > self.dt_bound:
+        elif dt > self.dt_bound and self.dt_critical is None:
             warnings.warn(f"dt = {dt:.4g} s is above the Silling-Askari stable bound {self.dt_bound:.4g} s "
                           "(that bound is conservative by 1.3-2x on lattices; a blow-up stops the run)",
                           PDNetWarning, stacklevel=2)
