@@ -240,3 +240,15 @@ def test_network_scenes_from_toml_are_seeded():
     d["body"] = {"kind": "aligned_network", "size": ["100 um", "100 um", "5 um"], "fibres": [5, 1], "spacing": "5 um"}
     al = parse_scene(d)
     assert al.body.n == 5 * 20
+
+
+def test_run_file_without_driven_groups(tmp_path):
+    body = scenes.block((15 * UM,) * 3, 5 * UM)
+    mat = pdnet.PMB(0.6819e27, 15 * UM, 0.00148, density=1250.0)
+    v0 = np.zeros((body.n, 3))
+    v0[0] = (0.1, 0, 0)
+    sim = pdnet.Simulation(body, mat, initial_velocity=v0)
+    sim.run(steps=20, every=10, output=str(tmp_path / "free.h5"))
+    run = pdnet.read_run(tmp_path / "free.h5")
+    assert run["series"]["reaction"].shape == (3, 0, 3)
+    assert run["series"]["kinetic_energy"][0] > 0

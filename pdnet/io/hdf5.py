@@ -77,8 +77,12 @@ class RunWriter:
         dtypes = {"step": np.int64, "broken_bonds": np.int64}
         for name, unit in _SERIES_UNITS.items():
             shape = shapes.get(name, ())
-            ds = se.create_dataset(name, shape=(0,) + shape, maxshape=(None,) + shape,
-                                   dtype=dtypes.get(name, np.float64), chunks=(256,) + shape)
+            # a body without driven groups has a (n_out, 0, 3) reaction: HDF5 chunks need
+            # positive sizes, so that dimension is chunked by 1 and left unlimited
+            chunks = (256,) + tuple(max(1, d) for d in shape)
+            maxshape = (None,) + tuple(d if d > 0 else None for d in shape)
+            ds = se.create_dataset(name, shape=(0,) + shape, maxshape=maxshape,
+                                   dtype=dtypes.get(name, np.float64), chunks=chunks)
             ds.attrs["units"] = unit
         fl = f.create_group("fields")
         for name in ("step", "time"):
