@@ -70,8 +70,11 @@ def mode_one(dx, delta, speed=SPEED):
             "wall": time.perf_counter() - t0}
 
 
-def intact_modulus(dx, delta, speed=SPEED):
-    body, mat, run = plate_run(dx, delta, None, t_end=0.25e-6, speed=speed)
+def intact_modulus(dx, delta, speed=SPEED, volume_correction=None):
+    body = scenes.plate(L, L, dx, dx)
+    run = A.tensile_test(body, slab_material(delta, dx), speed=speed, strip=STRIP, area=L * dx,
+                         t_end=0.25e-6 / speed, safety=0.5, every=max(1, int(round(2 / speed))),
+                         snapshot_every=5, volume_correction=volume_correction)
     fit = A.young_modulus(run.curve)
     return fit
 
@@ -122,11 +125,13 @@ def main(argv=None):
     print()
     print(f"## Intact plate at {SPEED} m/s: E from the 10-50 % window vs the closed form {E_TARGET / 1e6:.0f} MPa")
     print()
-    print("| dx [um] | delta [um] | E [MPa] | E / closed form | r2 |")
-    print("|---|---|---|---|---|")
+    print("| dx [um] | delta [um] | volume factor | E [MPa] | E / closed form | r2 |")
+    print("|---|---|---|---|---|---|")
     for dx, delta in ((5e-6, 20e-6), (2.5e-6, 10e-6)):
-        fit = intact_modulus(dx, delta)
-        print(f"| {dx * 1e6:.3g} | {delta * 1e6:.3g} | {fit.E / 1e6:.1f} | {fit.E / E_TARGET:.3f} | {fit.r2:.4f} |", flush=True)
+        for vc in (True, False):
+            fit = intact_modulus(dx, delta, volume_correction=vc)
+            print(f"| {dx * 1e6:.3g} | {delta * 1e6:.3g} | {'LAMMPS' if vc else 'off'} | {fit.E / 1e6:.1f} | "
+                  f"{fit.E / E_TARGET:.3f} | {fit.r2:.4f} |", flush=True)
     print()
     mts_inf = A.mts_angle_for_crack(60.0)
     fi, fii = A.PAPER_FACTORS["F_I"], A.PAPER_FACTORS["F_II"]
@@ -136,6 +141,7 @@ def main(argv=None):
     print()
     print("| dx [um] | delta [um] | points | bonds | theta_0 measured [deg] | at t [us] | wall [s] |")
     print("|---|---|---|---|---|---|---|")
+    figs = []
     for dx, delta in ((5e-6, 20e-6), (2.5e-6, 10e-6)):
         r = mixed(dx, delta)
         print(f"| {dx * 1e6:.3g} | {delta * 1e6:.3g} | {r['points']} | {r['bonds']} | {r['theta0']:.1f} | "
@@ -144,7 +150,10 @@ def main(argv=None):
         p = crack_angle_figure(r["positions"], r["damage"], r["crack"], r["theta0"], mts_inf,
                                os.path.join(outdir, f"validation_mixed_dx{dx * 1e6:.3g}.png"),
                                title=f"homogeneous plate, dx {dx * 1e6:.3g} um, delta {delta * 1e6:.3g} um")
-        print(f"\nfigure: {p}\n")
+        figs.append(p)
+    print()
+    for p in figs:
+        print(f"figure: {p}")
 
 
 if __name__ == "__main__":

@@ -113,6 +113,10 @@ def run_case(orientation, material, run, *, fibres=150, seed=1, safety=0.5, t_en
     fit = young_modulus(res.curve)
     row.update(E=fit.E, E_r2=fit.r2, E_window=list(fit.strain_range), E_points=fit.n_points,
                E_criterion=fit.criterion)
+    try:
+        row["E_peak_fraction"] = young_modulus(res.curve, method="peak-fraction").E
+    except ValueError:
+        row["E_peak_fraction"] = None
     if run == "mixed":
         stages = _stage_indices(res)
         dmg = res.snapshots[stages[2]]
@@ -189,7 +193,27 @@ def print_table(rows, log=print):
     log(f"MTS theta0 for a homogeneous isotropic plate at beta = {BETA:.0f} deg: {abs(mts_angle_for_crack(BETA)):.1f} deg")
 
 
-def qualitative_checks(folder: str, log=print) -> dict:
+def refit(rows: dict, folder: str) -> None:
+    """Recompute E of every row from its saved curve (``<case>_<run>.npz``) with the current criterion."""
+    from .analysis import young_modulus
+    from .analysis.mechanics import StressStrain
+    for (o, m, r), row in rows.items():
+        f = os.path.join(folder, f"{o}_{m}_{r}.npz")
+        if os.path.exists(f):
+            d = np.load(f)
+            fit = young_modulus(StressStrain(d["time"], d["strain"], d["stress"], d["broken"],
+                                             SIZE[0] * SIZE[2], SIZE[1] - 2 * STRIP))
+            row.update(E=fit.E, E_r2=fit.r2, E_window=list(fit.strain_range), E_points=fit.n_points,
+                       E_criterion=fit.criterion)
+            try:
+                row["E_peak_fraction"] = young_modulus(StressStrain(d["time"], d["strain"], d["stress"], d["broken"],
+                                                                    SIZE[0] * SIZE[2], SIZE[1] - 2 * STRIP),
+                                                       method="peak-fraction").E
+            except ValueError:
+                row["E_peak_fraction"] = None
+
+
+def qualitative_checks(folder: str, log=print, rows: dict | None = None) -> dict:
     """The paper's qualitative findings, checked on the runs in ``folder`` (its npz files).
 
     - aligned stiffer than random (E of the intact runs, each material);
@@ -202,11 +226,12 @@ def qualitative_checks(folder: str, log=print) -> dict:
     from .analysis import path_deviation
     from .body import SegmentCrack
     jp = os.path.join(folder, "table.json")
-    rows = {}
-    if os.path.exists(jp):
-        with open(jp) as f:
-            for r in json.load(f)["runs"]:
-                rows[(r["orientation"], r["material"], r["run"])] = r
+    if rows is None:
+        rows = {}
+        if os.path.exists(jp):
+            with open(jp) as f:
+                for r in json.load(f)["runs"]:
+                    rows[(r["orientation"], r["material"], r["run"])] = r
     res = {}
 
     def npz(o, m, r):
@@ -217,6 +242,8 @@ def qualitative_checks(folder: str, log=print) -> dict:
         a, r = rows.get(("aligned", m, "intact")), rows.get(("random", m, "intact"))
         if a and r:
             res[f"E aligned / random, {m}"] = a["E"] / r["E"]
+            if a.get("E_peak_fraction") and r.get("E_peak_fraction"):
+                res[f"E aligned / random (10-50 % window), {m}"] = a["E_peak_fraction"] / r["E_peak_fraction"]
     for o in ("aligned", "random"):
         for m in MATERIALS:
             d = npz(o, m, "mode1")
@@ -239,6 +266,12 @@ def qualitative_checks(folder: str, log=print) -> dict:
         u, dd = rows.get((o, "untreated", "intact")), rows.get((o, "doped", "intact"))
         if u and dd:
             res[f"E doped / untreated, {o}"] = dd["E"] / u["E"]
+            if u.get("E_peak_fraction") and dd.get("E_peak_fraction"):
+                res[f"E doped / untreated (10-50 % window), {o}"] = dd["E_peak_fraction"] / u["E_peak_fraction"]
+        for r in ("intact", "mode1"):
+            u, dd = rows.get((o, "untreated", r)), rows.get((o, "doped", r))
+            if u and dd:
+                res[f"peak stress doped / untreated ({r}), {o}"] = dd["peak_stress"] / u["peak_stress"]
     for k, v in res.items():
         log(f"  {k:52s} {'-' if v is None else f'{v:.4g}'}")
     return res
@@ -292,9 +325,10 @@ def main(argv=None) -> int:
                        "paper": {f"{o}-{m}": PAPER[(o, m)] for o, m in CASES}}, f, indent=1)
 
     if args.report:
+        refit(rows, args.out)
         print_table(rows)
         print("\nqualitative findings of the paper, checked:")
-        qualitative_checks(args.out)
+        qualitative_checks(args.out, rows=rows)
         return 0
     print(f"pdnet paper-table: {len(cases)} case(s) x {runs}, {args.fibres} fibres per face pair, seed {args.seed}, "
           f"dt = {args.safety} x stable bound", flush=True)

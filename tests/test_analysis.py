@@ -103,18 +103,36 @@ def test_stress_strain_from_reactions():
 def test_young_modulus_automatic_window_and_overrides():
     e, s = _synthetic(E=400e6, noise=0.002)
     c = A.stress_strain(_series(e, s), area=2.5e-9, gauge_length=400e-6, speed=1.0)
-    fit = A.young_modulus(c)
+    fit = A.young_modulus(c, method="peak-fraction")
     assert fit.E == pytest.approx(400e6, rel=0.01)
     assert "10%" in fit.criterion and fit.r2 > 0.99
     peak = A.tensile_strength(c)[0]
     assert fit.strain_range[1] * 400e6 <= 0.5 * peak * 1.02
     # a window reaching into the softening part gives a lower, wrong slope: the default avoids it
-    assert A.young_modulus(c, window=(0.1, 1.0)).E < 0.985 * 400e6
+    assert A.young_modulus(c, method="peak-fraction", window=(0.1, 1.0)).E < 0.985 * 400e6
+    assert A.young_modulus(c).E == pytest.approx(400e6, rel=0.01)
+    with pytest.raises(ValueError, match="method"):
+        A.young_modulus(c, method="secant")
     assert A.young_modulus(c, strain_window=(0.001, 0.004)).E == pytest.approx(400e6, rel=0.01)
     with pytest.raises(ValueError, match="window"):
-        A.young_modulus(c, window=(0.6, 0.2))
+        A.young_modulus(c, method="peak-fraction", window=(0.6, 0.2))
     with pytest.raises(ValueError, match="outputs"):
         A.young_modulus(c, strain_window=(0.0, 1e-6))
+
+
+def test_tangent_window_skips_a_start_up_and_is_scale_free():
+    # a dynamic start-up (stress lags the strain: s = E (e - e0 (1 - exp(-e/e0)))), then the same
+    # softening as above: the slope of the straight part is E
+    E, e0 = 400e6, 0.0008
+    e, s = _synthetic(E=E)
+    s = s - E * e0 * (1 - np.exp(-e / e0))
+    c1 = A.stress_strain(_series(e, s), area=2.5e-9, gauge_length=400e-6, speed=1.0)
+    c2 = A.stress_strain(_series(e, 0.97 * s), area=2.5e-9, gauge_length=400e-6, speed=1.0)
+    f1, f2 = A.young_modulus(c1), A.young_modulus(c2)
+    assert f1.E == pytest.approx(E, rel=0.03)
+    assert f2.E / f1.E == pytest.approx(0.97, rel=1e-9)          # same window for a scaled curve
+    assert f1.strain_range == f2.strain_range
+    assert "tangent" in f1.criterion
 
 
 def test_tensile_strength_is_the_peak():

@@ -33,9 +33,9 @@ def test_intact_plate_modulus_matches_the_closed_form():
     run = A.tensile_test(body, slab(delta, dx), speed=0.05, strip=25e-6, area=250e-6 * dx,
                          t_end=1.5e-6, safety=0.5, every=10, snapshot_every=100, volume_correction=False)
     fit = A.young_modulus(run.curve)
-    # measured (docs/validation.md): -8.7 % here, -6.2 % on a 500 um plate (free-edge surface
-    # effect and m = 4 quadrature; LAMMPS' volume factor makes it -17 %): the engine, strips and
-    # stress definition agree with pi c t delta^3 / 9 to about 10 %
+    # measured: -8.7 % here (a short ramp, a small plate: start-up and free-edge surface effect);
+    # -1.0 % on the 500 um plate of docs/validation.md (-12 % with LAMMPS' volume factor): the
+    # engine, strips and stress definition agree with pi c t delta^3 / 9 to about 10 %
     assert fit.E == pytest.approx(E_T, rel=0.12)
     assert fit.r2 > 0.99
     assert run.curve.broken_bonds[-1] == 0          # t_end is before any failure: linear only

@@ -8,7 +8,7 @@ import numpy as np
 __all__ = ["StressStrain", "stress_strain", "young_modulus", "ModulusFit", "tensile_strength",
            "DEFAULT_WINDOW"]
 
-#: The automatic linear window: rising branch with stress in [10 %, 50 %] of the peak stress.
+#: The "peak-fraction" window: rising branch with stress in [10 %, 50 %] of the peak stress.
 DEFAULT_WINDOW = (0.10, 0.50)
 
 
@@ -87,22 +87,30 @@ class ModulusFit:
     criterion: str
 
 
-def young_modulus(curve: StressStrain, *, window=None, strain_window=None,
-                  min_points: int = 5) -> ModulusFit:
+def young_modulus(curve: StressStrain, *, method: str = "tangent", tolerance: float = 0.05,
+                  window=None, strain_window=None, min_points: int = 5) -> ModulusFit:
     """Young's modulus: the least-squares slope of the linear part of the curve.
 
-    Automatic window (the default): the rising branch up to the peak, with stress between
-    ``window = (10 %, 50 %)`` of the peak stress. The 10 % floor skips the dynamic start-up (the
-    strips start at full speed); the 50 % ceiling stays below the nonlinearity of bond breaking
-    ahead of a crack tip or at weak spots (a PMB bond is linear until it breaks). If fewer than
-    ``min_points`` outputs fall in it, the fit uses the whole rising branch with positive stress,
-    and says so in ``criterion``. ``r2`` tells how straight the window was.
+    Automatic window, ``method="tangent"`` (the default): the linear part of a strip-loaded PMB
+    test lies between a concave-up start (the dynamic start-up: the strips start at full speed)
+    and the concave-down softening of bond breaking, i.e. around the maximum of the tangent
+    modulus. The window is the contiguous run of outputs on the rising branch, around the
+    maximum of the (3-point smoothed) tangent modulus ``ds/de``, where the tangent stays within
+    ``tolerance`` (5 %) of that maximum; if it holds fewer than ``min_points`` outputs, the
+    tolerance is doubled until it does (up to 40 %), and ``criterion`` says which was used. It
+    finds the same strain window for two materials whose curves differ only by a factor (a
+    fixed stress-fraction window does not: it moves with the peak).
+
+    ``method="peak-fraction"``: the rising branch with stress in ``window = (10 %, 50 %)`` of
+    the peak stress.
 
     Parameters
     ----------
     curve : StressStrain
-    window : (lo, hi) fractions of the peak stress, to override the automatic 10-50 %
-    strain_window : (lo, hi) strain bounds [-]; overrides everything else
+    method : "tangent" or "peak-fraction"
+    tolerance : relative band of the tangent modulus that counts as linear
+    window : (lo, hi) fractions of the peak stress for "peak-fraction"
+    strain_window : (lo, hi) strain bounds [-]; overrides the automatic window
     min_points : the fewest outputs a fit accepts
     """
     e, s = curve.strain, curve.stress
@@ -116,7 +124,31 @@ def young_modulus(curve: StressStrain, *, window=None, strain_window=None,
             raise ValueError(f"young_modulus: strain_window must be (lo, hi) with lo < hi, got {strain_window!r}")
         sel = (e >= lo) & (e <= hi)
         crit = f"given strain window [{lo:.4g}, {hi:.4g}]"
-    else:
+    elif method == "tangent":
+        if not 0 < tolerance < 1:
+            raise ValueError(f"young_modulus: tolerance must be in (0, 1), got {tolerance!r}")
+        k = np.arange(kpk + 1)
+        if kpk < 2:
+            raise ValueError(f"young_modulus: the peak is at output {kpk}; the rising branch is too short")
+        tan = np.gradient(s[:kpk + 1], e[:kpk + 1])
+        tan = np.convolve(np.pad(tan, 1, mode="edge"), np.ones(3) / 3, mode="valid")
+        kmax = int(np.argmax(tan))
+        tol = tolerance
+        while True:
+            ok = tan >= (1.0 - tol) * tan[kmax]
+            lo = kmax
+            while lo > 0 and ok[lo - 1]:
+                lo -= 1
+            hi = kmax
+            while hi < kpk and ok[hi + 1]:
+                hi += 1
+            if hi - lo + 1 >= min_points or tol >= 0.4:
+                break
+            tol *= 2
+        sel = np.zeros(e.size, dtype=bool)
+        sel[lo:hi + 1] = True
+        crit = f"tangent modulus within {tol:.0%} of its maximum on the rising branch"
+    elif method == "peak-fraction":
         flo, fhi = DEFAULT_WINDOW if window is None else (float(v) for v in window)
         if not 0 <= flo < fhi <= 1:
             raise ValueError(f"young_modulus: window must be fractions (lo, hi) of the peak, 0 <= lo < hi <= 1, got {window!r}")
@@ -127,6 +159,8 @@ def young_modulus(curve: StressStrain, *, window=None, strain_window=None,
         if sel.sum() < min_points:
             sel = rising & (s > 0)
             crit = f"rising branch{cut} (the {flo:.0%}-{fhi:.0%} window held < {min_points} outputs)"
+    else:
+        raise ValueError(f"young_modulus: method must be 'tangent' or 'peak-fraction', got {method!r}")
     if sel.sum() < min_points:
         raise ValueError(f"young_modulus: only {int(sel.sum())} outputs in the window ({crit}); "
                          f"output more often (a smaller `every`) or give strain_window")
