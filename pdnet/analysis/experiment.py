@@ -54,7 +54,8 @@ def tensile_test(body, material, *, speed: float = 1.0, strip: float = 50e-6, ar
     linear velocity profile, records the series every ``every`` steps and a damage snapshot every
     ``snapshot_every`` outputs. Complete failure: after the peak, the stress has stayed below
     ``stop_fraction`` of the peak for ``stop_after_peak`` of the elapsed time (so a transient dip
-    does not end the run).
+    does not end the run): the mean stress over each chunk of ``every * snapshot_every`` steps is
+    used, so the elastic ringing of the separated halves, which has a zero mean, counts as failed.
 
     Parameters
     ----------
@@ -101,7 +102,9 @@ def tensile_test(body, material, *, speed: float = 1.0, strip: float = 50e-6, ar
         peak = max(peak, float(cur.stress.max()))
         if progress:
             progress(sim, cur)
-        if peak > 0 and cur.stress[-1] < stop_fraction * peak and np.argmax(cur.stress) < cur.stress.size - 1:
+        n_chunk = res.series["time"].shape[0] - 1
+        last = cur.stress[-n_chunk:] if n_chunk > 0 else cur.stress[-1:]
+        if peak > 0 and np.argmax(cur.stress) < cur.stress.size - n_chunk and last.mean() < stop_fraction * peak:
             below_since = sim.time if below_since is None else below_since
             if sim.time - below_since >= stop_after_peak * sim.time:
                 stopped = "failure"
