@@ -107,13 +107,18 @@ class Pipeline:
             base.update(fibres=self.fibres, seed=self.seed, t_end=self.t_end)
         return base
 
-    def run(self, from_stage=None):
-        """Run every stage (reusing the finished ones whose inputs did not change)."""
-        if from_stage is not None and from_stage not in STAGES:
-            raise PipelineError(f"--from must be one of {', '.join(STAGES)}, got {from_stage!r}")
+    def run(self, from_stage=None, until=None):
+        """Run the stages (up to ``until``), reusing the finished ones whose inputs did not change.
+
+        Returns {stage: {"wall_time": s, "reused": bool}}.
+        """
+        for name, val in (("--from", from_stage), ("until", until)):
+            if val is not None and val not in STAGES:
+                raise PipelineError(f"{name} must be one of {', '.join(STAGES)}, got {val!r}")
         forced = False
         times = {}
-        for stage in STAGES:
+        last = STAGES.index(until) if until else len(STAGES) - 1
+        for stage in STAGES[:last + 1]:
             forced = forced or stage == from_stage
             inputs = self._inputs(stage)
             h = _hash(inputs)
@@ -177,9 +182,11 @@ class Pipeline:
             # stress can keep rising while the force falls)
             eps = np.asarray(a.series.strain)
             win = [np.abs(eps - e) <= 0.01 for e in eps]
-            f_s = np.array([np.nanmean(a.series.force[w]) for w in win])
-            k_pk = int(np.nanargmax(f_s))
-            smooth = np.array([np.nanmean(a.stress[w]) for w in win])
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)     # rows without R_eff give NaN
+                f_s = np.array([np.nanmean(a.series.force[w]) for w in win])
+                k_pk = int(np.nanargmax(f_s))
+                smooth = np.array([np.nanmean(a.stress[w]) for w in win])
             np.savez(self.out / "stages" / f"md_{m}.npz", strain=a.series.strain, stress=a.stress,
                      force=a.series.force)
             out[m] = {"source": f"mdparams on {log} and {dumps[0]}", **vals, "nu": p.nu.value,
