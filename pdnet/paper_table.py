@@ -71,16 +71,29 @@ def build_case(orientation: str, run: str, *, fibres: int = 150, seed: int = 1, 
     return body, info
 
 
-def _stage_indices(run):
-    """Snapshot indices of the four stages of Figs. 14-16: linear, peak, propagation, severe damage."""
-    c = run.curve
-    k = int(np.argmax(c.stress))
-    pk = c.stress[k]
-    t_lin = c.time[np.flatnonzero(c.stress[:k + 1] >= 0.5 * pk)[0]]
-    after = np.flatnonzero(c.stress[k:] <= 0.5 * pk)
-    t_prop = c.time[k + after[0]] if after.size else c.time[-1]
-    times = [t_lin, c.time[k], t_prop, c.time[-1]]
-    return [int(np.argmin(np.abs(run.snapshot_times - t))) for t in times]
+def crack_angle(positions, snapshots, times, crack) -> dict:
+    """theta_0 of a mixed-mode run: {"theta0" [deg] or None, "theta0_time" [s], "tips" [m], ...}.
+
+    The snapshot used is the first one at which both crack tips (``track_tips``, damage > 0.4,
+    inside the plate minus one horizon at the free edges and the strips, where the paper limits
+    its crack analysis) have grown by 1.5 horizons, else the last one; the angle is
+    ``extension_angle`` with r_min = delta / 2 and r_max = 1.5 delta.
+    """
+    from .analysis import extension_angle, track_tips
+    region = ((HORIZON, STRIP + HORIZON), (SIZE[0] - HORIZON, SIZE[1] - STRIP - HORIZON))
+    track = track_tips(positions, snapshots, times, crack, region=region)
+    ext = track.extension().min(axis=1)
+    grown = np.flatnonzero(ext >= 1.5 * HORIZON)
+    j = int(grown[0]) if grown.size else len(times) - 1
+    out = {"theta0_time": float(times[j]), "tips": track.tips[j].tolist(),
+           "tip_extension": track.extension()[j].tolist()}
+    try:
+        out["theta0"] = extension_angle(positions, snapshots[j], crack, r_min=0.5 * HORIZON,
+                                        r_max=1.5 * HORIZON, region=region)
+    except ValueError as e:
+        out["theta0"] = None
+        out["theta0_error"] = str(e)
+    return out
 
 
 def run_case(orientation, material, run, *, fibres=150, seed=1, safety=0.5, t_end=2e-6, every=1,
@@ -91,8 +104,7 @@ def run_case(orientation, material, run, *, fibres=150, seed=1, safety=0.5, t_en
     or a :class:`pdnet.PMB` (e.g. constants calibrated from the user's MD runs).
     """
     from . import PMB
-    from .analysis import (tensile_test, young_modulus, tensile_strength, extension_angle,
-                           crack_tips)
+    from .analysis import tensile_test, young_modulus, tensile_strength
     body, info = build_case(orientation, run, fibres=fibres, seed=seed)
     if isinstance(material, PMB):
         mat, material = material, "custom"
@@ -118,16 +130,7 @@ def run_case(orientation, material, run, *, fibres=150, seed=1, safety=0.5, t_en
     except ValueError:
         row["E_peak_fraction"] = None
     if run == "mixed":
-        stages = _stage_indices(res)
-        dmg = res.snapshots[stages[2]]
-        region = ((HORIZON, STRIP + HORIZON), (SIZE[0] - HORIZON, SIZE[1] - STRIP - HORIZON))
-        try:
-            row["theta0"] = extension_angle(res.positions, dmg, body.cracks[0], r_min=0.5 * HORIZON,
-                                            r_max=1.5 * HORIZON, region=region)
-        except ValueError as e:
-            row["theta0"] = None
-            row["theta0_error"] = str(e)
-        row["tips_at_propagation"] = crack_tips(res.positions, dmg, body.cracks[0], region=region).tolist()
+        row.update(crack_angle(res.positions, res.snapshots, res.snapshot_times, body.cracks[0]))
     if out:
         np.savez_compressed(os.path.join(out, f"{orientation}_{material}_{run}.npz"),
                             time=res.curve.time, strain=res.curve.strain, stress=res.curve.stress,
@@ -197,6 +200,7 @@ def refit(rows: dict, folder: str) -> None:
     """Recompute E of every row from its saved curve (``<case>_<run>.npz``) with the current criterion."""
     from .analysis import young_modulus
     from .analysis.mechanics import StressStrain
+    from .body import SegmentCrack
     for (o, m, r), row in rows.items():
         f = os.path.join(folder, f"{o}_{m}_{r}.npz")
         if os.path.exists(f):
@@ -205,6 +209,10 @@ def refit(rows: dict, folder: str) -> None:
                                              SIZE[0] * SIZE[2], SIZE[1] - 2 * STRIP))
             row.update(E=fit.E, E_r2=fit.r2, E_window=list(fit.strain_range), E_points=fit.n_points,
                        E_criterion=fit.criterion)
+            if r == "mixed" and d["crack"].size == 4:
+                c = d["crack"]
+                row.update(crack_angle(d["positions"], d["snapshots"], d["snapshot_times"],
+                                       SegmentCrack((c[0], c[1]), (c[2], c[3]))))
             try:
                 row["E_peak_fraction"] = young_modulus(StressStrain(d["time"], d["strain"], d["stress"], d["broken"],
                                                                     SIZE[0] * SIZE[2], SIZE[1] - 2 * STRIP),
@@ -326,9 +334,14 @@ def main(argv=None) -> int:
 
     if args.report:
         refit(rows, args.out)
+        save()
         print_table(rows)
         print("\nqualitative findings of the paper, checked:")
         qualitative_checks(args.out, rows=rows)
+        if not args.no_figures:
+            from .analysis.figures import table_figures
+            for path in table_figures(args.out):
+                print(f"wrote {path}")
         return 0
     print(f"pdnet paper-table: {len(cases)} case(s) x {runs}, {args.fibres} fibres per face pair, seed {args.seed}, "
           f"dt = {args.safety} x stable bound", flush=True)
