@@ -145,7 +145,9 @@ def table_figures(folder: str) -> list[str]:
             c = d["crack"]
             crack = SegmentCrack((c[0], c[1]), (c[2], c[3]))
             th = table.get(name, {}).get("theta0")
-            out.append(crack_angle_figure(d["positions"], d["snapshots"][snaps[2]], crack, th,
+            t_th = table.get(name, {}).get("theta0_time")
+            j = snaps[2] if t_th is None else int(np.argmin(np.abs(d["snapshot_times"] - t_th)))
+            out.append(crack_angle_figure(d["positions"], d["snapshots"][j], crack, th,
                                           mts_angle_for_crack(60.0) if th is None or th < 0 else -mts_angle_for_crack(60.0),
                                           os.path.join(folder, f"fig17_crack_angle_{name}.png"), title=name))
     return out
