@@ -51,11 +51,27 @@ FIG = REPO / "docs" / "figures"
 UM = 1e-6
 
 
-def build(nx: int, ny: int, m: float, compact: bool = False):
+def zorder(pos, cell):
+    """Permutation putting points in Z-order (Morton) of x-y cells of size ``cell``."""
+    ij = np.floor((pos[:, :2] - pos[:, :2].min(0)) / cell).astype(np.uint64)
+
+    def spread(v):
+        v = v & np.uint64(0xFFFFFFFF)
+        for s, mask in ((16, 0x0000FFFF0000FFFF), (8, 0x00FF00FF00FF00FF), (4, 0x0F0F0F0F0F0F0F0F),
+                        (2, 0x3333333333333333), (1, 0x5555555555555555)):
+            v = (v | (v << np.uint64(s))) & np.uint64(mask)
+        return v
+    return np.argsort(spread(ij[:, 0]) | (spread(ij[:, 1]) << np.uint64(1)), kind="stable")
+
+
+def build(nx: int, ny: int, m: float, compact: bool = False, order: str = "grid"):
     import pdnet
     from pdnet import scenes
     dx = 5 * UM
     body = scenes.block((nx * dx, ny * dx, dx), dx)
+    if order == "morton":       # Z-order of 4 x 4-point tiles (the network builder orders its points so)
+        perm = zorder(body.positions, 4 * dx)
+        body = pdnet.Body(body.positions[perm], body.volumes[perm], lattice_constant=dx)
     strip = min(25 * UM, 0.2 * ny * dx)
     scenes.add_strips(body, 1, strip)
     # s00 = 1: no bond breaks while timing (at the default dt the grips move ~0.07 um per step, which
@@ -79,11 +95,12 @@ def break_band(sim, fraction: float) -> int:
     return int(sel.sum())
 
 
-def measure_one(nx: int, ny: int, m: float, compact: bool, fraction: float, repeat: int, target: float) -> dict:
+def measure_one(nx: int, ny: int, m: float, compact: bool, fraction: float, repeat: int, target: float,
+                order: str = "grid") -> dict:
     """Build, warm, time; runs inside its own process."""
     import numba
     t0 = time.perf_counter()
-    sim = build(nx, ny, m, compact)
+    sim = build(nx, ny, m, compact, order)
     t_build = time.perf_counter() - t0
     nb = sim.bonds.n_directed
     hit = break_band(sim, fraction)
@@ -109,7 +126,7 @@ def measure_one(nx: int, ny: int, m: float, compact: bool, fraction: float, repe
             "cpu_step_s": cpu, "cpu_rate": nb / cpu, "build_s": t_build,
             "neighbour_s": sim.neighbour_time, "bond_bytes": mem, "bytes_per_bond": mem / nb,
             "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-            "threads": numba.get_num_threads(), "broken_after": sim.broken_bonds()}
+            "threads": numba.get_num_threads(), "broken_after": sim.broken_bonds(), "order": order}
 
 
 THREADS = 1
@@ -165,7 +182,7 @@ def plot(data, path):
     ax[0].set_xlabel("directed bonds")
     ax[0].set_ylabel(("CPU" if tk == "cpu_step_s" else "wall") + " time per step [s]")
     ax[0].legend(fontsize=8)
-    ax[0].set_title("cost grows linearly with bonds")
+    ax[0].set_title("cost per step vs bonds")
     if P:
         ax[1].semilogx([r["points"] for r in P], [r["rate"] for r in P], "o-", label="wall time")
         if tk == "cpu_step_s":
@@ -199,7 +216,7 @@ def plot(data, path):
         ax[2].set_ylabel(("CPU" if tk == "cpu_step_s" else "wall") + " ms per step")
         ax[2].set_ylim(bottom=0)
         ax[2].legend(fontsize=8)
-        ax[2].set_title("broken points cost nothing with compact=True")
+        ax[2].set_title("compact=True: broken bonds drop out of the loop")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
