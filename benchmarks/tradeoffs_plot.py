@@ -5,6 +5,8 @@ Reads benchmarks/out/tradeoffs.json (benchmarks/tradeoffs.py) and tradeoffs_netw
 but did not reach its JSON (it writes the JSON after each complete scene) are read back from the log
 lines (errors, steps, time; no force curves). Writes:
 
+(tradeoffs_network.log is read the same way, for a run stopped before it wrote its JSON.)
+
 * docs/figures/tradeoffs_knobs.png: per scene, |error| of peak force, E, K_IC, damage against the
   wall time of the row relative to the reference (each knob labelled);
 * docs/figures/tradeoffs_dt.png: |error| against the number of steps for the time-step sweep;
@@ -61,7 +63,10 @@ def load():
         if p.exists():
             rows += [r for r in json.loads(p.read_text()) if "err" in r]
     have = {(r["scene"], r["label"]) for r in rows}
-    rows += [r for r in rows_from_log(OUT / "tradeoffs.log") if (r["scene"], r["label"]) not in have]
+    for log in ("tradeoffs.log", "tradeoffs_network.log"):
+        new = [r for r in rows_from_log(OUT / log) if (r["scene"], r["label"]) not in have]
+        have |= {(r["scene"], r["label"]) for r in new}
+        rows += new
     return rows
 
 
