@@ -226,12 +226,13 @@ def qualitative_checks(folder: str, log=print, rows: dict | None = None) -> dict
 
     - aligned stiffer than random (E of the intact runs, each material);
     - the random network's crack path deviates from straight more than the aligned one's (RMS
-      distance of the mode-I damage beyond the tips from the crack line, at the propagation stage);
+      distance of the mode-I damage beyond the tips from the crack line, at the first snapshot
+      where both tips have grown by 1.5 horizons, else the last one);
     - doped slightly less stiff, but tougher after initiation: strain at which the mode-I stress
       has fallen to 10 % of its peak, and the work of fracture (area under the mode-I curve after
       the peak), doped vs untreated.
     """
-    from .analysis import path_deviation
+    from .analysis import path_deviation, track_tips
     from .body import SegmentCrack
     jp = os.path.join(folder, "table.json")
     if rows is None:
@@ -257,15 +258,19 @@ def qualitative_checks(folder: str, log=print, rows: dict | None = None) -> dict
             d = npz(o, m, "mode1")
             if d is None:
                 continue
-            s, e, t = d["stress"], d["strain"], d["time"]
+            s, e = d["stress"], d["strain"]
             k = int(np.argmax(s))
-            after = np.flatnonzero(s[k:] <= 0.5 * s[k])
-            tp = t[k + after[0]] if after.size else t[-1]
-            j = int(np.argmin(np.abs(d["snapshot_times"] - tp)))
             c = d["crack"]
+            crack = SegmentCrack((c[0], c[1]), (c[2], c[3]))
             region = ((HORIZON, STRIP + HORIZON), (SIZE[0] - HORIZON, SIZE[1] - STRIP - HORIZON))
+            # the snapshot at which both tips have grown by 1.5 horizons (else the last one)
+            ext = track_tips(d["positions"], d["snapshots"], d["snapshot_times"], crack,
+                             region=region).extension().min(axis=1)
+            grown = np.flatnonzero(ext >= 1.5 * HORIZON)
+            j = int(grown[0]) if grown.size else len(ext) - 1
+            res[f"mode-I tip growth [um] at t = {d['snapshot_times'][j] * 1e6:.3f} us, {o} {m}"] = 1e6 * ext[j]
             res[f"path RMS deviation [um], {o} {m}"] = 1e6 * path_deviation(
-                d["positions"], d["snapshots"][j], SegmentCrack((c[0], c[1]), (c[2], c[3])), region=region)
+                d["positions"], d["snapshots"][j], crack, region=region)
             low = np.flatnonzero(s[k:] <= 0.1 * s[k])
             res[f"strain at 10% of peak (mode I), {o} {m}"] = float(e[k + low[0]]) if low.size else None
             post = slice(k, None)
