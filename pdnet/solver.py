@@ -336,6 +336,7 @@ class Simulation:
         if self.contact:
             self._build_contact()
         self._forces(bonds=self.setup_bonds)
+        self._work = 0.0          # work done on the body by drivers and body forces [kernel units]
         self.wall_time = 0.0
 
     # ------------------------------------------------------------------ internals
@@ -415,6 +416,7 @@ class Simulation:
             if self._contact_auto and self.step >= self._contact_check_step:
                 self._contact_check()
             self._forces()
+            self._work += dt * self._power()
             K.half_kick(self.v, self.f, self.rho, dt, self.fixed, self.vfix, self.speed_limit, self.bad)
             self.step += 1
             bad = K.first_bad(self.bad)
@@ -574,7 +576,10 @@ class Simulation:
         series = {k: [] for k in ("step", "time", "reaction", "kinetic_energy", "strain_energy",
                                   "broken_bonds", "max_damage")}
 
+        budget = {"E0": None, "W": 0.0}
+
         def record():
+            """Record the observables; returns a blow-up message if the energy ran away, else None."""
             obs = self.observe()
             for k in series:
                 series[k].append(obs[k])
@@ -582,6 +587,26 @@ class Simulation:
                 writer.append_series(obs)
                 if fields_every and self.step % fields_every == 0:
                     writer.append_fields(self, obs["_damage"])
+            # energy audit: E = KE + U can only grow by the work of the drivers and body forces;
+            # an instability that saturates below the speed limit (amplitude ~ one spacing)
+            # shows as energy created from nothing
+            E = obs["kinetic_energy"] + obs["strain_energy"]
+            if budget["E0"] is None:
+                budget.update(E0=E, W=self._work)
+                return None
+            allowed = budget["E0"] + max((self._work - budget["W"]) * KU.energy, 0.0)
+            if E > 0.0 and E > 2.0 * allowed:
+                return (f"step {self.step} (t = {self.time:.6g} s): the energy {E:.4g} J is {E / max(allowed, 1e-300):.3g} x "
+                        f"the initial energy plus the work done on the body ({allowed:.4g} J): an instability "
+                        f"(dt = {self.dt:.4g} s, stable bound {self.dt_bound:.4g} s)")
+            return None
+
+        def fail(message, point):
+            self.wall_time += _time.perf_counter() - t0
+            if writer is not None:
+                writer.mark_failed(message)
+            raise BlowUpError("blow-up at " + message, self.step, self.time, point,
+                              writer.path if writer else None)
 
         bar = None
         if progress is None:
@@ -594,6 +619,8 @@ class Simulation:
         try:
             if _writer is None:
                 record()
+            else:
+                budget.update(E0=None)      # a resumed run audits its energy from the checkpoint on
             while self.step < end:
                 stop = min(every - self.step % every, end - self.step)
                 if checkpoint_every:
@@ -603,17 +630,14 @@ class Simulation:
                 if bar is not None:
                     bar.update(self.step - before)
                 if bad >= 0:
-                    self.wall_time += _time.perf_counter() - t0
-                    record_fail = f"step {self.step} (t = {self.time:.6g} s): point {bad} at " \
-                                  f"{self.positions[bad].tolist()} m has a non-finite force or a speed " \
-                                  f"above {self.speed_limit:.3g} m/s (dt = {self.dt:.4g} s, stable bound " \
-                                  f"{self.dt_bound:.4g} s)"
-                    if writer is not None:
-                        writer.mark_failed(record_fail)
-                    raise BlowUpError("blow-up at " + record_fail, self.step, self.time, bad,
-                                      writer.path if writer else None)
+                    fail(f"step {self.step} (t = {self.time:.6g} s): point {bad} at "
+                         f"{self.positions[bad].tolist()} m has a non-finite force or a speed "
+                         f"above {self.speed_limit:.3g} m/s (dt = {self.dt:.4g} s, stable bound "
+                         f"{self.dt_bound:.4g} s)", bad)
                 if self.step % every == 0 or self.step == end:
-                    record()
+                    runaway = record()
+                    if runaway:
+                        fail(runaway, int(np.argmax(np.einsum("ij,ij->i", self.v, self.v))))
                 if checkpointing:
                     now = _time.perf_counter()
                     due = (checkpoint_every and self.step % checkpoint_every == 0) or (
@@ -661,6 +685,17 @@ class Simulation:
         self.has_body_force = bool(np.any(self.bforce))
         if self.contact:
             self._build_contact()
+
+    def _power(self) -> float:
+        """Power of the drivers (reaction . prescribed velocity) and body forces, kernel units.
+
+        Summed every step into ``_work`` (the work done on the body) for the energy audit of :meth:`run`.
+        """
+        first = self.gidx[self.gptr[:-1]]
+        p = -float(np.sum(self.internal * self.vfix[first] * self.fixed[first]))
+        if self.has_body_force:
+            p += float(np.sum(self.vol[:, None] * self.bforce * self.v))
+        return p
 
     def provenance(self) -> dict:
         """Version, git commit, threads, seed, modes: what the run file records."""

@@ -86,16 +86,12 @@ def test_runs_just_below_and_above_the_limit(kind, tmp_path):
         above = pdnet.Simulation(body, mat, [pdnet.Velocity("probe", (None, None, None))],
                                  initial_velocity=v0, dt=1.1 * crit)
     path = tmp_path / "blowup.h5"
-    try:
-        res = above.run(steps=1500, every=100, output=str(path))
-    except pdnet.BlowUpError as e:
-        assert e.step < 1500 and path.exists() and "blow-up at step" in str(e)
-        assert pdnet.read_run(str(path))["attrs"]["status"] == "failed"
-    else:
-        # the unstable top mode grows until the geometric nonlinearity of the bonds (amplitude ~ dx)
-        # saturates it below the speed limit of the blow-up check: the energy shows it
-        E = res.series["kinetic_energy"] + res.series["strain_energy"]
-        assert kind != "cube m=3" and E.max() > 1e3 * E[0]
+    # the unstable top mode can saturate at an amplitude ~ dx (the bonds' geometric nonlinearity),
+    # below the speed limit; the energy audit of Simulation.run catches it then
+    with pytest.raises(pdnet.BlowUpError, match="blow-up at step") as e:
+        above.run(steps=1500, every=100, output=str(path))
+    assert e.value.step < 1500 and path.exists()
+    assert pdnet.read_run(str(path))["attrs"]["status"] == "failed"
 
 
 def test_horizon_smaller_than_spacing_is_an_error():
