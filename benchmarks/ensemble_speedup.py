@@ -5,7 +5,7 @@ The same tasks (seeds x values of s00 on a small pre-cracked plate) are run
 threads, and (c) as an ensemble on a LocalCluster of `cores` workers x 1 thread.
 Prints wall times and the speed-ups; the cluster start-up is included in (c).
 
-Usage: python benchmarks/ensemble_speedup.py [--tasks 8] [--steps 12000]
+Usage: python benchmarks/ensemble_speedup.py [--tasks 8] [--steps 50000]
 """
 from __future__ import annotations
 
@@ -48,7 +48,7 @@ every = 50
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--tasks", type=int, default=8)
-    ap.add_argument("--steps", type=int, default=12000)
+    ap.add_argument("--steps", type=int, default=50000)
     args = ap.parse_args()
     import numba
     from pdnet import ensemble
