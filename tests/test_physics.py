@@ -241,3 +241,30 @@ def test_pmb_from_bulk_reproduces_paper_table_2():
     assert round(d.s00, 5) == 0.00175
     assert u.bulk_modulus == pytest.approx(1.5424e9, rel=1e-12)
     assert u.fracture_energy == pytest.approx(0.365, rel=1e-12)
+
+
+def test_body_force_accelerates_a_free_body_and_a_fixed_group_holds():
+    """A uniform body force density b on a free body: rigid acceleration b/rho (velocity Verlet is
+    exact for a constant force), no internal force. A fixed group stays where it is, and its reaction
+    oscillates about the weight of the whole body (statics)."""
+    body = scenes.block((4 * 5 * UM,) * 3, 5 * UM)
+    mat = pdnet.PMB(PLA["c"], 3 * 5 * UM, 10.0, density=PLA["density"])
+    b = (0.0, 0.0, -2.5e9)                     # N/m^3
+    sim = pdnet.Simulation(body, mat, [pdnet.BodyForce(b)])
+    sim.run(steps=200, every=200)
+    a = b[2] / PLA["density"]
+    np.testing.assert_allclose(sim.velocities[:, 2], a * sim.time, rtol=1e-9)
+    np.testing.assert_allclose(sim.displacements[:, 2], 0.5 * a * sim.time**2, rtol=1e-6)
+    assert np.abs(sim.velocities[:, :2]).max() < 1e-12
+
+    body = scenes.block((4 * 5 * UM,) * 3, 5 * UM)
+    body.add_group("base", body.positions[:, 2] < 5 * UM)
+    sim = pdnet.Simulation(body, mat, [pdnet.Fixed("base"), pdnet.BodyForce(b)], dt=None)
+    x_base = sim.positions[body.group("base")].copy()
+    sim.run(steps=2000, every=2000)
+    np.testing.assert_array_equal(sim.positions[body.group("base")], x_base)
+    # the reaction oscillates about the weight of the whole body (the base's own body force is
+    # held by the support too; no damping): check the mean
+    res = sim.run(steps=4000, every=10)
+    weight = -b[2] * body.volumes.sum()
+    assert res.series["reaction"][:, 0, 2].mean() == pytest.approx(weight, rel=0.05)
