@@ -79,3 +79,16 @@ def test_ensemble_on_local_cluster(tmp_path):
     assert sum(bool(r.get("skipped")) for r in again.rows) == 6
     assert len(again.failed()) == 3
     assert [r.get("peak_force") for r in again.rows] == [r.get("peak_force") for r in res.rows]
+
+
+def test_ensemble_on_a_running_scheduler_by_address(tmp_path):
+    """--scheduler ADDRESS: tasks go to an already running Dask scheduler (here a LocalCluster's)."""
+    from dask.distributed import LocalCluster
+    import logging
+    scene = tmp_path / "s.toml"
+    scene.write_text(SCENE)
+    with LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=None,
+                      silence_logs=logging.ERROR) as cluster:
+        res = pdnet.ensemble(scene, [0, 1], None, out_dir=str(tmp_path / "e"), scheduler=cluster.scheduler_address)
+    assert [r["status"] for r in res.rows] == ["complete", "complete"]
+    assert res.rows[0]["peak_force"] == res.rows[1]["peak_force"] > 0   # a deterministic scene: seeds agree
