@@ -117,10 +117,12 @@ def plate_rows():
     return rows
 
 
-def fields_rows():
+def fields_rows(which=("network", "plate")):
     """Wall time and file size of one run written with series only vs all fields at every output."""
     rows = []
     for scene, make in (("network", network_sim), ("plate", T.plate_sim)):
+        if scene not in which:
+            continue
         steps, every = 800, 4                       # dt = 1e-3 us to 0.8 us, 200 outputs
         out = {}
         for lab, fe, fields in (("series only (fields_every = 0)", 0, ()),
@@ -149,26 +151,150 @@ def fields_rows():
     return rows
 
 
+def plate_time_rows():
+    """Re-times the plate's reference and its bitwise-equal knobs after every kernel they use has been
+    compiled once (the first plate run of a process pays the JIT compile of the float64 kernels: the
+    warm-up in main() compiles the fibre's float32 / compact / contact path only)."""
+    rows = []
+    kws = (("reference: dt = 1e-4 us (timed warm)", {}), ("float32 (timed warm)", {"precision": "float32"}),
+           ("compact broken bonds (timed warm)", {"compact": True}), ("contact on (timed warm)", {"contact": True}),
+           ("contact auto (timed warm)", {"contact": "auto"}), ("no volume factor (timed warm)", {"volume_correction": False}))
+    for _, kw in kws:                                   # compile: a few steps of each
+        T.plate_sim(dt=1e-4 * US, **kw).run(steps=3, every=1)
+    ref = T.run_case("plate", dt=1e-4 * US)
+    for lab, kw in kws:
+        r = ref if not kw else T.run_case("plate", dt=1e-4 * US, **kw)
+        r = T.row(lab, r, ref)
+        r["scene_group"] = "plate_times"
+        rows.append(r)
+    return rows
+
+
+def thick_plate_sim(layers=3, model="3d", **kw):
+    """The plate scene ``layers`` x 5 um thick: 3D PMB (from_bulk, volume factor on) on ``layers`` layers
+    of points, or the single-layer 2D plane-stress PMB of the same thickness t = layers x 5 um."""
+    import pdnet
+    from pdnet import scenes
+    dx, size, delta, t = 5 * UM, 200 * UM, 20 * UM, layers * 5 * UM
+    if model == "3d":
+        body = scenes.block((size, size, t), dx)
+        mat = pdnet.PMB.from_bulk(K=1.5424e9, G0=T.G0, horizon=delta, density=RHO)
+    else:
+        body = scenes.block((size, size, dx), dx)
+        body.volumes[:] = t * dx * dx
+        mat = pdnet.PMB.plane_stress(E=T.E_PLA, G0=T.G0, thickness=t, horizon=delta, density=RHO)
+    body.cracks.append(pdnet.BandCrack((0.5 * size, 0.5 * size), 0.2 * size))
+    scenes.add_strips(body, 1, 25 * UM)
+    v0 = scenes.linear_profile(body, 1, 1.0, 25 * UM)
+    return pdnet.Simulation(body, mat, [pdnet.Velocity("bottom", (0, -1.0, 0)), pdnet.Velocity("top", (0, 1.0, 0))],
+                            initial_velocity=v0, **kw)
+
+
+def thick_rows(dt=1e-3 * US):
+    """Thickness-resolved plate: 2 and 3 layers in 3D vs the 2D plane-stress layer of the same t.
+    dt = 1e-3 us for all (the plate's dt = 1e-3 row: peak / K_IC +1.2 % vs 1e-4 us): the comparison
+    is between models at the same dt. Errors of the 3D rows are against the 2D row of the same t."""
+    rows = []
+    for layers in (1, 2, 3):
+        t = layers * 5 * UM
+        for model in ("2d", "3d"):
+            key = f"plate_t{layers}_{model}"
+            T.SCENES[key] = (lambda model=model, layers=layers, **kw: thick_plate_sim(layers, model, **kw),
+                             0.8 * US, 1, 200 * UM, 200 * UM * t)
+        ref = T.run_case(f"plate_t{layers}_2d", dt=dt)
+        rows.append(T.row(f"t = {layers * 5} um: 2D plane stress (1 layer)", ref, ref))
+        r = T.run_case(f"plate_t{layers}_3d", dt=dt)
+        rows.append(T.row(f"t = {layers * 5} um: 3D, {layers} layer(s)", r, ref))
+    for r in rows:
+        r["scene_group"] = "thick"
+    return rows
+
+
+def network_qs_rows(tol=1e-3, step_time=0.02 * US, cap_s=300.0, max_iter=20000):
+    """The network's quasi-static row with a looser tolerance / fewer load steps, one load step per
+    call of quasi_static (the state carries over in the Simulation) so that progress is printed and the
+    run stops at ``cap_s``. Differences from one call over all steps: the residual's grip floor starts
+    from 0 at each step, and the stop-after-separation rule is applied here (grip force < 1 % of peak)."""
+    from pdnet.quasistatic import quasi_static
+    make, Tend, axis, L, area = T.SCENES["network"]
+    qs = make(dt=1e-4 * US)
+    steps = int(round(Tend / step_time))
+    t0 = time.perf_counter()
+    F, its, conv, resid = [], [], True, []
+    for k in range(steps):
+        q = quasi_static(qs, steps=1, step_time=step_time, tol=tol, max_iter=max_iter, stop_after_failure=False)
+        F.append(float(q.reaction[0, 1, axis]))
+        its.append(int(q.iterations.sum()))
+        resid.append(float(q.residual[-1]) if hasattr(q, "residual") else float("nan"))
+        conv &= bool(q.converged)
+        el = time.perf_counter() - t0
+        print(f"network QS tol {tol:g}: load step {k + 1}/{steps}  F {F[-1] * 1e6:8.3f} uN  {its[-1]:6d} it  "
+              f"converged {q.converged}  broken {qs.broken_bonds()}  {el:6.1f} s", flush=True)
+        if max(F) > 0 and F[-1] < 0.01 * max(F) and qs.broken_bonds() > 0:
+            break
+        if el > cap_s:
+            print(f"network QS: stopped at the {cap_s:g} s cap after {k + 1} load steps", flush=True)
+            break
+    wall = time.perf_counter() - t0
+    Fq = np.array(F)
+    kq = int(np.argmax(Fq))
+    sep = 2 * step_time / US * UM * np.arange(1, Fq.size + 1)          # grips at +-1 um/us
+    sel = (Fq[:kq + 1] > 0.2 * Fq[kq]) & (Fq[:kq + 1] < 0.6 * Fq[kq])
+    slope = float(np.polyfit(sep[:kq + 1][sel], Fq[:kq + 1][sel], 1)[0]) if sel.sum() >= 3 else float("nan")
+    rq = {"scene": "network", "steps": int(sum(its)), "wall_s": wall, "mem_mb": T.memory(qs) / 1e6,
+          "peak_N": float(Fq[kq]), "E_Pa": slope * (L - 2 * 25 * UM) / area, "damage": float(qs.damage().mean()),
+          "load_steps": int(Fq.size), "load_steps_planned": steps, "converged": bool(conv), "tol": tol,
+          "series_t": sep.tolist(), "series_F": Fq.tolist(), "iterations": its}
+    ref = next((r for r in _load() if r["scene"] == "network" and r.get("label", "").startswith("reference")), None)
+    rq["step_time_s"] = step_time
+    if ref is None:   # the network reference of the doc table (dt = 1e-4 us, tradeoffs_network.log)
+        ref = {"peak_N": 51.00e-6, "E_Pa": 0.0345e9, "damage": 0.322}
+    return [T.row(f"quasi-static ADR tol {tol:g}, load step {step_time / US:g} us ({Fq.size}/{steps} load steps)",
+                  rq, ref)]
+
+
+def _load():
+    path = T.OUT / "tradeoffs_network.json"
+    return json.loads(path.read_text()) if path.exists() else []
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--only", default="network,plate,fields")
+    ap.add_argument("--only", default="network,plate,fields",
+                    help="comma list of network, plate, fields, plate_fields, thick, network_qs")
+    ap.add_argument("--tol", type=float, default=1e-3, help="network_qs: ADR tolerance")
+    ap.add_argument("--step-time", type=float, default=0.02, help="network_qs: load step [us]")
+    ap.add_argument("--cap", type=float, default=300.0, help="network_qs: stop after this many s")
     args = ap.parse_args()
     T.OUT.mkdir(parents=True, exist_ok=True)
     T.fibre_sim(dt=1e-4 * US, precision="float32", compact=True, contact="auto").run(steps=3, every=1)
     path = T.OUT / "tradeoffs_network.json"
     rows = json.loads(path.read_text()) if path.exists() else []
     for part in args.only.split(","):
-        new = {"network": network_rows, "plate": plate_rows, "fields": fields_rows}[part]()
+        new = {"network": network_rows, "plate": plate_rows, "fields": fields_rows,
+               "plate_fields": lambda: fields_rows(("plate",)), "thick": thick_rows,
+               "plate_times": plate_time_rows,
+               "network_qs": lambda: network_qs_rows(args.tol, args.step_time * US, args.cap)}[part]()
         kind = "fields" if part == "fields" else None
         # replace the rows of this part from an earlier run
-        rows = [r for r in rows if not _part_of(r, part)] + new
+        labels = {(n["scene"], n.get("label")) for n in new}
+        rows = [r for r in rows if not _part_of(r, part) and (r["scene"], r.get("label")) not in labels] + new
         path.write_text(json.dumps(rows))
     print(f"wrote {path}")
 
 
 def _part_of(r, part):
+    lab = r.get("label", "")
     if part == "fields":
-        return r.get("label", "").startswith("fields:")
+        return lab.startswith("fields:")
+    if part == "plate_fields":
+        return lab.startswith("fields:") and r["scene"] == "plate"
+    if part in ("thick", "plate_times"):
+        return r.get("scene_group") == part
+    if part == "network_qs":     # several tol / load-step rows are kept: same label replaced in main()
+        return False
+    if r.get("scene_group") in ("thick", "plate_times") or lab.startswith("quasi-static ADR tol"):
+        return False
     return r["scene"] == part and not r.get("label", "").startswith("fields:")
 
 
