@@ -190,12 +190,12 @@ def thick_plate_sim(layers=3, model="3d", **kw):
                             initial_velocity=v0, **kw)
 
 
-def thick_rows(dt=1e-3 * US):
+def thick_rows(dt=1e-3 * US, layer_counts=(1, 2, 3)):
     """Thickness-resolved plate: 2 and 3 layers in 3D vs the 2D plane-stress layer of the same t.
     dt = 1e-3 us for all (the plate's dt = 1e-3 row: peak / K_IC +1.2 % vs 1e-4 us): the comparison
     is between models at the same dt. Errors of the 3D rows are against the 2D row of the same t."""
     rows = []
-    for layers in (1, 2, 3):
+    for layers in layer_counts:
         t = layers * 5 * UM
         for model in ("2d", "3d"):
             key = f"plate_t{layers}_{model}"
@@ -262,6 +262,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--only", default="network,plate,fields",
                     help="comma list of network, plate, fields, plate_fields, thick, network_qs")
+    ap.add_argument("--layers", default="1,2,3", help="thick: layer counts")
     ap.add_argument("--tol", type=float, default=1e-3, help="network_qs: ADR tolerance")
     ap.add_argument("--step-time", type=float, default=0.02, help="network_qs: load step [us]")
     ap.add_argument("--cap", type=float, default=300.0, help="network_qs: stop after this many s")
@@ -272,7 +273,8 @@ def main():
     rows = json.loads(path.read_text()) if path.exists() else []
     for part in args.only.split(","):
         new = {"network": network_rows, "plate": plate_rows, "fields": fields_rows,
-               "plate_fields": lambda: fields_rows(("plate",)), "thick": thick_rows,
+               "plate_fields": lambda: fields_rows(("plate",)),
+               "thick": lambda: thick_rows(layer_counts=tuple(int(v) for v in args.layers.split(","))),
                "plate_times": plate_time_rows,
                "network_qs": lambda: network_qs_rows(args.tol, args.step_time * US, args.cap)}[part]()
         kind = "fields" if part == "fields" else None
@@ -289,7 +291,9 @@ def _part_of(r, part):
         return lab.startswith("fields:")
     if part == "plate_fields":
         return lab.startswith("fields:") and r["scene"] == "plate"
-    if part in ("thick", "plate_times"):
+    if part == "thick":       # rows of the same label are replaced in main(): other layer counts kept
+        return False
+    if part == "plate_times":
         return r.get("scene_group") == part
     if part == "network_qs":     # several tol / load-step rows are kept: same label replaced in main()
         return False
