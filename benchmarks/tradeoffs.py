@@ -80,7 +80,7 @@ def plate_sim(dx=5 * UM, delta=20 * UM, model="2d", size=200 * UM, **kw):
 def network_sim(delta=20 * UM, **kw):
     import pdnet
     from pdnet import scenes
-    out = scenes.random_network((200 * UM, 200 * UM, 5 * UM), 40, 5 * UM, seed=1)
+    out = scenes.random_network((200 * UM, 200 * UM, 5 * UM), 40, 5 * UM, rng=1)
     body = out[0] if isinstance(out, tuple) else out
     scenes.add_strips(body, 1, 25 * UM)
     mat = pdnet.PMB(0.6819e27, delta, 0.00148, alpha=0.25, density=RHO)
@@ -240,6 +240,8 @@ def main():
     OUT.mkdir(parents=True, exist_ok=True)
     # warm-up: compile every kernel once
     fibre_sim(dt=1e-4 * US, precision="float32", compact=True, contact="auto").run(steps=3, every=1)
+    for model in ("2d", "3d"):     # warm the plate paths too (its first timed run was once 10x slow; cause not found)
+        plate_sim(dt=1e-4 * US, model=model).run(steps=3, every=1)
     allrows = []
     for scene in args.only.split(","):
         try:

@@ -152,9 +152,9 @@ def fields_rows(which=("network", "plate")):
 
 
 def plate_time_rows():
-    """Re-times the plate's reference and its bitwise-equal knobs after every kernel they use has been
-    compiled once (the first plate run of a process pays the JIT compile of the float64 kernels: the
-    warm-up in main() compiles the fibre's float32 / compact / contact path only)."""
+    """Re-times the plate's reference and its bitwise-equal knobs after a few steps of every path they
+    use (the first plate run of the `--only plate` rerun took 41.5 s against 3.6 s warm; cause not
+    found, not the kernel compile: Numba's disk cache held the kernels)."""
     rows = []
     kws = (("reference: dt = 1e-4 us (timed warm)", {}), ("float32 (timed warm)", {"precision": "float32"}),
            ("compact broken bonds (timed warm)", {"compact": True}), ("contact on (timed warm)", {"contact": True}),
@@ -238,13 +238,14 @@ def network_qs_rows(tol=1e-3, step_time=0.02 * US, cap_s=300.0, max_iter=20000):
     wall = time.perf_counter() - t0
     Fq = np.array(F)
     kq = int(np.argmax(Fq))
-    sep = 2 * step_time / US * UM * np.arange(1, Fq.size + 1)          # grips at +-1 um/us
+    travel = step_time / US * UM * np.arange(1, Fq.size + 1)           # grips at +-1 um/us
+    sep = 2 * travel
     sel = (Fq[:kq + 1] > 0.2 * Fq[kq]) & (Fq[:kq + 1] < 0.6 * Fq[kq])
     slope = float(np.polyfit(sep[:kq + 1][sel], Fq[:kq + 1][sel], 1)[0]) if sel.sum() >= 3 else float("nan")
     rq = {"scene": "network", "steps": int(sum(its)), "wall_s": wall, "mem_mb": T.memory(qs) / 1e6,
           "peak_N": float(Fq[kq]), "E_Pa": slope * (L - 2 * 25 * UM) / area, "damage": float(qs.damage().mean()),
           "load_steps": int(Fq.size), "load_steps_planned": steps, "converged": bool(conv), "tol": tol,
-          "series_t": sep.tolist(), "series_F": Fq.tolist(), "iterations": its}
+          "series_t": travel.tolist(), "series_F": Fq.tolist(), "iterations": its}
     ref = next((r for r in _load() if r["scene"] == "network" and r.get("label", "").startswith("reference")), None)
     rq["step_time_s"] = step_time
     if ref is None:   # the network reference of the doc table (dt = 1e-4 us, tradeoffs_network.log)
@@ -269,6 +270,8 @@ def main():
     args = ap.parse_args()
     T.OUT.mkdir(parents=True, exist_ok=True)
     T.fibre_sim(dt=1e-4 * US, precision="float32", compact=True, contact="auto").run(steps=3, every=1)
+    for model in ("2d", "3d"):     # warm the plate paths too (its first timed run was once 10x slow; cause not found)
+        T.plate_sim(dt=1e-4 * US, model=model).run(steps=3, every=1)
     path = T.OUT / "tradeoffs_network.json"
     rows = json.loads(path.read_text()) if path.exists() else []
     for part in args.only.split(","):
