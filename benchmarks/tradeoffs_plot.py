@@ -61,13 +61,22 @@ def load():
     for name in ("tradeoffs.json", "tradeoffs_network.json"):
         p = OUT / name
         if p.exists():
-            rows += [r for r in json.loads(p.read_text()) if "err" in r]
+            rows += [dict(r, src=name) for r in json.loads(p.read_text()) if "err" in r]
     have = {(r["scene"], r["label"]) for r in rows}
     for log in ("tradeoffs.log", "tradeoffs_network.log"):
         new = [r for r in rows_from_log(OUT / log) if (r["scene"], r["label"]) not in have]
         have |= {(r["scene"], r["label"]) for r in new}
-        rows += new
+        rows += [dict(r, src=log) for r in new]
+    # the plate's rerun reference (41.5 s, an unexplained slow first run) is replaced by its warm re-timing
+    rows = [r for r in rows if r["label"] != "reference: dt = 1e-4 us (rerun)"]
     return rows
+
+
+def ref_time(rs, r):
+    """Wall time of the reference measured in the same run (file) as row r: the wall-time ratio is only
+    meaningful within one run (the loaded log rows vs the quiet tradeoffs_network.json rows)."""
+    refs = [q for q in rs if is_ref(q) and q.get("src") == r.get("src")] or [q for q in rs if is_ref(q)]
+    return refs[0]["wall_s"] if refs else 1.0
 
 
 def is_ref(r):
@@ -98,7 +107,7 @@ def main():
                 e = r["err"].get(q, float("nan"))
                 if e is None or not math.isfinite(e) or is_ref(r):
                     continue
-                xs.append(r["wall_s"] / t_ref)
+                xs.append(r["wall_s"] / ref_time(rs, r))
                 ys.append(max(abs(e), floor))
             if xs:
                 ax.scatter(xs, ys, marker=mk, label=name, alpha=0.75)
@@ -107,12 +116,12 @@ def main():
                 continue
             e = r["err"].get("peak_N", float("nan"))
             if e is not None and math.isfinite(e):
-                ax.annotate(r["label"][:26], (r["wall_s"] / t_ref, max(abs(e), floor)), fontsize=6,
+                ax.annotate(r["label"][:26], (r["wall_s"] / ref_time(rs, r), max(abs(e), floor)), fontsize=6,
                             xytext=(3, 2), textcoords="offset points")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.axhline(0.01, color="k", lw=0.6, ls=":")
-        ax.set_xlabel("wall time / reference wall time (loaded VM: +-50 %)")
+        ax.set_xlabel("wall time / the same run's reference wall time (loaded rows: +-50 %)")
         ax.set_ylabel(f"|relative error| (floored at {floor:g})")
         ax.set_title(f"{sc}: error vs cost per knob (reference dt = 1e-4 us)")
         ax.legend(fontsize=7, loc="lower left")
