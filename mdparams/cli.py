@@ -62,7 +62,6 @@ def _types(text: str | None):
 def _info(path: str) -> str:
     from .lammps.dump import dump_summary
     from .lammps.log import read_log
-    from .errors import MDParamsError
 
     with open(path, "rb") as fh:
         head = fh.read(5)

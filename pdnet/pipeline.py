@@ -278,7 +278,7 @@ class Pipeline:
 
     # ---- 4. report ----------------------------------------------------------------------------
     def _stage_report(self):
-        from .analysis import (k_i_centre_crack, k_iic_elliptical, mixed_mode_factors, PAPER_FACTORS,
+        from .analysis import (k_i_centre_crack, k_iic_elliptical, PAPER_FACTORS,
                                mts_angle_for_crack)
         from .paper_table import PAPER, CRACK_LENGTH, SIZE, BETA
         params = self.load("parameters")["result"]
@@ -325,7 +325,6 @@ class Pipeline:
                     curves[f"{o} {m}"] = (f["strain"][:], f["stress"][:])
         figs.append(stress_strain_figure(curves, str(self.out / "figures" / "stress_strain.png"),
                                          title="intact networks (paper Fig. 13)"))
-        from .body import SegmentCrack
         for o in ORIENTATIONS:
             with h5py.File(self.out / rows[(o, "pristine", "mixed")]["run_file"], "r") as f:
                 e, s, snaps, st, x = (f[k][:] for k in ("strain", "stress", "damage", "snapshot_times", "positions"))

@@ -22,7 +22,7 @@ import os
 import subprocess
 import time as _time
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 

@@ -6,7 +6,6 @@ docs/validation.md). Closed forms for a single layer of points (thickness t, in-
 """
 import math
 
-import numpy as np
 import pytest
 
 import pdnet

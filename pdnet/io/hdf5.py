@@ -24,7 +24,6 @@ import os
 import h5py
 import numpy as np
 
-from ..units import KERNEL_UNITS as KU
 
 SCHEMA = "pdnet-run"
 SCHEMA_VERSION = 1

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import mdparams
-from mdparams import FibreParameters, MDParamsError, analyze, analyze_run, read_log
+from mdparams import FibreParameters, MDParamsError, analyze, analyze_run
 from mdparams.lammps.dump import iter_dump
 
 

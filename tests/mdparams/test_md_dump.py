@@ -1,7 +1,6 @@
 """Dump reader: every shipped flavour, cross-checked against each other and against ASE."""
 
 import gzip
-import warnings
 
 import numpy as np
 import pytest
