@@ -102,19 +102,23 @@ def _task_name(seed: int, combo: dict) -> str:
 
 
 def summarise_run(run: dict, scene) -> dict:
-    """Quantities of one run (SI) from its top strip's reaction along the load axis:
-    peak force [N], strength = peak force / cross-section [Pa], strain at the peak
-    (grip separation / gauge length), final max damage, broken bonds."""
+    """Quantities of one run (SI), from pdnet.analysis' stress-strain curve of its two strips:
+    strength (peak stress), peak force, strain at the peak, Young's modulus (when the curve has a
+    linear part), final max damage and broken bonds."""
+    from .analysis import stress_strain, tensile_strength, young_modulus
     se = run["series"]
     out = {"final_damage": float(se["max_damage"][-1]), "broken_bonds": int(se["broken_bonds"][-1])}
     ld = scene.loading
     if ld and se["reaction"].size:
-        f = se["reaction"][:, -1, ld["axis"]]
-        k = int(np.argmax(f))
-        out["peak_force"] = float(f[k])
-        out["time_at_peak"] = float(se["time"][k])
-        out["strength"] = out["peak_force"] / ld["cross_section"]
-        out["strain_at_peak"] = 2.0 * ld["speed"] * out["time_at_peak"] / ld["gauge_length"]
+        curve = stress_strain(se, area=ld["cross_section"], gauge_length=ld["gauge_length"],
+                              speed=ld["speed"], axis=ld["axis"])
+        out["strength"], out["strain_at_peak"] = tensile_strength(curve)
+        out["peak_force"] = out["strength"] * ld["cross_section"]
+        out["time_at_peak"] = float(curve.time[int(np.argmax(curve.stress))])
+        try:
+            out["E"] = float(young_modulus(curve).E)
+        except ValueError:          # too few points or no linear part: E is left out, not invented
+            pass
     return out
 
 

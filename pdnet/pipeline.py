@@ -278,27 +278,18 @@ class Pipeline:
 
     # ---- 4. report ----------------------------------------------------------------------------
     def _stage_report(self):
-        from .analysis import (k_i_centre_crack, k_iic_elliptical, PAPER_FACTORS,
-                               mts_angle_for_crack)
-        from .paper_table import PAPER, CRACK_LENGTH, SIZE, BETA
+        from .analysis import mts_angle_for_crack
+        from .paper_table import PAPER, BETA, derive
         params = self.load("parameters")["result"]
         cal = self.load("calibration")["result"]
         net = self.load("networks")["result"]
         rows = {(r["orientation"], r["material"], r["run"]): r for r in net["rows"]}
-        a, W = 0.5 * CRACK_LENGTH, 0.5 * SIZE[0]
         table = []
         for o in ORIENTATIONS:
             for m in MATERIALS:
-                it, m1, mx = (rows.get((o, m, r)) for r in RUNS)
-                d = {"case": f"{o} {m}", "E": it["E"], "strength": it["peak_stress"]}
-                d["K_IC"] = k_i_centre_crack(m1["peak_stress"], a, W)
-                fi, fii = PAPER_FACTORS["F_I"], PAPER_FACTORS["F_II"]
-                try:
-                    d["K_IIC"] = k_iic_elliptical(mx["peak_stress"], a, d["K_IC"], fi, fii)
-                except ValueError as e:
-                    d["K_IIC"] = None
-                    d["K_IIC_note"] = str(e)
-                d["theta0"] = mx.get("theta0")
+                # the paper-table's own derivation: E, strength, K_IC (Eq. 24), K_IIC (Eq. 25)
+                d = {"case": f"{o} {m}", **derive(rows, o, m)}
+                d["K_IIC"] = d.get("K_IIC_paper_F")         # the paper's F_I, F_II
                 d["paper"] = PAPER[(o, "untreated" if m == "pristine" else "doped")]
                 table.append(d)
         figs = self._figures(rows, cal, params)
