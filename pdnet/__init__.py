@@ -2,7 +2,7 @@
 
 The public API (imported lazily, so ``pdnet --help`` does not load Numba)::
 
-    PMB, Body, SegmentCrack, BandCrack, Simulation, Velocity, Fixed, BodyForce,
+    PMB, BondFamily, Families, Body, SegmentCrack, BandCrack, Simulation, Velocity, Fixed, BodyForce,
     BlowUpError, PDNetWarning, scenes, units, read_run, resume, read_lammps_data,
     write_lammps_data, load_scene, ensemble
 """
@@ -14,6 +14,8 @@ __version__ = "0.1.0"
 
 _LAZY = {
     "PMB": ("pdnet.material", "PMB"),
+    "BondFamily": ("pdnet.material", "BondFamily"),
+    "Families": ("pdnet.material", "Families"),
     "Body": ("pdnet.body", "Body"),
     "SegmentCrack": ("pdnet.body", "SegmentCrack"),
     "BandCrack": ("pdnet.body", "BandCrack"),

@@ -9,7 +9,15 @@ Bond arrays (CSR over all points, each bond stored from both ends):
 
 * ``indptr``  (N+1,) int64 -- row ``i`` is ``indptr[i]:indptr[i+1]``
 * ``indices`` (B,)   int32 -- the partner j of each directed bond
-* ``alive``   (B,)   uint8 -- 1 while the directed bond is intact
+* ``code``    (B,)   uint8 -- the bond's row in the family tables; 0 once broken
+
+Bond families: a bond's constants are read from two small tables indexed by
+its code, ``ctab`` (micromodulus, kernel units) and ``stab`` (the family's
+critical stretch, ``inf`` when the family has none of its own). Row 0 is the
+broken bond (``ctab[0] = 0``), so one byte per directed bond holds both
+"intact" and "which family": a single-material body has codes 0/1 (the
+``alive`` flags of LAMMPS' ``partner`` list), and up to 255 families cost no
+extra memory.
 
 The reference length of a bond is recomputed from the reference positions
 ``x0`` (bitwise the value LAMMPS stores at setup) instead of being stored:
@@ -94,10 +102,36 @@ def from_order_key(key):
     return _bits_f64(key ^ ((key >> 63) & _SIGN_OFF))
 
 
+@njit(inline="always")
+def _pmb_bond(delx, dely, delz, delx0, dely0, delz0, cvj, horizon, half_lc, nu_slope, nu_offset):
+    """The PMB bond law, written once: (r, stretch, rk) of one bond.
+
+    ``del`` = x_i - x_j now, ``del0`` in the reference state, ``cvj`` = c V_j of
+    the bond's family; ``rk = c V_j nu s`` (the force density on i is
+    ``-rk del/r``). LAMMPS' exact operations and order (pair peri/pmb), so the
+    stretch is bitwise the same from both ends.
+    """
+    r = math.sqrt(delx * delx + dely * dely + delz * delz)
+    r0 = math.sqrt(delx0 * delx0 + dely0 * dely0 + delz0 * delz0)
+    dr = r - r0
+    dr = 0.0 if math.fabs(dr) < NEAR_ZERO else dr
+    stretch = dr / r0
+    nu = nu_slope * r0 + nu_offset if math.fabs(r0 - horizon) <= half_lc else 1.0
+    return r, stretch, cvj * nu * stretch
+
+
+@njit(inline="always")
+def _nu_line(horizon, half_lc):
+    """(slope, offset) of LAMMPS' volume factor nu = slope r0 + offset near the horizon."""
+    if half_lc > 0.0:
+        return -1.0 / (2.0 * half_lc), 1.0 + ((horizon - half_lc) / (2.0 * half_lc))
+    return 0.0, 1.0
+
+
 @njit(fastmath={"reassoc", "nsz"}, error_model="numpy", cache=True)
-def _row_forces(k0, k1, xi, yi, zi, x0i, y0i, z0i, x, x0, vol, indices, alive, s0i, s0,
-                c, horizon, half_lc, nu_slope, nu_offset):
-    """Sum the bond forces of one row: (fx, fy, fz, order key of the min stretch, break candidates)."""
+def _row_forces(k0, k1, xi, yi, zi, x0i, y0i, z0i, x, x0, vol, indices, code, ctab, stab, s0i, s0,
+                horizon, half_lc, nu_slope, nu_offset):
+    """One row, variable critical stretch: (fx, fy, fz, order key of the min stretch, break candidates)."""
     fx = 0.0
     fy = 0.0
     fz = 0.0
@@ -105,97 +139,168 @@ def _row_forces(k0, k1, xi, yi, zi, x0i, y0i, z0i, x, x0, vol, indices, alive, s
     ncand = 0
     for k in range(k0, k1):
         j = indices[k]
-        intact = alive[k] != 0
+        b = code[k]
+        intact = b != 0
         delx = xi - x[j, 0]
         dely = yi - x[j, 1]
         delz = zi - x[j, 2]
-        r = math.sqrt(delx * delx + dely * dely + delz * delz)
-        delx0 = x0i - x0[j, 0]
-        dely0 = y0i - x0[j, 1]
-        delz0 = z0i - x0[j, 2]
-        r0 = math.sqrt(delx0 * delx0 + dely0 * dely0 + delz0 * delz0)
-        dr = r - r0
-        dr = 0.0 if math.fabs(dr) < NEAR_ZERO else dr
-        stretch = dr / r0
-        nu = nu_slope * r0 + nu_offset if math.fabs(r0 - horizon) <= half_lc else 1.0
-        rk = (c * vol[j]) * nu * stretch
+        r, stretch, rk = _pmb_bond(delx, dely, delz, x0i - x0[j, 0], y0i - x0[j, 1], z0i - x0[j, 2],
+                                   ctab[b] * vol[j], horizon, half_lc, nu_slope, nu_offset)
         fbond = -(rk / r) if (intact and r > 0.0) else 0.0
         fx += delx * fbond
         fy += dely * fbond
         fz += delz * fbond
         s0j = s0[j]
         lim = s0i if s0i < s0j else s0j
+        sb = stab[b]
+        lim = sb if sb < lim else lim
         ncand += 1 if (intact and stretch > lim - _BREAK_MARGIN) else 0
         key = order_key(stretch) if intact else _KEY_NONE
         kmin = key if key < kmin else kmin
     return fx, fy, fz, kmin, ncand
 
 
+@njit(fastmath={"reassoc", "nsz"}, error_model="numpy", cache=True)
+def _row_forces_const(k0, k1, xi, yi, zi, x0i, y0i, z0i, x, x0, vol, indices, code, ctab, stab, s0i,
+                      horizon, half_lc, nu_slope, nu_offset):
+    """One row, constant critical stretch (alpha = 0): (fx, fy, fz, intact bonds, break candidates).
+
+    No s0 of the partners is gathered and no minimum kept: the limit of a bond
+    is min(s0_i, s0 of its family), s0_i = s00 while i has an intact bond.
+    """
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    nalive = 0
+    ncand = 0
+    for k in range(k0, k1):
+        j = indices[k]
+        b = code[k]
+        intact = b != 0
+        delx = xi - x[j, 0]
+        dely = yi - x[j, 1]
+        delz = zi - x[j, 2]
+        r, stretch, rk = _pmb_bond(delx, dely, delz, x0i - x0[j, 0], y0i - x0[j, 1], z0i - x0[j, 2],
+                                   ctab[b] * vol[j], horizon, half_lc, nu_slope, nu_offset)
+        fbond = -(rk / r) if (intact and r > 0.0) else 0.0
+        fx += delx * fbond
+        fy += dely * fbond
+        fz += delz * fbond
+        sb = stab[b]
+        lim = sb if sb < s0i else s0i
+        nalive += 1 if intact else 0
+        ncand += 1 if (intact and stretch > lim - _BREAK_MARGIN) else 0
+    return fx, fy, fz, nalive, ncand
+
+
 @njit(inline="always")
 def bond_stretch(i, j, x, x0):
     """The stretch of bond i-j with LAMMPS' exact operations (bitwise equal from both ends)."""
-    delx = x[i, 0] - x[j, 0]
-    dely = x[i, 1] - x[j, 1]
-    delz = x[i, 2] - x[j, 2]
-    r = math.sqrt(delx * delx + dely * dely + delz * delz)
-    delx0 = x0[i, 0] - x0[j, 0]
-    dely0 = x0[i, 1] - x0[j, 1]
-    delz0 = x0[i, 2] - x0[j, 2]
-    r0 = math.sqrt(delx0 * delx0 + dely0 * dely0 + delz0 * delz0)
-    dr = r - r0
-    if math.fabs(dr) < NEAR_ZERO:
-        dr = 0.0
-    return dr / r0
+    return _pmb_bond(x[i, 0] - x[j, 0], x[i, 1] - x[j, 1], x[i, 2] - x[j, 2],
+                     x0[i, 0] - x0[j, 0], x0[i, 1] - x0[j, 1], x0[i, 2] - x0[j, 2],
+                     0.0, 0.0, -1.0, 0.0, 1.0)[1]
 
 
 @njit(parallel=True, cache=True)
-def bond_forces(x, x0, vol, indptr, indices, alive, s0, s0_new, f,
-                c, horizon, half_lc, s00, alpha, bad):
-    """Add PMB bond force densities to ``f``, break bonds, update the critical stretch.
+def _exact_break(x, x0, indptr, indices, code, stab, s0, cand, slot, code_all):
+    """Break every intact bond of the candidate rows with s > min(s0_i, s0_j, s0 of its family).
 
-    For each point i and intact bond i-j (LAMMPS pair peri/pmb, steps 2-4):
-    ``s = (r - r0)/r0``; ``f_i += c s nu V_j (x_j - x_i)/r``; the bond breaks if
-    ``s > min(s0_i, s0_j)`` with s0 of the previous call (so the j->i copy, whose
-    stretch is bitwise the same, breaks in the same call); and
-    ``s0_new_i = s00 - alpha min_j s_ij`` over the bonds intact at the start of
-    the call (``inf`` when there are none). ``half_lc`` = 0 switches the volume
-    factor off. ``bad[i]`` is set when the force on i is not finite.
+    The one breaking rule of every float64 path. Each row writes only its own
+    slots (rows read s0, never the codes, of others); ``slot`` maps compacted
+    rows into the full family ``code_all`` (empty: no mapping). Returns the count.
     """
     n = x.shape[0]
-    if half_lc > 0.0:
-        # LAMMPS: nu = (-1/(2 half_lc)) r0 + (1 + (delta - half_lc)/(2 half_lc))
-        nu_slope = -1.0 / (2.0 * half_lc)
-        nu_offset = 1.0 + ((horizon - half_lc) / (2.0 * half_lc))
-    else:
-        nu_slope = 0.0
-        nu_offset = 1.0
-    cand = np.zeros(n, dtype=np.int32)
+    mapped = slot.shape[0] > 0
+    nbroken = 0
     for i in prange(n):
-        fx, fy, fz, kmin, ncand = _row_forces(indptr[i], indptr[i + 1], x[i, 0], x[i, 1], x[i, 2],
-                                              x0[i, 0], x0[i, 1], x0[i, 2], x, x0, vol, indices, alive,
-                                              s0[i], s0, c, horizon, half_lc, nu_slope, nu_offset)
+        if cand[i] == 0:
+            continue
+        s0i = s0[i]
+        for k in range(indptr[i], indptr[i + 1]):
+            b = code[k]
+            if b == 0:
+                continue
+            j = indices[k]
+            s0j = s0[j]
+            lim = s0i if s0i < s0j else s0j
+            sb = stab[b]
+            lim = sb if sb < lim else lim
+            if bond_stretch(i, j, x, x0) > lim:
+                code[k] = 0
+                if mapped:
+                    code_all[slot[k]] = 0
+                nbroken += 1
+    return nbroken
+
+
+@njit(parallel=True, cache=True)
+def _forces_pass(x, x0, vol, indptr, indices, code, ctab, stab, s0, s0_new, f, horizon, half_lc, s00, alpha,
+                 track_min, bad, cand):
+    """Add the bond force densities to f and write the new critical stretch; count break candidates."""
+    n = x.shape[0]
+    nu_slope, nu_offset = _nu_line(horizon, half_lc)
+    for i in prange(n):
+        if track_min:
+            fx, fy, fz, kmin, ncand = _row_forces(indptr[i], indptr[i + 1], x[i, 0], x[i, 1], x[i, 2],
+                                                  x0[i, 0], x0[i, 1], x0[i, 2], x, x0, vol, indices, code,
+                                                  ctab, stab, s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
+            s0_new[i] = np.inf if kmin == _KEY_NONE else s00 - alpha * from_order_key(kmin)
+        else:
+            fx, fy, fz, nalive, ncand = _row_forces_const(indptr[i], indptr[i + 1], x[i, 0], x[i, 1], x[i, 2],
+                                                          x0[i, 0], x0[i, 1], x0[i, 2], x, x0, vol, indices,
+                                                          code, ctab, stab, s0[i], horizon, half_lc,
+                                                          nu_slope, nu_offset)
+            s0_new[i] = s00 if nalive > 0 else np.inf
         fx += f[i, 0]
         fy += f[i, 1]
         fz += f[i, 2]
         f[i, 0] = fx
         f[i, 1] = fy
         f[i, 2] = fz
-        s0_new[i] = np.inf if kmin == _KEY_NONE else s00 - alpha * from_order_key(kmin)
         cand[i] = ncand
         if not (math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)):
             bad[i] = 1
-    # exact breaking, each row writing only its own slots (rows read s0, never alive, of others)
-    for i in prange(n):
-        if cand[i] == 0:
-            continue
-        s0i = s0[i]
-        for k in range(indptr[i], indptr[i + 1]):
-            if alive[k] == 0:
-                continue
-            j = indices[k]
-            s0j = s0[j]
-            if bond_stretch(i, j, x, x0) > (s0i if s0i < s0j else s0j):
-                alive[k] = 0
+
+
+_NO_SLOT = np.zeros(0, dtype=np.int64)
+
+
+def bond_forces(x, x0, vol, indptr, indices, code, ctab, stab, s0, s0_new, f, horizon, half_lc, s00, alpha,
+                bad, cand=None, slot=_NO_SLOT, code_all=None, track_min=None):
+    """Add PMB bond force densities to ``f``, break bonds, update the critical stretch; returns bonds broken.
+
+    For each point i and intact bond i-j of family b (LAMMPS pair peri/pmb,
+    steps 2-4): ``s = (r - r0)/r0``; ``f_i += c_b s nu V_j (x_j - x_i)/r``; the
+    bond breaks if ``s > min(s0_i, s0_j, s0_b)`` with s0_i of the previous
+    call (so the j->i copy, whose stretch is bitwise the same, breaks in the
+    same call); and ``s0_new_i = s00 - alpha min_j s_ij`` over the bonds
+    intact at the start of the call (``inf`` when there are none).
+
+    ``code`` (B,) uint8 holds each directed bond's row of the family tables
+    ``ctab`` (micromodulus, kernel units) and ``stab`` (critical stretch of the
+    family, ``inf``: none); row 0 is the broken bond (c = 0). ``half_lc`` = 0
+    switches the volume factor off. ``bad[i]`` is set when the force on i is not
+    finite. ``track_min`` False (default: ``alpha == 0``) is the constant-s0
+    loop; compacted rows pass ``slot`` and the full ``code_all``.
+    """
+    n = x.shape[0]
+    if cand is None:
+        cand = np.zeros(n, dtype=np.int32)
+    if track_min is None:
+        track_min = alpha != 0.0
+    _forces_pass(x, x0, vol, indptr, indices, code, ctab, stab, s0, s0_new, f, horizon, half_lc, s00, alpha,
+                 track_min, bad, cand)
+    return _exact_break(x, x0, indptr, indices, code, stab, s0, cand, slot,
+                        code if code_all is None else code_all)
+
+
+@njit(inline="always")
+def contact_distance(i, j, x0, lc):
+    """LAMMPS' contact distance of a pair: d_ij = min(0.9 |x0_i - x0_j|, 1.35 lc)."""
+    delx0 = x0[i, 0] - x0[j, 0]
+    dely0 = x0[i, 1] - x0[j, 1]
+    delz0 = x0[i, 2] - x0[j, 2]
+    return min(0.9 * math.sqrt(delx0 * delx0 + dely0 * dely0 + delz0 * delz0), 1.35 * lc)
 
 
 @njit(parallel=True, cache=True)
@@ -219,11 +324,7 @@ def contact_forces(x, x0, vol, cptr, cidx, f, c, horizon, lc):
             dely = x[i, 1] - x[j, 1]
             delz = x[i, 2] - x[j, 2]
             rsq = delx * delx + dely * dely + delz * delz
-            delx0 = x0[i, 0] - x0[j, 0]
-            dely0 = x0[i, 1] - x0[j, 1]
-            delz0 = x0[i, 2] - x0[j, 2]
-            rsq0 = delx0 * delx0 + dely0 * dely0 + delz0 * delz0
-            d_ij = min(0.9 * math.sqrt(rsq0), 1.35 * lc)
+            d_ij = contact_distance(i, j, x0, lc)
             r = math.sqrt(rsq)
             if r < d_ij:
                 dr = r - d_ij
@@ -346,13 +447,14 @@ def damage(vol, indptr, indices, alive, out):
 
 
 @njit(parallel=True, cache=True)
-def strain_energy_density(x, x0, vol, indptr, indices, alive, c, horizon, half_lc, out):
-    """W_i = 1/2 sum_j 1/2 c nu s^2 r0 V_j over intact bonds (energy per volume of point i)."""
+def strain_energy_density(x, x0, vol, indptr, indices, code, ctab, horizon, half_lc, out):
+    """W_i = 1/2 sum_j 1/2 c_b nu s^2 r0 V_j over intact bonds (energy per volume of point i)."""
     n = x.shape[0]
     for i in prange(n):
         w = 0.0
         for k in range(indptr[i], indptr[i + 1]):
-            if alive[k] == 0:
+            b = code[k]
+            if b == 0:
                 continue
             j = indices[k]
             dx = x[i, 0] - x[j, 0]
@@ -364,13 +466,13 @@ def strain_energy_density(x, x0, vol, indptr, indices, alive, c, horizon, half_l
             dz0 = x0[i, 2] - x0[j, 2]
             r0 = math.sqrt(dx0 * dx0 + dy0 * dy0 + dz0 * dz0)
             s = (r - r0) / r0
-            w += 0.25 * c * volume_factor(r0, horizon, half_lc) * s * s * r0 * vol[j]
+            w += 0.25 * ctab[b] * volume_factor(r0, horizon, half_lc) * s * s * r0 * vol[j]
         out[i] = w
 
 
 @njit(parallel=True, cache=True)
-def stable_dt_points(x0, vol, rho, indptr, indices, c, horizon, half_lc, out):
-    """Silling-Askari bound per point: dt_i = sqrt(2 rho_i / sum_j V_j c nu / |xi|) (inf if no bonds)."""
+def stable_dt_points(x0, vol, rho, indptr, indices, code, ctab, horizon, half_lc, out):
+    """Silling-Askari bound per point: dt_i = sqrt(2 rho_i / sum_j V_j c_b nu / |xi|) over intact bonds (inf if none)."""
     n = x0.shape[0]
     for i in prange(n):
         ssum = 0.0
@@ -380,15 +482,15 @@ def stable_dt_points(x0, vol, rho, indptr, indices, c, horizon, half_lc, out):
             dy0 = x0[i, 1] - x0[j, 1]
             dz0 = x0[i, 2] - x0[j, 2]
             r0 = math.sqrt(dx0 * dx0 + dy0 * dy0 + dz0 * dz0)
-            ssum += vol[j] * c * volume_factor(r0, horizon, half_lc) / r0
+            ssum += vol[j] * ctab[code[k]] * volume_factor(r0, horizon, half_lc) / r0
         out[i] = math.sqrt(2.0 * rho[i] / ssum) if ssum > 0.0 else np.inf
 
 
 @njit(parallel=True, cache=True)
-def linear_bond_forces(x0, vol, indptr, indices, alive, c, horizon, half_lc, u, out):
+def linear_bond_forces(x0, vol, indptr, indices, code, ctab, horizon, half_lc, u, out):
     """The bond force density linearised about the reference state: ``out = -K u``.
 
-    ``out_i = sum_j c nu V_j (e_ij . (u_j - u_i)) e_ij / |xi_ij|`` over the intact
+    ``out_i = sum_j c_b nu V_j (e_ij . (u_j - u_i)) e_ij / |xi_ij|`` over the intact
     bonds, ``e_ij = xi_ij/|xi_ij|`` (the tangent stiffness of PMB at rest; the
     stiffness of the stretched state differs by O(s)). Used by
     :mod:`pdnet.stability` (largest eigenfrequency) and :mod:`pdnet.quasistatic`.
@@ -407,7 +509,7 @@ def linear_bond_forces(x0, vol, indptr, indices, alive, c, horizon, half_lc, u, 
             r0 = math.sqrt(r0sq)
             nu = volume_factor(r0, horizon, half_lc)
             proj = ex * (u[j, 0] - u[i, 0]) + ey * (u[j, 1] - u[i, 1]) + ez * (u[j, 2] - u[i, 2])
-            kk = (c * vol[j] * nu / (r0 * r0sq)) * proj if alive[k] else 0.0
+            kk = (ctab[code[k]] * vol[j] * nu / (r0 * r0sq)) * proj
             fx += kk * ex
             fy += kk * ey
             fz += kk * ez
@@ -417,11 +519,11 @@ def linear_bond_forces(x0, vol, indptr, indices, alive, c, horizon, half_lc, u, 
 
 
 @njit(parallel=True, cache=True)
-def bond_stiffness_sums(x0, vol, indptr, indices, alive, c, horizon, half_lc, out):
+def bond_stiffness_sums(x0, vol, indptr, indices, code, ctab, horizon, half_lc, out):
     """Per point and component, the absolute row sum of the linearised stiffness (Gershgorin).
 
     ``out[i, d] = sum_j k_ij |e_d| (|e_x| + |e_y| + |e_z|) * 2`` with
-    ``k_ij = c nu V_j/|xi|`` over the intact bonds (the diagonal block plus the
+    ``k_ij = c_b nu V_j/|xi|`` over the intact bonds (the diagonal block plus the
     off-diagonal blocks of row (i, d)): the fictitious density of adaptive
     dynamic relaxation is 1/4 of it (Kilic & Madenci 2010).
     """
@@ -431,7 +533,8 @@ def bond_stiffness_sums(x0, vol, indptr, indices, alive, c, horizon, half_lc, ou
         sy = 0.0
         sz = 0.0
         for k in range(indptr[i], indptr[i + 1]):
-            if alive[k] == 0:
+            b = code[k]
+            if b == 0:
                 continue
             j = indices[k]
             ex = x0[j, 0] - x0[i, 0]
@@ -441,7 +544,7 @@ def bond_stiffness_sums(x0, vol, indptr, indices, alive, c, horizon, half_lc, ou
             ex = math.fabs(ex / r0)
             ey = math.fabs(ey / r0)
             ez = math.fabs(ez / r0)
-            kk = 2.0 * c * vol[j] * volume_factor(r0, horizon, half_lc) / r0 * (ex + ey + ez)
+            kk = 2.0 * ctab[b] * vol[j] * volume_factor(r0, horizon, half_lc) / r0 * (ex + ey + ez)
             sx += kk * ex
             sy += kk * ey
             sz += kk * ez
@@ -450,117 +553,9 @@ def bond_stiffness_sums(x0, vol, indptr, indices, alive, c, horizon, half_lc, ou
         out[i, 2] = sz
 
 
-# ---- option kernels (results equal to bond_forces up to the reassociation of the sums) ----------
-#
-# ``bond_forces_opt`` is bond_forces with two options of the solver:
-# * alpha = 0 (``track_min`` False): s0 is the constant s00, so the row loop
-#   gathers no s0[j] and keeps no minimum stretch (s0_new_i = s00 while the
-#   point has an intact bond, as the general kernel gives bitwise);
-# * compaction: the rows hold only the bonds intact at the last compaction;
-#   ``slot[k]`` is the slot of bond k in the full family, whose ``alive_all``
-#   the exact breaking pass keeps up to date (empty ``slot``: no mapping).
-# The exact breaking pass is the same as bond_forces'.
-
-@njit(fastmath={"reassoc", "nsz"}, error_model="numpy", cache=True)
-def _row_forces_const(k0, k1, xi, yi, zi, x0i, y0i, z0i, x, x0, vol, indices, alive, lim,
-                      c, horizon, half_lc, nu_slope, nu_offset):
-    """_row_forces for alpha = 0: (fx, fy, fz, intact bonds, break candidates)."""
-    fx = 0.0
-    fy = 0.0
-    fz = 0.0
-    nalive = 0
-    ncand = 0
-    for k in range(k0, k1):
-        j = indices[k]
-        intact = alive[k] != 0
-        delx = xi - x[j, 0]
-        dely = yi - x[j, 1]
-        delz = zi - x[j, 2]
-        r = math.sqrt(delx * delx + dely * dely + delz * delz)
-        delx0 = x0i - x0[j, 0]
-        dely0 = y0i - x0[j, 1]
-        delz0 = z0i - x0[j, 2]
-        r0 = math.sqrt(delx0 * delx0 + dely0 * dely0 + delz0 * delz0)
-        dr = r - r0
-        dr = 0.0 if math.fabs(dr) < NEAR_ZERO else dr
-        stretch = dr / r0
-        nu = nu_slope * r0 + nu_offset if math.fabs(r0 - horizon) <= half_lc else 1.0
-        rk = (c * vol[j]) * nu * stretch
-        fbond = -(rk / r) if (intact and r > 0.0) else 0.0
-        fx += delx * fbond
-        fy += dely * fbond
-        fz += delz * fbond
-        nalive += 1 if intact else 0
-        ncand += 1 if (intact and stretch > lim - _BREAK_MARGIN) else 0
-    return fx, fy, fz, nalive, ncand
-
-
-@njit(parallel=True, cache=True)
-def _exact_break(x, x0, indptr, indices, alive, s0, cand, slot, alive_all):
-    """Break every intact bond of the candidate rows with s > min(s0_i, s0_j); returns the count."""
-    n = x.shape[0]
-    mapped = slot.shape[0] > 0
-    nbroken = 0
-    for i in prange(n):
-        if cand[i] == 0:
-            continue
-        s0i = s0[i]
-        for k in range(indptr[i], indptr[i + 1]):
-            if alive[k] == 0:
-                continue
-            j = indices[k]
-            s0j = s0[j]
-            if bond_stretch(i, j, x, x0) > (s0i if s0i < s0j else s0j):
-                alive[k] = 0
-                if mapped:
-                    alive_all[slot[k]] = 0
-                nbroken += 1
-    return nbroken
-
-
-@njit(parallel=True, cache=True)
-def _forces_pass(x, x0, vol, indptr, indices, alive, s0, s0_new, f, c, horizon, half_lc, s00, alpha,
-                 track_min, bad, cand):
-    n = x.shape[0]
-    if half_lc > 0.0:
-        nu_slope = -1.0 / (2.0 * half_lc)
-        nu_offset = 1.0 + ((horizon - half_lc) / (2.0 * half_lc))
-    else:
-        nu_slope = 0.0
-        nu_offset = 1.0
-    for i in prange(n):
-        if track_min:
-            fx, fy, fz, kmin, ncand = _row_forces(indptr[i], indptr[i + 1], x[i, 0], x[i, 1], x[i, 2],
-                                                  x0[i, 0], x0[i, 1], x0[i, 2], x, x0, vol, indices, alive,
-                                                  s0[i], s0, c, horizon, half_lc, nu_slope, nu_offset)
-            s0_new[i] = np.inf if kmin == _KEY_NONE else s00 - alpha * from_order_key(kmin)
-        else:
-            fx, fy, fz, nalive, ncand = _row_forces_const(indptr[i], indptr[i + 1], x[i, 0], x[i, 1], x[i, 2],
-                                                          x0[i, 0], x0[i, 1], x0[i, 2], x, x0, vol, indices,
-                                                          alive, s0[i], c, horizon, half_lc, nu_slope, nu_offset)
-            s0_new[i] = s00 if nalive > 0 else np.inf
-        fx += f[i, 0]
-        fy += f[i, 1]
-        fz += f[i, 2]
-        f[i, 0] = fx
-        f[i, 1] = fy
-        f[i, 2] = fz
-        cand[i] = ncand
-        if not (math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)):
-            bad[i] = 1
-
-
-def bond_forces_opt(x, x0, vol, indptr, indices, alive, slot, alive_all, s0, s0_new, f,
-                    c, horizon, half_lc, s00, alpha, bad, cand):
-    """bond_forces with the alpha = 0 fast path and compacted rows (see above); returns bonds broken."""
-    _forces_pass(x, x0, vol, indptr, indices, alive, s0, s0_new, f, c, horizon, half_lc, s00, alpha,
-                 alpha != 0.0, bad, cand)
-    return _exact_break(x, x0, indptr, indices, alive, s0, cand, slot, alive_all)
-
-
 @njit(cache=True)
 def compact_rows(indptr, indices, alive, slot_in):
-    """CSR of the intact bonds only: (indptr, indices, alive, slot into the full family)."""
+    """CSR of the intact bonds only: (indptr, indices, codes, slot into the full bond arrays)."""
     n = indptr.shape[0] - 1
     out_ptr = np.zeros(n + 1, dtype=np.int64)
     for i in range(n):
@@ -571,13 +566,15 @@ def compact_rows(indptr, indices, alive, slot_in):
     m = out_ptr[n]
     out_idx = np.empty(m, dtype=indices.dtype)
     out_slot = np.empty(m, dtype=np.int64)
+    out_code = np.empty(m, dtype=np.uint8)
     p = 0
     for k in range(indptr[n]):
         if alive[k] != 0:
             out_idx[p] = indices[k]
+            out_code[p] = alive[k]
             out_slot[p] = slot_in[k] if slot_in.shape[0] > 0 else k
             p += 1
-    return out_ptr, out_idx, np.ones(m, dtype=np.uint8), out_slot
+    return out_ptr, out_idx, out_code, out_slot
 
 
 # ---- float32 bond arithmetic ------------------------------------------------------------------
@@ -641,7 +638,7 @@ def _stretch32(i, j, u, x0):
 
 
 @njit(fastmath={"reassoc", "nsz"}, error_model="numpy", cache=True)
-def _row_forces32(i, k0, k1, u, x0, vol, indices, alive, s0i, s0, c, horizon, half_lc, nu_slope, nu_offset):
+def _row_forces32(i, k0, k1, u, x0, vol, indices, code, ctab, stab, s0i, s0, horizon, half_lc, nu_slope, nu_offset):
     fx = np.float32(0.0)
     fy = np.float32(0.0)
     fz = np.float32(0.0)
@@ -651,16 +648,19 @@ def _row_forces32(i, k0, k1, u, x0, vol, indices, alive, s0i, s0, c, horizon, ha
     ncand = 0
     for k in range(k0, k1):
         j = indices[k]
-        intact = alive[k] != 0
+        b = code[k]
+        intact = b != 0
         s, r, dx, dy, dz, r0 = _stretch32(i, j, u, x0)
         nu = nu_slope * r0 + nu_offset if math.fabs(r0 - horizon) <= half_lc else one
-        rk = (c * vol[j]) * nu * s
+        rk = (ctab[b] * vol[j]) * nu * s
         fbond = rk / r if (intact and r > zero) else zero
         fx += dx * fbond
         fy += dy * fbond
         fz += dz * fbond
         s0j = s0[j]
         lim = s0i if s0i < s0j else s0j
+        sb = stab[b]
+        lim = sb if sb < lim else lim
         ncand += 1 if (intact and s > lim - _BREAK_MARGIN32) else 0
         key = _order_key32(s) if intact else _KEY32_NONE
         kmin = key if key < kmin else kmin
@@ -668,12 +668,12 @@ def _row_forces32(i, k0, k1, u, x0, vol, indices, alive, s0i, s0, c, horizon, ha
 
 
 @njit(parallel=True, cache=True)
-def bond_forces32(u, x0, vol, indptr, indices, alive, slot, alive_all, s0, s0_32, s0_new, f,
-                  c, horizon, half_lc, s00, alpha, bad, cand):
-    """bond_forces in float32 arithmetic (u, x0, vol, s0_32 float32; f, s0, s0_new float64).
+def bond_forces32(u, x0, vol, indptr, indices, code, slot, code_all, ctab32, stab, s0, s0_32, s0_new, f,
+                  horizon, half_lc, s00, alpha, bad, cand):
+    """bond_forces in float32 arithmetic (u, x0, vol, s0_32, ctab32 float32; f, s0, stab, s0_new float64).
 
     Adds the force densities to f (float64), breaks (exact pass in float32
-    arithmetic against the float64 s0), writes s0_new; returns bonds broken.
+    arithmetic against the float64 limits), writes s0_new; returns bonds broken.
     """
     n = u.shape[0]
     if half_lc > 0.0:
@@ -682,12 +682,12 @@ def bond_forces32(u, x0, vol, indptr, indices, alive, slot, alive_all, s0, s0_32
     else:
         nu_slope = np.float32(0.0)
         nu_offset = np.float32(1.0)
-    c32 = np.float32(c)
+    stab32 = stab.astype(np.float32)
     h32 = np.float32(horizon)
     hl32 = np.float32(half_lc)
     for i in prange(n):
-        fx, fy, fz, kmin, ncand = _row_forces32(i, indptr[i], indptr[i + 1], u, x0, vol, indices, alive,
-                                                s0_32[i], s0_32, c32, h32, hl32, nu_slope, nu_offset)
+        fx, fy, fz, kmin, ncand = _row_forces32(i, indptr[i], indptr[i + 1], u, x0, vol, indices, code,
+                                                ctab32, stab32, s0_32[i], s0_32, h32, hl32, nu_slope, nu_offset)
         gx = f[i, 0] + fx
         gy = f[i, 1] + fy
         gz = f[i, 2] + fz
@@ -705,15 +705,19 @@ def bond_forces32(u, x0, vol, indptr, indices, alive, slot, alive_all, s0, s0_32
             continue
         s0i = s0[i]
         for k in range(indptr[i], indptr[i + 1]):
-            if alive[k] == 0:
+            b = code[k]
+            if b == 0:
                 continue
             j = indices[k]
             s0j = s0[j]
+            lim = s0i if s0i < s0j else s0j
+            sb = stab[b]
+            lim = sb if sb < lim else lim
             s = _stretch32(i, j, u, x0)[0]
-            if np.float64(s) > (s0i if s0i < s0j else s0j):
-                alive[k] = 0
+            if np.float64(s) > lim:
+                code[k] = 0
                 if mapped:
-                    alive_all[slot[k]] = 0
+                    code_all[slot[k]] = 0
                 nbroken += 1
     return nbroken
 
@@ -730,10 +734,7 @@ def contact_gap(x, x0, cptr, cidx, lc):
             dx = x[i, 0] - x[j, 0]
             dy = x[i, 1] - x[j, 1]
             dz = x[i, 2] - x[j, 2]
-            dx0 = x0[i, 0] - x0[j, 0]
-            dy0 = x0[i, 1] - x0[j, 1]
-            dz0 = x0[i, 2] - x0[j, 2]
-            d = min(0.9 * math.sqrt(dx0 * dx0 + dy0 * dy0 + dz0 * dz0), 1.35 * lc)
+            d = contact_distance(i, j, x0, lc)
             gap = math.sqrt(dx * dx + dy * dy + dz * dz) - d
             g = gap if gap < g else g
         out[i] = g

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-__all__ = ["PMB"]
+__all__ = ["PMB", "BondFamily", "Families"]
 
 
 def _check(name: str, value, *, positive: bool = True) -> float:
@@ -205,3 +205,86 @@ class PMB:
             d["thickness" if self.dimension == 2 else "area"] = \
                 self.thickness if self.dimension == 2 else self.area
         return d
+
+
+@dataclass(frozen=True)
+class BondFamily:
+    """One family of bonds: its own micromodulus and critical stretch.
+
+    Parameters (SI)
+    ----------
+    name : str
+        What the family is (e.g. "fibre", "tie", "junction").
+    c : float
+        Micromodulus [N/m^6]: the pairwise force density is ``c s V_j e``.
+    s0 : float, default inf
+        Critical stretch [-]: a bond of the family breaks when ``s > s0``
+        (``inf``: it never breaks, e.g. the bonds held by a grip).
+    """
+
+    name: str
+    c: float
+    s0: float = math.inf
+
+    def __post_init__(self):
+        object.__setattr__(self, "c", _check(f"family {self.name!r}: c", self.c, positive=False))
+        s0 = float(self.s0)
+        if not (s0 > 0.0):          # inf allowed, nan refused
+            raise ValueError(f"BondFamily {self.name!r}: s0 must be > 0 (inf: unbreakable), got {self.s0!r}")
+        object.__setattr__(self, "s0", s0)
+
+
+@dataclass(frozen=True)
+class Families:
+    """The material of a body whose bonds carry their own constants: a table of bond families.
+
+    Each directed bond stores its family's row (one byte, see
+    :mod:`pdnet.kernels`); a bond of family k acts with ``families[k].c`` and
+    breaks at ``families[k].s0`` (a constant critical stretch: the variable
+    critical stretch ``alpha`` of :class:`PMB` is a point-cloud device and is
+    not used here). At most 255 families.
+
+    Parameters (SI)
+    ----------
+    families : sequence of BondFamily
+    density : float
+        Mass density of the points [kg/m^3].
+    wave_speed : float
+        The fastest longitudinal wave speed of the body [m/s] (used to scale
+        the blow-up check; e.g. ``sqrt(E_f/rho)`` for fibres).
+    """
+
+    families: tuple
+    density: float
+    wave_speed: float
+
+    def __post_init__(self):
+        fams = tuple(self.families)
+        if not fams or len(fams) > 255:
+            raise ValueError(f"Families: 1 to 255 families, got {len(fams)}")
+        if not all(isinstance(f, BondFamily) for f in fams):
+            raise TypeError("Families: every entry must be a BondFamily")
+        names = [f.name for f in fams]
+        if len(set(names)) != len(names):
+            raise ValueError(f"Families: family names must be unique, got {names}")
+        object.__setattr__(self, "families", fams)
+        object.__setattr__(self, "density", _check("density", self.density))
+        object.__setattr__(self, "wave_speed", _check("wave_speed", self.wave_speed))
+
+    def index(self, name: str) -> int:
+        """The 0-based index of the family called ``name``."""
+        for k, f in enumerate(self.families):
+            if f.name == name:
+                return k
+        raise KeyError(f"no bond family {name!r}; families: {[f.name for f in self.families]}")
+
+    def tables(self) -> tuple:
+        """(c [N/m^6], s0 [-]) as lists indexed by bond code: row 0 the broken bond, row k+1 family k."""
+        return [0.0] + [f.c for f in self.families], [math.inf] + [f.s0 for f in self.families]
+
+    def to_dict(self) -> dict:
+        """The table as plain values (SI): names, c and s0 per family, density, wave speed."""
+        return {"families": ",".join(f.name for f in self.families),
+                "family_c": [f.c for f in self.families],
+                "family_s0": [f.s0 for f in self.families],
+                "density": self.density, "wave_speed": self.wave_speed}

@@ -58,8 +58,8 @@ class QuasiStaticResult:
 def _internal(sim, x, f, s0_inf, s0_tmp):
     """Bond force density at x with no breaking (s0 = inf); returns f (body force added)."""
     f[:] = 0.0
-    K.bond_forces(x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, sim.bonds.alive, s0_inf, s0_tmp, f,
-                  sim.c, sim.horizon, sim.half_lc, sim.s00, sim.alpha, sim.bad)
+    K.bond_forces(x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, sim.bonds.alive, sim.ctab,
+                  np.full_like(sim.stab, np.inf), s0_inf, s0_tmp, f, sim.horizon, sim.half_lc, sim.s00, sim.alpha, sim.bad)
     if sim.has_body_force:
         K.add_body_force(f, sim.bforce)
     return f
@@ -103,7 +103,7 @@ def relax(sim, *, tol: float = 1e-4, max_iter: int = 200_000, lam=None, grip_flo
 def fictitious_density(sim) -> np.ndarray:
     """lambda_i = 1/4 of the absolute row sums of the linearised stiffness (N, 3), x a safety of 1.1."""
     out = np.empty((sim.body.n, 3))
-    K.bond_stiffness_sums(sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, sim.bonds.alive, sim.c,
+    K.bond_stiffness_sums(sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, sim.bonds.alive, sim.ctab,
                           sim.horizon, sim.half_lc, out)
     return 1.1 * 0.25 * np.maximum(out, 1e-300)
 
@@ -116,11 +116,11 @@ def _break_bonds(sim) -> int:
     s0 = np.full(n, np.inf)
     s0_new = np.empty(n)
     # pass 1: s0 of this state (no breaking); pass 2: break against it
-    K.bond_forces(sim.x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, sim.bonds.alive, s0, s0_new, f,
-                  sim.c, sim.horizon, sim.half_lc, sim.s00, sim.alpha, sim.bad)
+    K.bond_forces(sim.x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, sim.bonds.alive, sim.ctab,
+                  sim.stab, s0, s0_new, f, sim.horizon, sim.half_lc, sim.s00, sim.alpha, sim.bad)
     f[:] = 0.0
-    K.bond_forces(sim.x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, sim.bonds.alive, s0_new,
-                  np.empty(n), f, sim.c, sim.horizon, sim.half_lc, sim.s00, sim.alpha, sim.bad)
+    K.bond_forces(sim.x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, sim.bonds.alive, sim.ctab,
+                  sim.stab, s0_new, np.empty(n), f, sim.horizon, sim.half_lc, sim.s00, sim.alpha, sim.bad)
     return before - int(sim.bonds.alive.sum(dtype=np.int64))
 
 

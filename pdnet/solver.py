@@ -29,7 +29,7 @@ import numpy as np
 from . import _convert as cv
 from .body import Body
 from .bonds import Bonds, find_bonds, pair_list, csr_from_pairs
-from .material import PMB
+from .material import PMB, Families
 from .units import KERNEL_UNITS as KU
 
 __all__ = ["Velocity", "Fixed", "BodyForce", "Simulation", "BlowUpError", "PDNetWarning", "RunResult"]
@@ -180,8 +180,14 @@ class Simulation:
                  precision: str = "float64", compact: bool = False, fast_alpha0: bool = False):
         if not isinstance(body, Body):
             raise TypeError(f"body must be a pdnet.Body, got {type(body).__name__}")
-        if not isinstance(material, PMB):
-            raise TypeError(f"material must be a pdnet.PMB, got {type(material).__name__}")
+        if not isinstance(material, (PMB, Families)):
+            raise TypeError(f"material must be a pdnet.PMB or pdnet.Families, got {type(material).__name__}")
+        families = isinstance(material, Families)
+        if families and (compat != "native" or contact or volume_correction or precision != "float64"):
+            raise ValueError("a body with bond families (pdnet.Families) runs natively in float64, without "
+                             "contact or volume correction (LAMMPS' pair peri/pmb has one bond law)")
+        if families and bonds is None:
+            raise ValueError("a body with bond families needs its bonds (bonds=...) with each bond's family")
         if compat not in ("native", "lammps"):
             raise ValueError(f"compat must be 'native' or 'lammps', got {compat!r}")
         if not (math.isfinite(safety) and 0 < safety <= 1.0):
@@ -213,14 +219,30 @@ class Simulation:
         self.x = self.x0.copy()
         self.vol = cv.volume(body.volumes)
         self.rho = np.full(n, cv.density(material.density))
-        self.c = cv.micromodulus(material.c)
-        self.horizon = cv.length(material.horizon)
         self.lc = cv.length(body.lattice_constant) if body.lattice_constant else 0.0
         self.half_lc = 0.5 * self.lc if self.volume_correction else 0.0
-        self.s00 = float(material.s00)
-        self.alpha = float(material.alpha)
         t0 = _time.perf_counter()
-        self.bonds = bonds if bonds is not None else find_bonds(self.x0, self.horizon, body)
+        if families:
+            # every bond's constants from its family's row; no point-wise critical stretch
+            ctab, stab = material.tables()
+            self.ctab = cv.micromodulus(np.asarray(ctab))
+            self.stab = np.asarray(stab, dtype=np.float64)
+            self.c = float(self.ctab[1])
+            self.s00 = np.inf
+            self.alpha = 0.0
+            self.bonds = bonds
+            self.horizon = float(np.max(self.bonds.reference_lengths(self.x0), initial=0.0))
+            if self.bonds.n_directed and int(self.bonds.alive.max()) > len(material.families):
+                raise ValueError(f"bonds: a bond code {int(self.bonds.alive.max())} names no family "
+                                 f"(the table has {len(material.families)})")
+        else:
+            self.c = cv.micromodulus(material.c)
+            self.ctab = np.array([0.0, self.c])
+            self.stab = np.array([np.inf, np.inf])      # the point-wise s0 governs
+            self.horizon = cv.length(material.horizon)
+            self.s00 = float(material.s00)
+            self.alpha = float(material.alpha)
+            self.bonds = bonds if bonds is not None else find_bonds(self.x0, self.horizon, body)
         self.neighbour_time = _time.perf_counter() - t0
         if self.bonds.n_points != n:
             raise ValueError("bonds do not belong to this body")
@@ -270,7 +292,7 @@ class Simulation:
         self._K = K
         dtp = np.empty(n)
         K.stable_dt_points(self.x0, self.vol, self.rho, self.bonds.indptr, self.bonds.indices,
-                           self.c, self.horizon, self.half_lc, dtp)
+                           self.bonds.alive, self.ctab, self.horizon, self.half_lc, dtp)
         self.dt_bound = float(dtp.min()) * KU.time          # [s]
         self.dt_critical = None
         if isinstance(dt, str):
@@ -282,7 +304,7 @@ class Simulation:
                                      "(is the horizon smaller than the point spacing?)")
                 from .stability import largest_eigenfrequency_arrays
                 om, _ = largest_eigenfrequency_arrays(self.x0, self.vol, self.rho, self.bonds.indptr,
-                                                      self.bonds.indices, self.bonds.alive, self.c,
+                                                      self.bonds.indices, self.bonds.alive, self.ctab,
                                                       self.horizon, self.half_lc)
                 self.dt_critical = 2.0 / om * KU.time
                 dt = safety * self.dt_critical
@@ -301,7 +323,7 @@ class Simulation:
                           PDNetWarning, stacklevel=2)
         self.dt = float(dt)
         self._dtk = cv.time(dt)
-        if material.dimension == 3:
+        if not families and material.dimension == 3:
             E = 1.5 * math.pi * self.c * self.horizon**4 / 18.0
             wave = math.sqrt(E / self.rho.min()) if E > 0 else 0.0
         else:
@@ -322,7 +344,8 @@ class Simulation:
         self._contact_on = True
         self._contact_check_step = 0
         self._cand = np.zeros(n, dtype=np.int32)
-        self._opt = self.precision == "float32" or self.compact or (bool(fast_alpha0) and self.alpha == 0.0)
+        self._opt = self.precision == "float32" or self.compact or (bool(fast_alpha0) and self.alpha == 0.0) \
+            or families
         self._slot = np.zeros(0, dtype=np.int64)
         self._rows = self.bonds                 # the rows the force loop runs over
         self._dead_in_rows = 0
@@ -332,6 +355,7 @@ class Simulation:
             self._x032 = self.x0.astype(np.float32)
             self._u32 = np.zeros((n, 3), dtype=np.float32)
             self._vol32 = self.vol.astype(np.float32)
+            self._ctab32 = self.ctab.astype(np.float32)
             self._s032 = np.empty(n, dtype=np.float32)
         if self.contact:
             self._build_contact()
@@ -380,8 +404,8 @@ class Simulation:
             self.f[:] = 0.0
         if bonds and not self._opt:
             K.bond_forces(self.x, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
-                          self.bonds.alive, self.s0, self.s0_new, self.f, self.c, self.horizon,
-                          self.half_lc, self.s00, self.alpha, self.bad)
+                          self.bonds.alive, self.ctab, self.stab, self.s0, self.s0_new, self.f, self.horizon,
+                          self.half_lc, self.s00, self.alpha, self.bad, self._cand, track_min=True)
             self.s0, self.s0_new = self.s0_new, self.s0
         elif bonds:
             rows = self._rows
@@ -389,13 +413,13 @@ class Simulation:
                 np.subtract(self.x, self.x0, out=self._u32, casting="unsafe")
                 self._s032[:] = self.s0
                 nb = K.bond_forces32(self._u32, self._x032, self._vol32, rows.indptr, rows.indices, rows.alive,
-                                     self._slot, self.bonds.alive, self.s0, self._s032, self.s0_new, self.f,
-                                     self.c, self.horizon, self.half_lc, self.s00, self.alpha, self.bad,
-                                     self._cand)
+                                     self._slot, self.bonds.alive, self._ctab32, self.stab, self.s0, self._s032,
+                                     self.s0_new, self.f, self.horizon, self.half_lc, self.s00, self.alpha,
+                                     self.bad, self._cand)
             else:
-                nb = K.bond_forces_opt(self.x, self.x0, self.vol, rows.indptr, rows.indices, rows.alive,
-                                       self._slot, self.bonds.alive, self.s0, self.s0_new, self.f, self.c,
-                                       self.horizon, self.half_lc, self.s00, self.alpha, self.bad, self._cand)
+                nb = K.bond_forces(self.x, self.x0, self.vol, rows.indptr, rows.indices, rows.alive,
+                                   self.ctab, self.stab, self.s0, self.s0_new, self.f, self.horizon, self.half_lc,
+                                   self.s00, self.alpha, self.bad, self._cand, self._slot, self.bonds.alive)
             self._dead_in_rows += nb
             self.s0, self.s0_new = self.s0_new, self.s0
         if self.has_body_force:
@@ -472,8 +496,9 @@ class Simulation:
             K.contact_forces(xk, self.x0, self.vol, cptr, cidx, f, self.c, self.horizon, self.lc)
         inf = np.full(self.body.n, np.inf)
         K.bond_forces(xk, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
-                      self.bonds.alive.copy(), inf, np.empty(self.body.n), f, self.c, self.horizon,
-                      self.half_lc, self.s00, self.alpha, np.zeros(self.body.n, np.uint8))
+                      self.bonds.alive.copy(), self.ctab, np.full_like(self.stab, np.inf), inf,
+                      np.empty(self.body.n), f, self.horizon, self.half_lc, self.s00, self.alpha,
+                      np.zeros(self.body.n, np.uint8))
         return f * KU.force_density
 
     def strain_energy_at(self, positions) -> np.ndarray:
@@ -483,7 +508,7 @@ class Simulation:
             raise ValueError(f"positions must have shape {self.x.shape}")
         w = np.empty(self.body.n)
         self._K.strain_energy_density(xk, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
-                                      self.bonds.alive, self.c, self.horizon, self.half_lc, w)
+                                      self.bonds.alive, self.ctab, self.horizon, self.half_lc, w)
         return w * (KU.energy / KU.volume)
 
     def damage(self) -> np.ndarray:
@@ -504,7 +529,7 @@ class Simulation:
         """sum_i V_i W_i with W_i = 1/4 sum_j c nu s^2 |xi| V_j [J]."""
         w = np.empty(self.body.n)
         self._K.strain_energy_density(self.x, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
-                                      self.bonds.alive, self.c, self.horizon, self.half_lc, w)
+                                      self.bonds.alive, self.ctab, self.horizon, self.half_lc, w)
         return float(np.dot(w, self.vol)) * KU.energy
 
     def broken_bonds(self) -> int:

@@ -168,8 +168,8 @@ def test_isolated_point_stays_finite():
     assert sim.positions[-1, 0] == pytest.approx(1e-3 + 0.5 * sim.time, rel=1e-12)
 
 
-def _reference_bond_forces(x, x0, vol, indptr, indices, alive, s0, c, horizon, half_lc, s00, alpha):
-    """PMB forces, breaking and critical stretch written plainly in NumPy, bond by bond."""
+def _reference_bond_forces(x, x0, vol, indptr, indices, code, s0, ctab, stab, horizon, half_lc, s00, alpha):
+    """PMB forces, breaking and critical stretch written plainly in NumPy, bond by bond (families by code)."""
     n = x.shape[0]
     rows = np.repeat(np.arange(n), np.diff(indptr))
     j = indices.astype(np.int64)
@@ -178,37 +178,72 @@ def _reference_bond_forces(x, x0, vol, indptr, indices, alive, s0, c, horizon, h
     r = np.sqrt((d * d).sum(axis=1))
     r0 = np.sqrt((d0 * d0).sum(axis=1))
     s = (r - r0) / r0
-    nu = np.where(np.abs(r0 - horizon) <= half_lc, (horizon + half_lc - r0) / (2 * half_lc), 1.0)
-    on = alive == 1
-    fb = np.where(on, -c * vol[j] * nu * s / r, 0.0)
+    nu = np.where(np.abs(r0 - horizon) <= half_lc, (horizon + half_lc - r0) / (2 * half_lc), 1.0) \
+        if half_lc > 0 else np.ones_like(r0)
+    on = code != 0
+    fb = np.where(on, -ctab[code] * vol[j] * nu * s / r, 0.0)
     f = np.zeros_like(x)
     np.add.at(f, rows, d * fb[:, None])
-    new_alive = np.where(on & (s > np.minimum(s0[rows], s0[j])), 0, alive).astype(np.uint8)
+    lim = np.minimum(np.minimum(s0[rows], s0[j]), stab[code])
+    new_code = np.where(on & (s > lim), 0, code).astype(np.uint8)
     smin = np.full(n, np.inf)
     np.minimum.at(smin, rows[on], s[on])
-    return f, new_alive, np.where(np.isfinite(smin), s00 - alpha * smin, np.inf)
+    return f, new_code, np.where(np.isfinite(smin), s00 - alpha * smin, np.inf)
 
 
-def test_kernel_equals_plain_numpy_form():
-    """The Numba kernel (vectorised, two-pass breaking) against a plain NumPy form of the model."""
+@pytest.mark.parametrize("variant", ["variable_s0", "constant_s0", "families", "families_float32"])
+def test_kernel_equals_plain_numpy_form(variant):
+    """Every bond-force variant (vectorised, two-pass breaking) against a plain NumPy form of the model."""
     from pdnet import kernels as K
     sim = _pulled_plate()
     rng = np.random.default_rng(3)
     x = sim.x0 + rng.normal(0, 0.02, sim.x0.shape)
-    s0 = rng.uniform(0.002, 0.006, sim.body.n)
-    alive = sim.bonds.alive.copy()
-    alive[rng.random(alive.size) < 0.1] = 0          # some bonds broken already (one copy is enough here)
+    n = sim.body.n
+    code = sim.bonds.alive.copy()
+    ctab, stab = sim.ctab.copy(), sim.stab.copy()
+    alpha, half_lc, s00 = sim.alpha, sim.half_lc, sim.s00
+    if variant == "variable_s0":
+        s0 = rng.uniform(0.002, 0.006, n)
+    else:
+        alpha = 0.0
+        s0 = np.full(n, s00)
+    if variant.startswith("families"):
+        # three families with their own micromodulus and critical stretch (one unbreakable)
+        code = rng.integers(1, 4, code.size).astype(np.uint8)
+        code = np.minimum(code, code[sim.bonds.mirror()])        # both copies of a bond in one family
+        ctab = np.array([0.0, 0.5, 1.0, 2.0]) * sim.c
+        stab = np.array([np.inf, 0.003, 0.005, np.inf])
+        s0 = np.full(n, np.inf)
+        s00, half_lc = np.inf, 0.0
+    code[rng.random(code.size) < 0.1] = 0          # some bonds broken already (one copy is enough here)
     f = np.zeros_like(x)
-    s0n = np.empty(sim.body.n)
-    got_alive = alive.copy()
-    K.bond_forces(x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, got_alive, s0, s0n, f,
-                  sim.c, sim.horizon, sim.half_lc, sim.s00, sim.alpha, np.zeros(sim.body.n, np.uint8))
-    rf, ralive, rs0 = _reference_bond_forces(x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, alive, s0,
-                                             sim.c, sim.horizon, sim.half_lc, sim.s00, sim.alpha)
-    assert (ralive == 0).sum() > (alive == 0).sum()    # bonds broke in this call
-    np.testing.assert_array_equal(got_alive, ralive)
+    s0n = np.empty(n)
+    got = code.copy()
+    bad = np.zeros(n, np.uint8)
+    if variant == "families_float32":
+        u32 = (x - sim.x0).astype(np.float32)
+        K.bond_forces32(u32, sim.x0.astype(np.float32), sim.vol.astype(np.float32), sim.bonds.indptr,
+                        sim.bonds.indices, got, np.zeros(0, np.int64), got, ctab.astype(np.float32), stab, s0,
+                        s0.astype(np.float32), s0n, f, sim.horizon, half_lc, s00, alpha, bad,
+                        np.zeros(n, np.int32))
+    else:
+        K.bond_forces(x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, got, ctab, stab, s0, s0n, f,
+                      sim.horizon, half_lc, s00, alpha, bad, track_min=variant == "variable_s0")
+    rf, rcode, rs0 = _reference_bond_forces(x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, code, s0,
+                                            ctab, stab, sim.horizon, half_lc, s00, alpha)
+    assert (rcode == 0).sum() > (code == 0).sum()    # bonds broke in this call
+    assert not bad.any()
+    if variant == "families_float32":
+        # float32 stretches: a bond within round-off (1e-6) of its limit may go either way
+        assert np.mean(got != rcode) < 1e-3
+        np.testing.assert_allclose(f, rf, rtol=0, atol=2e-5 * np.abs(rf).max())
+        return
+    np.testing.assert_array_equal(got, rcode)
     np.testing.assert_allclose(f, rf, rtol=1e-12, atol=1e-12 * np.abs(rf).max())
-    np.testing.assert_allclose(s0n, rs0, rtol=1e-14)
+    if variant == "variable_s0":
+        np.testing.assert_allclose(s0n, rs0, rtol=1e-14)
+    else:
+        assert np.all(s0n[np.isfinite(rs0)] == s00)
 
 
 def test_one_and_two_threads_are_bitwise_equal():
