@@ -104,7 +104,7 @@ def measure_one(nx: int, ny: int, m: float, compact: bool, fraction: float, repe
     t_build = time.perf_counter() - t0
     nb = sim.bonds.n_directed
     hit = break_band(sim, fraction)
-    intact = int(sim.bonds.alive.sum(dtype=np.int64))
+    intact = np.count_nonzero(sim.bonds.alive)
     sim.run(steps=2, every=2)                          # warm: loads the kernels, compacts if asked
     # steps per timing: about `target` seconds at 2e8 updates/s, at least 3
     steps = max(3, int(target * 2e8 / max(nb, 1)))

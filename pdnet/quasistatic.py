@@ -111,7 +111,7 @@ def fictitious_density(sim) -> np.ndarray:
 def _break_bonds(sim) -> int:
     """Break every bond over its critical stretch in the current (relaxed) state; returns directed bonds broken."""
     n = sim.body.n
-    before = int(sim.bonds.alive.sum(dtype=np.int64))
+    before = np.count_nonzero(sim.bonds.alive)
     f = np.zeros((n, 3))
     s0 = np.full(n, np.inf)
     s0_new = np.empty(n)
@@ -121,7 +121,7 @@ def _break_bonds(sim) -> int:
     f[:] = 0.0
     K.bond_forces(sim.x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, sim.bonds.alive, sim.ctab,
                   sim.stab, s0_new, np.empty(n), f, sim.horizon, sim.half_lc, sim.s00, sim.alpha, sim.bad)
-    return before - int(sim.bonds.alive.sum(dtype=np.int64))
+    return before - np.count_nonzero(sim.bonds.alive)
 
 
 def quasi_static(sim, *, steps: int, step_time: float, tol: float = 1e-4, max_iter: int = 200_000,

@@ -231,6 +231,7 @@ class Simulation:
             self.s00 = np.inf
             self.alpha = 0.0
             self.bonds = bonds
+            self._codes0 = bonds.alive.copy()       # each bond's family, kept for broken_bond_energy()
             self.horizon = float(np.max(self.bonds.reference_lengths(self.x0), initial=0.0))
             if self.bonds.n_directed and int(self.bonds.alive.max()) > len(material.families):
                 raise ValueError(f"bonds: a bond code {int(self.bonds.alive.max())} names no family "
@@ -430,7 +431,7 @@ class Simulation:
         """Advance up to nsteps; returns the first bad point (or -1)."""
         K = self._K
         dt = self._dtk
-        if self.compact and (int(self.bonds.alive.sum(dtype=np.int64)) != self._alive_total - self._dead_in_rows
+        if self.compact and (np.count_nonzero(self.bonds.alive) != self._alive_total - self._dead_in_rows
                              or self._dead_in_rows > 0.05 * max(self._alive_total, 1)):
             self._recompact()        # 5 % of the rows' bonds broken, or the state was restored
         for _ in range(nsteps):
@@ -534,7 +535,25 @@ class Simulation:
 
     def broken_bonds(self) -> int:
         """Number of broken physical bonds."""
-        return int((self.bonds.n_directed - int(self.bonds.alive.sum(dtype=np.int64))) // 2)
+        return int((self.bonds.n_directed - np.count_nonzero(self.bonds.alive)) // 2)
+
+    def broken_bond_energy(self) -> float:
+        """The energy the broken bonds held at their critical stretch [J] (bond families only).
+
+        ``sum over broken bonds of 1/2 c_b s0_b^2 |xi| V_i V_j``: what a brittle PD bond takes away
+        when it breaks at its family's ``s0`` (the dissipated energy of a fracture).
+        """
+        if not isinstance(self.material, Families):
+            raise ValueError("broken_bond_energy: defined for bodies with bond families (pdnet.Families)")
+        gone = np.flatnonzero((self._codes0 != 0) & (self.bonds.alive == 0))
+        if gone.size == 0:
+            return 0.0
+        rows = self.bonds.rows()[gone]
+        j = self.bonds.indices[gone].astype(np.int64)
+        L = np.linalg.norm(self.x0[j] - self.x0[rows], axis=1)
+        fam = self._codes0[gone]
+        e = 0.25 * self.ctab[fam] * self.stab[fam] ** 2 * L * self.vol[rows] * self.vol[j]   # 1/2 per copy
+        return float(e.sum()) * KU.energy
 
     def observe(self) -> dict:
         """The observables of the current state (SI)."""

@@ -1,0 +1,142 @@
+"""Pull a fibre-resolved mat (or one fibre) between its grips to complete failure.
+
+The grips ``bottom`` / ``top`` move apart along y at ``+-v`` from a uniform strain rate at t = 0
+(the linear velocity profile), so no stress wave is launched from the grips. The nominal stress is
+the mean grip force over the mat's cross-section ``2W t`` (or the fibre's ``A``); the strain is
+the grips' separation over the gauge length between them. The energy balance is kept at every
+output: ``work of the grips = strain energy + kinetic energy + dissipated`` (the dissipated energy
+is the energy of the bonds that broke, which PD loses to nothing), so the energy a fibre break costs
+is measured, not assumed.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..analysis.mechanics import StressStrain, stress_strain
+from ..scenes.basic import linear_profile
+from ..solver import Simulation, Velocity
+
+__all__ = ["MatTest", "pull_mat"]
+
+
+@dataclass
+class MatTest:
+    """What :func:`pull_mat` returns (SI).
+
+    curve : StressStrain; series : the run's series joined; work : (n,) work done by the grips [J]
+    dissipated : (n,) work - strain energy - kinetic energy [J] (the energy balance; after a break it
+    also holds the integration error of the ringing halves); ``extra["broken_bond_energy"]``: the energy
+    the broken bonds held at their critical stretch [J]; dt [s]; steps; wall_time [s]
+    n_points, n_bonds (physical); stopped : "failure" or "max_strain"; snapshots : (k, N) float32
+    damage at ``snapshot_times`` [s]
+    """
+
+    curve: StressStrain
+    series: dict
+    work: np.ndarray
+    dissipated: np.ndarray
+    dt: float
+    steps: int
+    wall_time: float
+    n_points: int
+    n_bonds: int
+    stopped: str
+    snapshot_times: np.ndarray
+    snapshots: np.ndarray
+    extra: dict = field(default_factory=dict)
+
+    def first_break_energy(self, window: float) -> float:
+        """The energy of the bonds broken within ``window`` [s] of the first break [J].
+
+        A brittle fibre that snaps under load rings between +-sigma (an undamped elastic bar), and
+        the returning tension can break it again elsewhere; the fracture energy of the break itself
+        is what breaks before the release wave comes back (``window`` = gauge / wave speed).
+        """
+        b = self.extra["breaks"]
+        hit = np.flatnonzero(b[:, 1] > 0)
+        if hit.size == 0:
+            return 0.0
+        t1 = b[hit[0], 0]
+        inside = b[:, 0] <= t1 + window
+        return float(b[inside, 2].max())
+
+    @property
+    def peak(self) -> tuple[float, float]:
+        """(peak stress [Pa], strain at the peak [-])."""
+        k = int(np.argmax(self.curve.stress))
+        return float(self.curve.stress[k]), float(self.curve.strain[k])
+
+
+def pull_mat(mat, *, strain_rate: float, max_strain: float, area: float | None = None,
+             every: int = 20, snapshots: int = 8, dt: float | None = None, safety: float = 0.8,
+             stop_fraction: float = 0.02, progress=None) -> MatTest:
+    """Pull ``mat`` (a :class:`pdnet.scenes.mats.FibreMat` with grips) at ``strain_rate`` [1/s].
+
+    Stops at complete failure (after the peak, the mean stress of the last ``5 * every`` steps is
+    below ``stop_fraction`` of the peak) or at ``max_strain``.
+    """
+    body = mat.body
+    if "bottom" not in body.groups or "top" not in body.groups:
+        raise ValueError("pull_mat: the mat has no grips (build it with grip_width=...)")
+    if not (math.isfinite(strain_rate) and strain_rate > 0):
+        raise ValueError(f"strain_rate must be > 0 [1/s], got {strain_rate!r}")
+    if not (math.isfinite(max_strain) and max_strain > 0):
+        raise ValueError(f"max_strain must be > 0, got {max_strain!r}")
+    y = body.positions[:, 1]
+    bot, top = body.group("bottom"), body.group("top")
+    gauge = float(y[top].min() - y[bot].max())
+    if area is None:
+        box = mat.info.box
+        area = box[0] * box[2]
+    speed = 0.5 * strain_rate * gauge
+    v0 = np.zeros_like(body.positions)
+    yc = 0.5 * (y[top].min() + y[bot].max())
+    v0[:, 1] = np.clip(strain_rate * (y - yc), -speed, speed)
+    sim = Simulation(body, mat.material, [Velocity("bottom", (0, -speed, 0)), Velocity("top", (0, speed, 0))],
+                     initial_velocity=v0, dt=dt, safety=safety, bonds=mat.bonds)
+    t_end = max_strain / strain_rate
+    n_steps = int(math.ceil(t_end / sim.dt))
+    chunk = 5 * every
+    snap_every = max(chunk, int(n_steps / max(snapshots, 1)))
+    series, work = None, []
+    snaps, stimes = [sim.damage().astype(np.float32)], [0.0]
+    peak, stopped = 0.0, "max_strain"
+    breaks = [(0.0, 0, 0.0)]                 # (time [s], broken bonds, their energy [J]) per chunk
+    while sim.step < n_steps:
+        res = sim.run(steps=min(chunk, n_steps - sim.step), every=every, progress=False)
+        part = {k: v[1:] if series is not None else v for k, v in res.series.items()}
+        series = part if series is None else {k: np.concatenate([series[k], part[k]]) for k in series}
+        if sim.step % snap_every < chunk:
+            snaps.append(sim.damage().astype(np.float32))
+            stimes.append(sim.time)
+        nb = int(series["broken_bonds"][-1])
+        breaks.append((sim.time, nb, sim.broken_bond_energy() if nb != breaks[-1][1] else breaks[-1][2]))
+        cur = stress_strain(series, area=area, gauge_length=gauge, speed=speed)
+        peak = max(peak, float(cur.stress.max()))
+        if progress:
+            progress(sim, cur)
+        n_last = res.series["time"].shape[0] - 1
+        last = cur.stress[-n_last:]
+        if peak > 0 and np.argmax(cur.stress) < cur.stress.size - n_last and last.mean() < stop_fraction * peak:
+            stopped = "failure"
+            break
+    if stimes[-1] != sim.time:
+        snaps.append(sim.damage().astype(np.float32))
+        stimes.append(sim.time)
+    curve = stress_strain(series, area=area, gauge_length=gauge, speed=speed)
+    # work of the grips: integral of force . velocity (trapezoid over the outputs)
+    r = series["reaction"]
+    power = speed * (r[:, 1, 1] - r[:, 0, 1])
+    t = series["time"]
+    W = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(t))])
+    KE0 = series["kinetic_energy"][0]
+    diss = W - (series["strain_energy"] - series["strain_energy"][0]) - (series["kinetic_energy"] - KE0)
+    return MatTest(curve=curve, series=series, work=W, dissipated=diss, dt=sim.dt, steps=sim.step,
+                   wall_time=sim.wall_time, n_points=body.n, n_bonds=sim.bonds.n_directed // 2, stopped=stopped,
+                   snapshot_times=np.asarray(stimes), snapshots=np.asarray(snaps),
+                   extra={"gauge": gauge, "area": area, "speed": speed,
+                          "broken_bond_energy": sim.broken_bond_energy(), "breaks": np.asarray(breaks)})
+
