@@ -3,14 +3,14 @@
     .venv/bin/python benchmarks/paper_table.py --out results/paper_table          # paper size
     .venv/bin/python benchmarks/paper_table.py --fibres 30 --out /tmp/pt          # reduced, minutes
 
-See pdnet/paper_table.py for the options and docs/networks.md for measured figures.
+See pdnet/paper/table.py for the options and docs/networks.md for measured figures.
 """
 import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from pdnet.paper_table import main  # noqa: E402
+from pdnet.paper.table import main  # noqa: E402
 
 if __name__ == "__main__":
     sys.exit(main(sys.argv[1:]))

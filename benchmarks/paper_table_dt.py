@@ -11,7 +11,7 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from pdnet.paper_table import run_case, CRACK_LENGTH, SIZE  # noqa: E402
+from pdnet.paper.table import run_case, CRACK_LENGTH, SIZE  # noqa: E402
 from pdnet.analysis import k_i_centre_crack  # noqa: E402
 
 

@@ -24,15 +24,7 @@ from .material import PMB
 from .units import parse_quantity, to_si
 
 __all__ = ["pmb_constants", "pmb_from_md", "fibre_test", "calibrate_horizon", "Calibration",
-           "strain_scale", "PAPER_TABLE1"]
-
-#: The paper's Table 1 (MD of PLA nanofibres): E [GPa], nu, K [GPa], G0 [mJ/m^2]
-PAPER_TABLE1 = {
-    "pristine": {"E": "2.6 GPa", "nu": 0.22, "K": "1.542 GPa", "G0": "365 mJ/m^2"},
-    "doped": {"E": "2.8 GPa", "nu": 0.19, "K": "1.503 GPa", "G0": "496 mJ/m^2"},
-}
-#: The paper's PD fibre: 500 um long, 5 um grid, 50 um strips at 1 um/us, PLA density
-PAPER_FIBRE = {"length": 500e-6, "spacing": 5e-6, "strip": 50e-6, "speed": 1.0, "density": 1250.0}
+           "strain_scale"]
 
 
 def _si(value, name, unit_kind=None):
@@ -95,13 +87,11 @@ def pmb_from_md(params, horizon, density, alpha: float = 0.25, warn: bool = True
                          density=density, alpha=alpha, warn=warn)
 
 
-def fibre_test(material: PMB, *, length=PAPER_FIBRE["length"], spacing=PAPER_FIBRE["spacing"],
-               strip=PAPER_FIBRE["strip"], speed=PAPER_FIBRE["speed"], dt=None, every=10,
-               t_end=None) -> dict:
-    """Pull the paper's single PD fibre (a line of points) to failure.
+def fibre_test(material: PMB, *, length, spacing, strip, speed, dt=None, every=10, t_end=None) -> dict:
+    """Pull a single PD fibre (a line of points, SI: length, spacing, strip [m], speed [m/s]) to failure.
 
-    The fibre runs along x; its strips move at -/+speed with the linear initial
-    profile. dt defaults to min(0.8 x the Silling-Askari bound, 1e-4 us): the
+    The paper's fibre is ``pdnet.paper.data.FIBRE``. The fibre runs along x; its
+    strips move at -/+speed with the linear initial profile. dt defaults to min(0.8 x the Silling-Askari bound, 1e-4 us): the
     fibre fails after ~0.25 us, and the peak force is converged to 1e-5 at
     dt = 1e-4 us (PERI_SEMANTICS.md: 1e-5 reproduces 1e-6 to six digits).
 
@@ -165,11 +155,12 @@ class Calibration:
         return "\n".join(lines)
 
 
-def calibrate_horizon(*, K, G0, density, target_strength, bracket=(20e-6, 120e-6), rtol: float = 1e-3,
-                      alpha: float = 0.25, fibre: dict | None = None, max_trials: int = 30) -> Calibration:
+def calibrate_horizon(*, K, G0, density, target_strength, fibre: dict, bracket=(20e-6, 120e-6),
+                      rtol: float = 1e-3, alpha: float = 0.25, max_trials: int = 30) -> Calibration:
     """The horizon at which the PD fibre's strength equals ``target_strength`` (paper section 3.2).
 
-    Each evaluation is a PD run of :func:`fibre_test` with c and s00 recomputed
+    Each evaluation is a PD run of :func:`fibre_test` on ``fibre`` (its keyword arguments:
+    length, spacing, strip, speed; the paper's is ``pdnet.paper.data.FIBRE``) with c and s00 recomputed
     from K and G0 at the trial horizon. The strength falls with the horizon
     (about as delta^-2.5 for a line: c ~ delta^-4 over ~delta^2 bonds, s0 ~ delta^-1/2),
     so ``bracket`` (in m) must contain the root; Brent's method on
@@ -200,7 +191,7 @@ def calibrate_horizon(*, K, G0, density, target_strength, bracket=(20e-6, 120e-6
         if len(trials) >= max_trials:
             raise RuntimeError(f"no convergence in {max_trials} PD runs")
         mat = PMB.from_bulk(K=K, G0=G0, horizon=delta, density=rho, alpha=alpha)
-        r = fibre_test(mat, **(fibre or {}))
+        r = fibre_test(mat, **fibre)
         trials.append({k: r[k] for k in ("horizon", "c", "s00", "peak_force", "strength", "strain_at_peak",
                                          "steps", "wall_time")})
         cache[delta] = math.log(r["strength"] / target)

@@ -46,7 +46,7 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("-o", "--output", required=True, help="folder for run files and the summary")
     pt = sub.add_parser("paper-table", add_help=False,
                         help="Table 2: E, strength, K_IC, K_IIC, theta_0 of the four network cases")
-    pt.add_argument("args", nargs=argparse.REMAINDER, help="options of pdnet.paper_table (see --help)")
+    pt.add_argument("args", nargs=argparse.REMAINDER, help="options of pdnet.paper.table (see --help)")
     pp = sub.add_parser("paper", help="the paper's pipeline: fibre parameters -> PD constants -> networks -> report")
     pp.add_argument("-o", "--output", default="paper_report", help="report folder (default paper_report)")
     size = pp.add_mutually_exclusive_group()
@@ -196,7 +196,7 @@ def _cmd_ensemble(args) -> int:
 
 
 def _cmd_paper(args) -> int:
-    from .pipeline import Pipeline, PipelineError
+    from .paper.pipeline import Pipeline, PipelineError
     md = None
     if args.md_pristine or args.md_doped:
         if not (args.md_pristine and args.md_doped):
@@ -235,8 +235,8 @@ def _cmd_paper(args) -> int:
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    if argv[:1] == ["paper-table"]:          # its own option parser (pdnet.paper_table)
-        from .paper_table import main as paper_table_main
+    if argv[:1] == ["paper-table"]:          # its own option parser (pdnet.paper.table)
+        from .paper.table import main as paper_table_main
         return paper_table_main(argv[1:])
     p = _parser()
     args = p.parse_args(argv)

@@ -6,7 +6,7 @@ import pytest
 
 from pdnet import analysis as A
 from pdnet.body import SegmentCrack
-from pdnet.paper_table import PAPER, CASES
+from pdnet.paper.table import PAPER, CASES
 
 
 # ---------------------------------------------------------------- fracture mechanics
@@ -199,7 +199,7 @@ def test_figures_are_written(tmp_path):
 
 # ---------------------------------------------------------------- the table driver
 def test_paper_table_bad_options_name_themselves(capsys):
-    from pdnet.paper_table import main
+    from pdnet.paper.table import main
     assert main(["--cases", "random-bogus"]) == 2
     assert "random-bogus" in capsys.readouterr().err
     assert main(["--runs", "mode3"]) == 2
@@ -208,7 +208,7 @@ def test_paper_table_bad_options_name_themselves(capsys):
 
 def test_paper_table_one_reduced_run(tmp_path):
     import json
-    from pdnet.paper_table import main
+    from pdnet.paper.table import main
     assert main(["--fibres", "4", "--cases", "random-untreated", "--runs", "mode1", "--t-end", "0.8",
                  "--out", str(tmp_path), "--no-figures"]) == 0
     t = json.load(open(tmp_path / "table.json"))

@@ -6,6 +6,7 @@ import warnings
 import pytest
 
 from pdnet import bridge
+from pdnet.paper.data import FIBRE, TABLE1
 from pdnet.units import from_si
 
 
@@ -14,7 +15,7 @@ def test_paper_table_2_from_table_1():
     Table 2 (c = 0.6819 / 0.6643 pg/(us^2 um^5), s0 = 0.00148 / 0.00175).
     s0 to the printed digits; c within 0.1 % (Table 1's K is rounded: 1.5424 GPa gives 0.6819)."""
     for case, c_paper, s0_paper in (("pristine", 0.6819, 0.00148), ("doped", 0.6643, 0.00175)):
-        t = bridge.PAPER_TABLE1[case]
+        t = TABLE1[case]
         m = bridge.pmb_constants(K=t["K"], G0=t["G0"], horizon="60 um", density="1250 kg/m^3")
         assert from_si(m.c, "pg/(us^2 um^5)") == pytest.approx(c_paper, rel=1e-3)
         assert round(m.s00, 5) == s0_paper
@@ -23,7 +24,7 @@ def test_paper_table_2_from_table_1():
 
 
 def test_bond_based_poisson_ratio_warning():
-    t = bridge.PAPER_TABLE1["pristine"]
+    t = TABLE1["pristine"]
     with pytest.warns(UserWarning, match=r"Poisson ratio 1/4, not the MD nu = 0.22.*3K/2 = 2.\d+ GPa"):
         m = bridge.pmb_constants(E=t["E"], nu=t["nu"], G0=t["G0"], horizon="60 um", density=1250.0)
     # K = E / (3 (1 - 2 nu)) = 2.6 / 1.68 GPa
@@ -59,10 +60,10 @@ def test_calibration_finds_the_horizon_of_the_lammps_fibre():
     try:
         target = 546.09e-9 / (5e-6) ** 2
         cal = bridge.calibrate_horizon(K="1.5424 GPa", G0="365 mJ/m^2", density=1250.0, target_strength=target,
-                                       bracket=("40 um", "90 um"), rtol=1e-3)
+                                       bracket=("40 um", "90 um"), rtol=1e-3, fibre=FIBRE)
         assert abs(cal.horizon / 60e-6 - 1) < 0.02
         assert len(cal.trials) >= 3 and "trial" in cal.table()
-        check = bridge.fibre_test(cal.material)
+        check = bridge.fibre_test(cal.material, **FIBRE)
     finally:
         numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     assert abs(check["strength"] / target - 1) < 1e-3
@@ -70,7 +71,7 @@ def test_calibration_finds_the_horizon_of_the_lammps_fibre():
     assert s[0] > s[-1]        # strength falls with the horizon
     with pytest.raises(ValueError, match="do not contain the target"):
         bridge.calibrate_horizon(K=1.5424e9, G0=0.365, density=1250.0, target_strength=10 * target,
-                                 bracket=(55e-6, 90e-6))
+                                 bracket=(55e-6, 90e-6), fibre=FIBRE)
 
 
 def test_strain_scale():

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from pdnet.pipeline import Pipeline, PipelineError
+from pdnet.paper.pipeline import Pipeline, PipelineError
 
 from .conftest import shared_path
 

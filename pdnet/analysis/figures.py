@@ -1,12 +1,9 @@
-"""Figures (matplotlib, Agg backend, written to files): the paper's Figs. 13-17 from table runs."""
+"""Figures written to files: stress-strain curves, damage maps, the crack extension angle."""
 from __future__ import annotations
-
-import glob
-import os
 
 import numpy as np
 
-__all__ = ["stress_strain_figure", "damage_stages_figure", "crack_angle_figure", "table_figures"]
+__all__ = ["stress_strain_figure", "damage_stages_figure", "crack_angle_figure"]
 
 
 def _plt():
@@ -100,54 +97,3 @@ def crack_angle_figure(positions, damage, crack, theta0_deg, mts_deg, path: str,
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
-
-
-def table_figures(folder: str) -> list[str]:
-    """The figures of a ``pdnet paper-table`` output folder (its ``*.npz`` run files and table.json)."""
-    import json
-    from ..body import SegmentCrack
-    from ..analysis.fracture import mts_angle_for_crack
-    out = []
-    files = sorted(glob.glob(os.path.join(folder, "*_*_*.npz")))
-    runs = {os.path.basename(f)[:-4]: f for f in files}
-    table = {}
-    jp = os.path.join(folder, "table.json")
-    if os.path.exists(jp):
-        with open(jp) as f:
-            for r in json.load(f)["runs"]:
-                table[f"{r['orientation']}_{r['material']}_{r['run']}"] = r
-    for run in ("intact", "mode1", "mixed"):
-        curves = {}
-        for name, f in runs.items():
-            if name.endswith("_" + run):
-                d = np.load(f)
-                curves[name.rsplit("_", 1)[0].replace("_", " ")] = (d["strain"], d["stress"])
-        if curves:
-            out.append(stress_strain_figure(curves, os.path.join(folder, f"fig13_stress_strain_{run}.png"),
-                                            title=f"stress-strain, {run}"))
-    for name, f in runs.items():
-        if not (name.endswith("_mode1") or name.endswith("_mixed")):
-            continue
-        d = np.load(f)
-        s, e, t = d["stress"], d["strain"], d["time"]
-        k = int(np.argmax(s))
-        lin = int(np.flatnonzero(s[:k + 1] >= 0.5 * s[k])[0])
-        aft = np.flatnonzero(s[k:] <= 0.5 * s[k])
-        prop = k + int(aft[0]) if aft.size else len(s) - 1
-        idx = [lin, k, prop, len(s) - 1]
-        snaps = [int(np.argmin(np.abs(d["snapshot_times"] - t[i]))) for i in idx]
-        labels = [f"{lab}\nt = {d['snapshot_times'][j] * 1e6:.3f} us" for lab, j in
-                  zip(("a) linear", "b) peak", "c) propagation", "d) severe damage"), snaps)]
-        out.append(damage_stages_figure(d["positions"], [d["snapshots"][j] for j in snaps], labels,
-                                        os.path.join(folder, f"fig14_16_damage_{name}.png"),
-                                        curve=(e, s), marks=[(e[i], s[i]) for i in idx], title=name))
-        if name.endswith("_mixed") and d["crack"].size == 4:
-            c = d["crack"]
-            crack = SegmentCrack((c[0], c[1]), (c[2], c[3]))
-            th = table.get(name, {}).get("theta0")
-            t_th = table.get(name, {}).get("theta0_time")
-            j = snaps[2] if t_th is None else int(np.argmin(np.abs(d["snapshot_times"] - t_th)))
-            out.append(crack_angle_figure(d["positions"], d["snapshots"][j], crack, th,
-                                          mts_angle_for_crack(60.0) if th is None or th < 0 else -mts_angle_for_crack(60.0),
-                                          os.path.join(folder, f"fig17_crack_angle_{name}.png"), title=name))
-    return out

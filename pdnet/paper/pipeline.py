@@ -29,12 +29,13 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import bridge
+from .data import BETA, CRACK_LENGTH, DENSITY, FIBRE, HORIZON as PAPER_HORIZON, SIZE, TABLE1, TABLE2, TABLE2_MATERIAL
+
 STAGES = ("parameters", "calibration", "networks", "report")
 MATERIALS = ("pristine", "doped")
 ORIENTATIONS = ("aligned", "random")
 RUNS = ("intact", "mode1", "mixed")
-DENSITY = 1250.0          # PLA [kg/m^3]
-PAPER_HORIZON = 60e-6     # the paper's calibrated horizon [m]
 #: network sizes: quick keeps the paper's geometry (500 x 500 x 5 um, delta = 60 um, 2a = 200 um)
 #: with fewer, thicker fibres (the same solid volume); full is the paper's 150 fibres per face pair
 MODES = {"quick": {"fibres": 10, "t_end": 2e-6}, "full": {"fibres": 150, "t_end": 2e-6}}
@@ -143,12 +144,11 @@ class Pipeline:
 
     # ---- 1. parameters ----------------------------------------------------------------
     def _stage_parameters(self):
-        from .bridge import PAPER_TABLE1
-        from .units import parse_quantity
+        from ..units import parse_quantity
         out = {}
         if not self.md:
             for m in MATERIALS:
-                t = PAPER_TABLE1[m]
+                t = TABLE1[m]
                 out[m] = {"source": "paper Table 1 (no MD curve)",
                           "E": parse_quantity(t["E"]), "nu": t["nu"], "K": parse_quantity(t["K"]),
                           "G0": parse_quantity(t["G0"]), "md_curve": None}
@@ -168,7 +168,7 @@ class Pipeline:
                 raise PipelineError(f"--md-{m} {d}: the run is in LJ units; give --lj-sigma, --lj-epsilon and "
                                     "--lj-mass (the PD constants depend on them)")
             p = a.parameters
-            from .units import to_si
+            from ..units import to_si
             vals = {}
             for k in ("E", "K", "G0"):
                 q = getattr(p, k)
@@ -200,7 +200,6 @@ class Pipeline:
 
     # ---- 2. bridge + calibration ------------------------------------------------------------
     def _stage_calibration(self):
-        from . import bridge
         params = self.load("parameters")["result"]
         out = {}
         for m in MATERIALS:
@@ -214,11 +213,10 @@ class Pipeline:
             horizon, trials, err, calibrated = PAPER_HORIZON, [], None, False
             if p.get("md_curve"):
                 target = p["md_peak_stress"]
-                fib = bridge.PAPER_FIBRE
-                bracket = (2 * fib["spacing"], 0.25 * fib["length"])      # m = 2 .. a quarter of the fibre
+                bracket = (2 * FIBRE["spacing"], 0.25 * FIBRE["length"])      # m = 2 .. a quarter of the fibre
                 try:
                     cal = bridge.calibrate_horizon(K=p["K"], G0=p["G0"], density=DENSITY, target_strength=target,
-                                                   bracket=bracket)
+                                                   bracket=bracket, fibre=FIBRE)
                     horizon, trials, err, calibrated = cal.horizon, cal.trials, cal.rel_error, True
                     notes.append(f"horizon calibrated against the MD peak strength {target / 1e6:.4g} MPa "
                                  f"to {err:+.1e} in {len(trials)} PD runs")
@@ -229,7 +227,7 @@ class Pipeline:
             else:
                 notes.append("no MD curve (the paper's Table 1 values): the paper's calibrated horizon 60 um is used")
             mat = bridge.pmb_constants(K=p["K"], G0=p["G0"], horizon=horizon, density=DENSITY, warn=False)
-            fib = bridge.fibre_test(mat)
+            fib = bridge.fibre_test(mat, **FIBRE)
             np.savez(self.out / "stages" / f"pd_fibre_{m}.npz", strain=fib["strain"], force=fib["force"])
             row = {"horizon": horizon, "calibrated": calibrated, "c": mat.c, "s00": mat.s00, "alpha": mat.alpha, "density": DENSITY,
                    "c_micro": mat.c / 1e27, "trials": trials, "calibration_error": err,
@@ -244,8 +242,8 @@ class Pipeline:
 
     # ---- 3. networks --------------------------------------------------------------------------
     def _stage_networks(self):
-        from . import PMB
-        from .paper_table import run_case
+        from .. import PMB
+        from .table import run_case
         cal = self.load("calibration")["result"]
         rows = []
         for o in ORIENTATIONS:
@@ -278,8 +276,8 @@ class Pipeline:
 
     # ---- 4. report ----------------------------------------------------------------------------
     def _stage_report(self):
-        from .analysis import mts_angle_for_crack
-        from .paper_table import PAPER, BETA, derive
+        from ..analysis import mts_angle_for_crack
+        from .table import derive
         params = self.load("parameters")["result"]
         cal = self.load("calibration")["result"]
         net = self.load("networks")["result"]
@@ -290,7 +288,7 @@ class Pipeline:
                 # the paper-table's own derivation: E, strength, K_IC (Eq. 24), K_IIC (Eq. 25)
                 d = {"case": f"{o} {m}", **derive(rows, o, m)}
                 d["K_IIC"] = d.get("K_IIC_paper_F")         # the paper's F_I, F_II
-                d["paper"] = PAPER[(o, "untreated" if m == "pristine" else "doped")]
+                d["paper"] = TABLE2[(o, TABLE2_MATERIAL[m])]
                 table.append(d)
         figs = self._figures(rows, cal, params)
         times = {s: self.load(s)["wall_time"] for s in STAGES[:-1]}
@@ -304,9 +302,8 @@ class Pipeline:
         return {"table": table, "figures": figs}
 
     def _figures(self, rows, cal, params):
-        from .analysis.figures import stress_strain_figure, damage_stages_figure, crack_angle_figure
-        from .analysis import mts_angle_for_crack
-        from .paper_table import BETA
+        from ..analysis.figures import stress_strain_figure, damage_stages_figure, crack_angle_figure
+        from ..analysis import mts_angle_for_crack
         import h5py
         figs = []
         curves = {}
@@ -330,8 +327,7 @@ class Pipeline:
                                              marks=[(e[p], s[p]) for p in picks],
                                              title=f"{o} pristine, inclined crack (paper Figs. 14-16)"))
             row = rows[(o, "pristine", "mixed")]
-            from .paper_table import SIZE, CRACK_LENGTH
-            from .scenes import centre_crack
+            from ..scenes import centre_crack
             crack = centre_crack(SIZE, CRACK_LENGTH, BETA)
             figs.append(crack_angle_figure(x, snaps[idx[2]], crack, row.get("theta0"), abs(mts_angle_for_crack(BETA)),
                                            str(self.out / "figures" / f"crack_angle_{o}.png"),

@@ -1,6 +1,6 @@
 """The paper's Table 2 columns from the four network cases: E, strength, K_IC, K_IIC, theta_0.
 
-``python -m pdnet.paper_table --out results/`` (or ``pdnet paper-table``, or
+``python -m pdnet.paper.table --out results/`` (or ``pdnet paper-table``, or
 ``benchmarks/paper_table.py``) builds, for each case (aligned / random x untreated / Ag-doped,
 the PMB constants of the paper's Table 2), the 500 x 500 x 5 um network and runs three strip-loaded
 tensile tests to complete failure: intact (E, tensile strength), a mode-I centre crack 2a = 200 um
@@ -13,6 +13,7 @@ See ``docs/networks.md`` for what was run and how long it took.
 from __future__ import annotations
 
 import argparse
+import glob
 import json
 import os
 import sys
@@ -20,30 +21,12 @@ import time
 
 import numpy as np
 
+from .data import BETA, CASES, CRACK_LENGTH, DENSITY, HORIZON, SIZE, SPEED, STRIP
+from .data import TABLE2 as PAPER
+from .data import TABLE2_CONSTANTS as MATERIALS
+
 __all__ = ["MATERIALS", "CASES", "PAPER", "build_case", "run_case", "main"]
 
-# The paper's Table 2 PMB constants (c in pg/(us^2 um^5) = 1e27 N/m^6) and density (PLA).
-MATERIALS = {
-    "untreated": {"c": 0.6819e27, "s00": 0.00148},
-    "doped": {"c": 0.6643e27, "s00": 0.00175},
-}
-HORIZON = 60e-6          # [m]
-DENSITY = 1250.0         # [kg/m^3], PLA (the decks' 1.25 pg/um^3)
-CASES = [("aligned", "untreated"), ("aligned", "doped"), ("random", "untreated"), ("random", "doped")]
-
-#: The paper's Table 2 rows 1-4 (SI) and its theta_0 (section 4.3: 70 deg in the aligned network;
-#: 45 deg for a homogeneous isotropic plate; none given for the random one).
-PAPER = {
-    ("aligned", "untreated"): {"E": 432e6, "strength": 4.71e6, "K_IC": 0.0927e6, "K_IIC": 0.0575e6, "theta0": 70.0},
-    ("aligned", "doped"): {"E": 421e6, "strength": 4.65e6, "K_IC": 0.0915e6, "K_IIC": 0.0568e6, "theta0": 70.0},
-    ("random", "untreated"): {"E": 411e6, "strength": 4.63e6, "K_IC": 0.0910e6, "K_IIC": 0.0570e6, "theta0": None},
-    ("random", "doped"): {"E": 402e6, "strength": 4.57e6, "K_IC": 0.0898e6, "K_IIC": 0.0562e6, "theta0": None},
-}
-SIZE = (500e-6, 500e-6, 5e-6)
-CRACK_LENGTH = 200e-6    # 2a [m]
-BETA = 60.0              # [deg] mixed-mode crack angle from the load
-STRIP = 50e-6            # [m]
-SPEED = 1.0              # [m/s] = 1 um/us
 
 
 def build_case(orientation: str, run: str, *, fibres: int = 150, seed: int = 1, spacing: float = 5e-6):
@@ -54,7 +37,7 @@ def build_case(orientation: str, run: str, *, fibres: int = 150, seed: int = 1, 
     scaled by 150 / fibres, so the reduced mat keeps the paper-size mat's solid volume (hence its
     density and, to first order, its stiffness): a coarser discretisation of the same mat.
     """
-    from .scenes import random_network, aligned_network, centre_crack
+    from ..scenes import random_network, aligned_network, centre_crack
     area = spacing**2 * 150.0 / fibres
     body, info = random_network(SIZE, fibres, spacing, rng=seed, cross_section=area)
     if orientation == "aligned":
@@ -78,7 +61,7 @@ def crack_angle(positions, snapshots, times, crack) -> dict:
     its crack analysis) have grown by 1.5 horizons, else the last one; the angle is
     ``extension_angle`` with r_min = delta / 2 and r_max = 1.5 delta.
     """
-    from .analysis import extension_angle, track_tips
+    from ..analysis import extension_angle, track_tips
     region = ((HORIZON, STRIP + HORIZON), (SIZE[0] - HORIZON, SIZE[1] - STRIP - HORIZON))
     track = track_tips(positions, snapshots, times, crack, region=region)
     ext = track.extension().min(axis=1)
@@ -102,8 +85,8 @@ def run_case(orientation, material, run, *, fibres=150, seed=1, safety=0.5, t_en
     ``material``: a name of :data:`MATERIALS` ("untreated", "doped": the paper's Table 2 constants)
     or a :class:`pdnet.PMB` (e.g. constants calibrated from the user's MD runs).
     """
-    from . import PMB
-    from .analysis import tensile_test, young_modulus, tensile_strength
+    from .. import PMB
+    from ..analysis import tensile_test, young_modulus, tensile_strength
     body, info = build_case(orientation, run, fibres=fibres, seed=seed)
     if isinstance(material, PMB):
         mat, material = material, "custom"
@@ -145,7 +128,7 @@ def run_case(orientation, material, run, *, fibres=150, seed=1, safety=0.5, t_en
 
 def derive(rows: dict, orientation: str, material: str) -> dict:
     """E, strength, K_IC, K_IIC (paper F and Tada closed forms) for one case from its runs."""
-    from .analysis import k_i_centre_crack, k_iic_elliptical, mixed_mode_factors, PAPER_FACTORS
+    from ..analysis import k_i_centre_crack, k_iic_elliptical, mixed_mode_factors, PAPER_FACTORS
     a, W = 0.5 * CRACK_LENGTH, 0.5 * SIZE[0]
     r = {k: rows.get((orientation, material, k)) for k in ("intact", "mode1", "mixed")}
     d = {}
@@ -175,7 +158,7 @@ def _fmt(v, scale, digits):
 
 def print_table(rows, log=print):
     """The table: each quantity with the paper's value beside it."""
-    from .analysis import mts_angle_for_crack
+    from ..analysis import mts_angle_for_crack
     log("")
     log(f"{'case':19s} {'E [MPa]':>13s} {'strength [MPa]':>15s} {'K_IC [MPa m^.5]':>17s} "
         f"{'K_IIC [MPa m^.5]':>24s} {'theta0 [deg]':>13s}")
@@ -197,9 +180,9 @@ def print_table(rows, log=print):
 
 def refit(rows: dict, folder: str) -> None:
     """Recompute E of every row from its saved curve (``<case>_<run>.npz``) with the current criterion."""
-    from .analysis import young_modulus
-    from .analysis.mechanics import StressStrain
-    from .body import SegmentCrack
+    from ..analysis import young_modulus
+    from ..analysis.mechanics import StressStrain
+    from ..body import SegmentCrack
     for (o, m, r), row in rows.items():
         f = os.path.join(folder, f"{o}_{m}_{r}.npz")
         if os.path.exists(f):
@@ -231,8 +214,8 @@ def qualitative_checks(folder: str, log=print, rows: dict | None = None) -> dict
       has fallen to 10 % of its peak, and the work of fracture (area under the mode-I curve after
       the peak), doped vs untreated.
     """
-    from .analysis import path_deviation, track_tips
-    from .body import SegmentCrack
+    from ..analysis import path_deviation, track_tips
+    from ..body import SegmentCrack
     jp = os.path.join(folder, "table.json")
     if rows is None:
         rows = {}
@@ -289,6 +272,57 @@ def qualitative_checks(folder: str, log=print, rows: dict | None = None) -> dict
     return res
 
 
+def table_figures(folder: str) -> list[str]:
+    """The figures of a ``pdnet paper-table`` output folder (its ``*.npz`` run files and table.json)."""
+    from ..analysis.figures import stress_strain_figure, damage_stages_figure, crack_angle_figure
+    from ..analysis.fracture import mts_angle_for_crack
+    from ..body import SegmentCrack
+    out = []
+    files = sorted(glob.glob(os.path.join(folder, "*_*_*.npz")))
+    runs = {os.path.basename(f)[:-4]: f for f in files}
+    table = {}
+    jp = os.path.join(folder, "table.json")
+    if os.path.exists(jp):
+        with open(jp) as f:
+            for r in json.load(f)["runs"]:
+                table[f"{r['orientation']}_{r['material']}_{r['run']}"] = r
+    for run in ("intact", "mode1", "mixed"):
+        curves = {}
+        for name, f in runs.items():
+            if name.endswith("_" + run):
+                d = np.load(f)
+                curves[name.rsplit("_", 1)[0].replace("_", " ")] = (d["strain"], d["stress"])
+        if curves:
+            out.append(stress_strain_figure(curves, os.path.join(folder, f"fig13_stress_strain_{run}.png"),
+                                            title=f"stress-strain, {run}"))
+    for name, f in runs.items():
+        if not (name.endswith("_mode1") or name.endswith("_mixed")):
+            continue
+        d = np.load(f)
+        s, e, t = d["stress"], d["strain"], d["time"]
+        k = int(np.argmax(s))
+        lin = int(np.flatnonzero(s[:k + 1] >= 0.5 * s[k])[0])
+        aft = np.flatnonzero(s[k:] <= 0.5 * s[k])
+        prop = k + int(aft[0]) if aft.size else len(s) - 1
+        idx = [lin, k, prop, len(s) - 1]
+        snaps = [int(np.argmin(np.abs(d["snapshot_times"] - t[i]))) for i in idx]
+        labels = [f"{lab}\nt = {d['snapshot_times'][j] * 1e6:.3f} us" for lab, j in
+                  zip(("a) linear", "b) peak", "c) propagation", "d) severe damage"), snaps)]
+        out.append(damage_stages_figure(d["positions"], [d["snapshots"][j] for j in snaps], labels,
+                                        os.path.join(folder, f"fig14_16_damage_{name}.png"),
+                                        curve=(e, s), marks=[(e[i], s[i]) for i in idx], title=name))
+        if name.endswith("_mixed") and d["crack"].size == 4:
+            c = d["crack"]
+            crack = SegmentCrack((c[0], c[1]), (c[2], c[3]))
+            th = table.get(name, {}).get("theta0")
+            t_th = table.get(name, {}).get("theta0_time")
+            j = snaps[2] if t_th is None else int(np.argmin(np.abs(d["snapshot_times"] - t_th)))
+            out.append(crack_angle_figure(d["positions"], d["snapshots"][j], crack, th,
+                                          mts_angle_for_crack(60.0) if th is None or th < 0 else -mts_angle_for_crack(60.0),
+                                          os.path.join(folder, f"fig17_crack_angle_{name}.png"), title=name))
+    return out
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="pdnet paper-table", description=__doc__.split("\n\n")[0])
     p.add_argument("--out", default="paper_table_out", help="folder for table.json, run files, figures")
@@ -343,7 +377,6 @@ def main(argv=None) -> int:
         print("\nqualitative findings of the paper, checked:")
         qualitative_checks(args.out, rows=rows)
         if not args.no_figures:
-            from .analysis.figures import table_figures
             for path in table_figures(args.out):
                 print(f"wrote {path}")
         return 0
@@ -361,7 +394,6 @@ def main(argv=None) -> int:
     qualitative_checks(args.out)
     print(f"total wall time {time.perf_counter() - t0:.0f} s; results in {jpath}")
     if not args.no_figures:
-        from .analysis.figures import table_figures
         for path in table_figures(args.out):
             print(f"wrote {path}")
     return 0
