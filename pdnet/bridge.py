@@ -24,7 +24,7 @@ from .material import PMB
 from .units import parse_quantity, to_si
 
 __all__ = ["pmb_constants", "pmb_from_md", "fibre_test", "calibrate_horizon", "Calibration",
-           "strain_scale"]
+           "BracketError", "strain_scale"]
 
 
 def _si(value, name, unit_kind=None):
@@ -135,6 +135,17 @@ def fibre_test(material: PMB, *, length, spacing, strip, speed, dt=None, every=1
             "horizon": material.horizon, "c": material.c, "s00": material.s00}
 
 
+class BracketError(ValueError):
+    """The PD fibre's strengths at the ends of the horizon bracket do not contain the target (SI)."""
+
+    def __init__(self, lo, hi, strength_lo, strength_hi, target):
+        self.lo, self.hi, self.strength_lo, self.strength_hi, self.target = lo, hi, strength_lo, strength_hi, target
+        side = "above" if target > max(strength_lo, strength_hi) else "below"
+        super().__init__(f"horizons {lo * 1e6:.4g}..{hi * 1e6:.4g} um give PD fibre strengths "
+                         f"{strength_lo / 1e6:.4g}..{strength_hi / 1e6:.4g} MPa; the target {target / 1e6:.4g} MPa "
+                         f"lies {side} them")
+
+
 @dataclass
 class Calibration:
     """The result of :func:`calibrate_horizon` (SI)."""
@@ -199,9 +210,7 @@ def calibrate_horizon(*, K, G0, density, target_strength, fibre: dict, bracket=(
 
     g_lo, g_hi = g(lo), g(hi)
     if g_lo * g_hi > 0:
-        raise ValueError(f"the bracket {lo * 1e6:.4g}..{hi * 1e6:.4g} um gives strengths "
-                         f"{trials[0]['strength'] / 1e6:.4g}..{trials[1]['strength'] / 1e6:.4g} MPa, "
-                         f"which do not contain the target {target / 1e6:.4g} MPa: widen it")
+        raise BracketError(lo, hi, trials[0]["strength"], trials[1]["strength"], target)
     delta = brentq(g, lo, hi, xtol=1e-6 * lo, rtol=rtol / 10)
     best = min(trials, key=lambda t: abs(t["strength"] / target - 1))
     if abs(best["horizon"] - delta) > 1e-6 * delta:

@@ -11,9 +11,9 @@ commands:
   run SCENE.toml -o RUN.h5   run a scene (or a shipped one by name: fibre, plate)
   run --resume RUN.h5        continue an interrupted run from its last checkpoint
   info RUN.h5                summarise a run file
-  paper [-o REPORT] [--quick|--full] [--md-pristine DIR --md-doped DIR --lj-sigma ...]
+  paper [-o REPORT] [--quick|--full] [--md-pristine DIR --md-doped DIR --lj-scales S E M]
                              the paper's chain: MD fibre -> PD constants -> networks -> report
-  paper-table [--out DIR] [--fibres M] [--runs intact,mode1,mixed] ...
+  paper-table [-o DIR] [--fibres M] [--runs intact,mode1,mixed] ...
                              the four Table 2 cases with the paper's PMB constants, beside its values
   ensemble SCENE.toml --seeds 0:32 [--vary table.key=v1,v2] -o DIR
                              every (seed, parameter) combination as a Dask task
@@ -54,10 +54,11 @@ def _parser() -> argparse.ArgumentParser:
     size.add_argument("--full", action="store_true", help="the paper's network sizes (150 fibres per face pair)")
     pp.add_argument("--md-pristine", metavar="DIR", help="LAMMPS tensile run (log.lammps + dump) of the pristine fibre")
     pp.add_argument("--md-doped", metavar="DIR", help="LAMMPS tensile run of the doped fibre")
-    pp.add_argument("--md-types", default=None, help="atom types of the fibre cross-section, e.g. 1 (default all)")
-    pp.add_argument("--lj-sigma", type=float, help="LJ length scale sigma [m] (LJ runs only)")
-    pp.add_argument("--lj-epsilon", type=float, help="LJ energy scale epsilon [J]")
-    pp.add_argument("--lj-mass", type=float, help="LJ mass scale [kg]")
+    pp.add_argument("--md-types", "--types", dest="md_types", default=None,
+                    help="atom types of the fibre cross-section, e.g. 1 (default all)")
+    pp.add_argument("--lj-scales", nargs=3, metavar=("SIGMA", "EPSILON", "MASS"),
+                    help="the LJ units (LJ runs only), SI numbers or with units, e.g. '0.5 nm' '4e-21 J' '1.66e-25 kg' "
+                         "(as mdparams analyze --lj-scales)")
     pp.add_argument("--fibres", type=int, default=None, help="fibres per face pair (overrides --quick/--full)")
     pp.add_argument("--seed", type=int, default=1, help="random network seed (default 1)")
     pp.add_argument("--from", dest="from_stage", default=None,
@@ -206,11 +207,21 @@ def _cmd_paper(args) -> int:
             if not os.path.isdir(d):
                 return _fail(f"--md-{k} {d}: not a folder")
     lj = None
-    given = [args.lj_sigma, args.lj_epsilon, args.lj_mass]
-    if any(v is not None for v in given):
-        if not all(v is not None and v > 0 for v in given):
-            return _fail("--lj-sigma, --lj-epsilon and --lj-mass go together, each > 0")
-        lj = tuple(given)
+    if args.lj_scales:
+        from .units import parse_quantity
+        lj = []
+        for name, text in zip(("sigma", "epsilon", "mass"), args.lj_scales):
+            try:
+                v = float(text)
+            except ValueError:
+                try:
+                    v = parse_quantity(text, name=f"--lj-scales {name}")
+                except ValueError as e:
+                    return _fail(str(e))
+            if not v > 0:
+                return _fail(f"--lj-scales {name} must be > 0, got {text!r}")
+            lj.append(v)
+        lj = tuple(lj)
     types = None
     if args.md_types:
         try:
@@ -228,8 +239,13 @@ def _cmd_paper(args) -> int:
         pipe.run(from_stage=args.from_stage)
     except PipelineError as e:
         return _fail(str(e))
+    cal = pipe.load("calibration")["result"]
+    for m, c in cal.items():
+        for n in c["notes"]:
+            if n.startswith("NOT CALIBRATED"):
+                print(f"warning: {m}: {n}", file=sys.stderr)
     print(f"report: {os.path.join(args.output, 'summary.md')} (and summary.html, results.json, figures/, runs/); "
-          f"{time.perf_counter() - t0:.0f} s")
+          f"{time.perf_counter() - t0:.3g} s")
     return 0
 
 

@@ -206,18 +206,26 @@ def test_paper_table_bad_options_name_themselves(capsys):
     assert "mode3" in capsys.readouterr().err
 
 
-def test_paper_table_one_reduced_run(tmp_path):
+def test_paper_table_one_reduced_run(tmp_path, capsys):
+    """A reduced random mat, mode I: the run file is a pdnet run file, and since the random mat's
+    pre-crack does not grow from its tips (its peak is the intact mat's), K_IC is withheld with the reason."""
     import json
+    from pdnet.io.hdf5 import read_run
     from pdnet.paper.table import main
-    assert main(["--fibres", "4", "--cases", "random-untreated", "--runs", "mode1", "--t-end", "0.8",
-                 "--out", str(tmp_path), "--no-figures"]) == 0
+    assert main(["--t-end", "0.8"]) == 2
+    assert "--t-end needs a unit" in capsys.readouterr().err
+    assert main(["--fibres", "4", "--cases", "random-untreated", "--runs", "intact,mode1", "--t-end", "0.8 us",
+                 "-o", str(tmp_path), "--no-figures"]) == 0
     t = json.load(open(tmp_path / "table.json"))
-    row = t["runs"][0]
-    assert row["run"] == "mode1" and row["bonds"] > 0 and row["steps"] > 0
-    # K_IC is Eq. 24 at the recorded peak stress (2a = 200 um, 2W = 500 um)
-    assert t["derived"]["random-untreated"]["K_IC"] == pytest.approx(
-        A.k_i_centre_crack(row["peak_stress"], 100e-6, 250e-6), rel=1e-12)
-    assert (tmp_path / "random_untreated_mode1.npz").exists()
+    mode1 = next(r for r in t["runs"] if r["run"] == "mode1")
+    assert mode1["crack_grew"] is False and min(mode1["tip_extension"]) < 30e-6
+    d = t["derived"]["random-untreated"]
+    assert d["K_IC"] is None and "did not grow from its tips" in d["K_IC_withheld"]
+    assert "K_IC withheld" in capsys.readouterr().out
+    run = read_run(tmp_path / "random_untreated_mode1.h5")
+    assert run["attrs"]["status"] == "complete" and run["static"]["positions"].shape[0] == mode1["points"]
+    assert run["fields"]["damage"].shape[0] == run["fields"]["time"].shape[0] > 1
+    assert (tmp_path / "random_untreated_mode1.xdmf").exists()
 
 
 def test_path_deviation_of_straight_and_wandering_paths():

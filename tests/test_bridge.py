@@ -69,7 +69,7 @@ def test_calibration_finds_the_horizon_of_the_lammps_fibre():
     assert abs(check["strength"] / target - 1) < 1e-3
     s = [t["strength"] for t in sorted(cal.trials, key=lambda t: t["horizon"])]
     assert s[0] > s[-1]        # strength falls with the horizon
-    with pytest.raises(ValueError, match="do not contain the target"):
+    with pytest.raises(ValueError, match="the target .* MPa lies above them"):
         bridge.calibrate_horizon(K=1.5424e9, G0=0.365, density=1250.0, target_strength=10 * target,
                                  bracket=(55e-6, 90e-6), fibre=FIBRE)
 

@@ -6,7 +6,8 @@ the PMB constants of the paper's Table 2), the 500 x 500 x 5 um network and runs
 tensile tests to complete failure: intact (E, tensile strength), a mode-I centre crack 2a = 200 um
 (K_IC, Eq. 24) and a crack at beta = 60 deg from the load (K_IIC, Eq. 25; theta_0). It prints the
 results beside the paper's values with the wall time and bond count of every run, and writes
-``table.json``, one ``<case>_<run>.npz`` per run (curve, damage snapshots) and the figures.
+``table.json``, one run file ``<case>_<run>.h5`` per run (a pdnet run file with the curve and the damage
+snapshots; ``pdnet info`` reads it, ParaView opens its ``.xdmf``) and the figures.
 
 See ``docs/networks.md`` for what was run and how long it took.
 """
@@ -24,6 +25,10 @@ import numpy as np
 from .data import BETA, CASES, CRACK_LENGTH, DENSITY, HORIZON, SIZE, SPEED, STRIP
 from .data import TABLE2 as PAPER
 from .data import TABLE2_CONSTANTS as MATERIALS
+from .runfile import read_tensile_run
+
+#: what each run of a case is
+RUN_LABEL = {"intact": "intact", "mode1": "mode-I crack", "mixed": f"crack at {BETA:.0f} deg to the load"}
 
 __all__ = ["MATERIALS", "CASES", "PAPER", "build_case", "run_case", "main"]
 
@@ -53,13 +58,16 @@ def build_case(orientation: str, run: str, *, fibres: int = 150, seed: int = 1, 
     return body, info
 
 
-def crack_angle(positions, snapshots, times, crack) -> dict:
-    """theta_0 of a mixed-mode run: {"theta0" [deg] or None, "theta0_time" [s], "tips" [m], ...}.
+def crack_growth(positions, snapshots, times, crack, *, angle: bool) -> dict:
+    """How far the pre-crack grew from its tips, and (``angle``) theta_0 of a mixed-mode run.
 
-    The snapshot used is the first one at which both crack tips (``track_tips``, damage > 0.4,
-    inside the plate minus one horizon at the free edges and the strips, where the paper limits
-    its crack analysis) have grown by 1.5 horizons, else the last one; the angle is
-    ``extension_angle`` with r_min = delta / 2 and r_max = 1.5 delta.
+    The tips are tracked (``track_tips``, damage > 0.4) inside the mat minus one horizon at the free
+    edges and the strips, where the paper limits its crack analysis. The snapshot used is the first
+    one at which both tips have moved by 1.5 horizons, else the last one; the crack counts as grown
+    (``crack_grew``) when both tips have moved by half a horizon there (the random mats' tips move
+    0-9 um, the aligned mats' 70-120 um). theta_0 is ``extension_angle`` there, with r_min = delta / 2
+    and r_max = 1.5 delta, signed (counter-clockwise from each tip's outward direction), or None
+    with the reason when the crack did not grow.
     """
     from ..analysis import extension_angle, track_tips
     region = ((HORIZON, STRIP + HORIZON), (SIZE[0] - HORIZON, SIZE[1] - STRIP - HORIZON))
@@ -67,8 +75,18 @@ def crack_angle(positions, snapshots, times, crack) -> dict:
     ext = track.extension().min(axis=1)
     grown = np.flatnonzero(ext >= 1.5 * HORIZON)
     j = int(grown[0]) if grown.size else len(times) - 1
-    out = {"theta0_time": float(times[j]), "tips": track.tips[j].tolist(),
+    grew = bool(ext[j] >= 0.5 * HORIZON)
+    out = {"crack_grew": grew, "growth_criterion": f"both tips moved >= {0.5 * HORIZON * 1e6:.0f} um",
+           "growth_time": float(times[j]), "tips": track.tips[j].tolist(),
            "tip_extension": track.extension()[j].tolist()}
+    if not angle:
+        return out
+    out["theta0_time"] = out["growth_time"]
+    if not grew:
+        out["theta0"] = None
+        out["theta0_error"] = (f"the pre-crack did not grow from its tips (tip growth "
+                               f"{', '.join(f'{e * 1e6:.0f}' for e in out['tip_extension'])} um by the end of the run)")
+        return out
     try:
         out["theta0"] = extension_angle(positions, snapshots[j], crack, r_min=0.5 * HORIZON,
                                         r_max=1.5 * HORIZON, region=region)
@@ -79,19 +97,25 @@ def crack_angle(positions, snapshots, times, crack) -> dict:
 
 
 def run_case(orientation, material, run, *, fibres=150, seed=1, safety=0.5, t_end=2e-6, every=1,
-             snapshot_every=5, out=None, log=print):
+             snapshot_every=5, out=None, label=None, model="paper", log=print):
     """Run one tensile test of the table; returns a dict of results (SI) and the TensileRun.
 
     ``material``: a name of :data:`MATERIALS` ("untreated", "doped": the paper's Table 2 constants)
-    or a :class:`pdnet.PMB` (e.g. constants calibrated from the user's MD runs).
+    or a :class:`pdnet.PMB` (e.g. constants calibrated from the user's MD runs), then with a
+    ``label`` saying what it is. ``out``: a folder for the run file ``<orientation>_<label>_<run>.h5``
+    (a pdnet run file, ``pdnet info`` reads it; ParaView opens its ``.xdmf``).
     """
     from .. import PMB
     from ..analysis import tensile_test, young_modulus, tensile_strength
+    from .runfile import write_tensile_run
     body, info = build_case(orientation, run, fibres=fibres, seed=seed)
     if isinstance(material, PMB):
-        mat, material = material, "custom"
+        if not label:
+            raise ValueError("run_case: a PMB material needs a label saying what it is")
+        mat = material
     elif material in MATERIALS:
         mat = PMB(MATERIALS[material]["c"], HORIZON, MATERIALS[material]["s00"], density=DENSITY)
+        label = label or material
     else:
         raise ValueError(f"material must be a PMB or one of {sorted(MATERIALS)}, got {material!r}")
     t0 = time.perf_counter()
@@ -99,11 +123,12 @@ def run_case(orientation, material, run, *, fibres=150, seed=1, safety=0.5, t_en
                        safety=safety, every=every, snapshot_every=snapshot_every)
     wall = time.perf_counter() - t0
     peak, strain_pk = tensile_strength(res.curve)
-    row = {"orientation": orientation, "material": material, "run": run, "points": body.n,
+    row = {"model": model, "orientation": orientation, "material": label, "run": run, "points": body.n,
            "bonds": res.n_bonds, "neighbours_per_point": res.n_directed / body.n, "dt": res.dt,
            "dt_bound": res.dt_bound, "steps": res.steps, "wall_time": wall, "step_time": res.wall_time,
            "setup_time": res.setup_time, "stopped": res.stopped, "peak_stress": peak,
-           "strain_at_peak": strain_pk, "network": info.summary(), "fibres": fibres, "seed": seed}
+           "strain_at_peak": strain_pk, "network": info.summary(), "fibres": fibres, "seed": seed,
+           "c": mat.c, "horizon": mat.horizon, "s00": mat.s00, "alpha": mat.alpha, "density": mat.density}
     fit = young_modulus(res.curve)
     row.update(E=fit.E, E_r2=fit.r2, E_window=list(fit.strain_range), E_points=fit.n_points,
                E_criterion=fit.criterion)
@@ -111,23 +136,38 @@ def run_case(orientation, material, run, *, fibres=150, seed=1, safety=0.5, t_en
         row["E_peak_fraction"] = young_modulus(res.curve, method="peak-fraction").E
     except ValueError:
         row["E_peak_fraction"] = None
-    if run == "mixed":
-        row.update(crack_angle(res.positions, res.snapshots, res.snapshot_times, body.cracks[0]))
+    if run in ("mode1", "mixed"):
+        row.update(crack_growth(res.positions, res.snapshots, res.snapshot_times, body.cracks[0],
+                                angle=run == "mixed"))
     if out:
-        np.savez_compressed(os.path.join(out, f"{orientation}_{material}_{run}.npz"),
-                            time=res.curve.time, strain=res.curve.strain, stress=res.curve.stress,
-                            broken=res.curve.broken_bonds, snapshot_times=res.snapshot_times,
-                            snapshots=res.snapshots, positions=res.positions,
-                            crack=np.array(body.cracks[0].p0 + body.cracks[0].p1) if body.cracks else np.zeros(0))
-    log(f"  {orientation:7s} {material:9s} {run:6s}: {body.n} points, {res.n_bonds} bonds "
+        path = os.path.join(out, f"{orientation}_{label}_{run}.h5")
+        write_tensile_run(path, body, mat, res, row, seed=seed)
+        row["run_file"] = os.path.basename(path)
+    log(f"  {orientation:7s} {label:9s} {RUN_LABEL[run]:28s}: {body.n} points, {res.n_bonds} bonds "
         f"({res.n_directed / body.n:.0f} neighbours/point), dt {res.dt:.3g} s ({res.dt / res.dt_bound:.2f} x bound), "
-        f"{res.steps} steps, {wall:.0f} s wall ({res.setup_time:.0f} s setup), peak {peak / 1e6:.3f} MPa, "
-        f"E {fit.E / 1e6:.0f} MPa, {res.stopped}")
+        f"{res.steps} steps, {wall:.3g} s wall ({res.setup_time:.2g} s setup), peak {peak / 1e6:.3f} MPa, "
+        f"E {fit.E / 1e6:.0f} MPa, stopped at {res.stopped}")
     return row, res
 
 
+def _not_grown(row, name, intact):
+    """The reason a toughness from ``row`` (a pre-cracked run) is withheld, or None when its crack grew."""
+    if row.get("crack_grew", True):
+        return None
+    ext = ", ".join(f"{e * 1e6:.0f}" for e in row.get("tip_extension", []))
+    why = f"the {name} pre-crack did not grow from its tips (tip growth {ext} um; needs {row['growth_criterion']})"
+    if intact:
+        why += (f"; its peak stress is {row['peak_stress'] / intact['peak_stress']:.3f} x the intact mat's, so the "
+                "peak measures where the mat fails (at the grips), not the crack's toughness")
+    return why
+
+
 def derive(rows: dict, orientation: str, material: str) -> dict:
-    """E, strength, K_IC, K_IIC (paper F and Tada closed forms) for one case from its runs."""
+    """E, strength, K_IC, K_IIC (paper F and Tada closed forms) and theta_0 of one case from its runs.
+
+    A toughness is withheld (None, with ``<name>_withheld`` giving the reason) when its pre-crack
+    did not grow from its tips: the run's peak then does not belong to the crack.
+    """
     from ..analysis import k_i_centre_crack, k_iic_elliptical, mixed_mode_factors, PAPER_FACTORS
     a, W = 0.5 * CRACK_LENGTH, 0.5 * SIZE[0]
     r = {k: rows.get((orientation, material, k)) for k in ("intact", "mode1", "mixed")}
@@ -137,18 +177,28 @@ def derive(rows: dict, orientation: str, material: str) -> dict:
         d["strength"] = r["intact"]["peak_stress"]
     if r["mode1"]:
         d["mode1_peak"] = r["mode1"]["peak_stress"]
-        d["K_IC"] = k_i_centre_crack(r["mode1"]["peak_stress"], a, W)
-    if r["mixed"] and "K_IC" in d:
-        s = r["mixed"]["peak_stress"]
-        d["mixed_peak"] = s
+        why = _not_grown(r["mode1"], "mode-I", r["intact"])
+        d["K_IC"] = None if why else k_i_centre_crack(r["mode1"]["peak_stress"], a, W)
+        if why:
+            d["K_IC_withheld"] = why
+    if r["mixed"]:
+        d["mixed_peak"] = s = r["mixed"]["peak_stress"]
+        d["theta0"] = r["mixed"].get("theta0")
+        if d["theta0"] is None and r["mixed"].get("theta0_error"):
+            d["theta0_withheld"] = r["mixed"]["theta0_error"]
+        why = _not_grown(r["mixed"], "inclined", r["intact"])
+        if why is None and d.get("K_IC") is None and "mode1_peak" in d:
+            why = "K_IC is withheld (" + d.get("K_IC_withheld", "not available") + ")"
         for name, (fi, fii) in (("paper_F", (PAPER_FACTORS["F_I"], PAPER_FACTORS["F_II"])),
                                 ("tada_F", mixed_mode_factors(BETA, a / W, correction="tada"))):
-            try:
-                d[f"K_IIC_{name}"] = k_iic_elliptical(s, a, d["K_IC"], fi, fii)
-            except ValueError as e:
-                d[f"K_IIC_{name}"] = None
-                d[f"K_IIC_{name}_error"] = str(e)
-        d["theta0"] = r["mixed"].get("theta0")
+            d[f"K_IIC_{name}"] = None
+            if why:
+                d[f"K_IIC_{name}_withheld"] = why
+            elif d.get("K_IC") is not None:
+                try:
+                    d[f"K_IIC_{name}"] = k_iic_elliptical(s, a, d["K_IC"], fi, fii)
+                except ValueError as e:
+                    d[f"K_IIC_{name}_withheld"] = str(e)
     return d
 
 
@@ -158,7 +208,6 @@ def _fmt(v, scale, digits):
 
 def print_table(rows, log=print):
     """The table: each quantity with the paper's value beside it."""
-    from ..analysis import mts_angle_for_crack
     log("")
     log(f"{'case':19s} {'E [MPa]':>13s} {'strength [MPa]':>15s} {'K_IC [MPa m^.5]':>17s} "
         f"{'K_IIC [MPa m^.5]':>24s} {'theta0 [deg]':>13s}")
@@ -174,27 +223,32 @@ def print_table(rows, log=print):
             f"{_fmt(d.get('strength'), 1e6, 2):>7s} / {p['strength'] / 1e6:4.2f} "
             f"{_fmt(d.get('K_IC'), 1e6, 4):>8s} / {p['K_IC'] / 1e6:.4f} "
             f"{_fmt(d.get('K_IIC_paper_F'), 1e6, 4):>6s},{_fmt(d.get('K_IIC_tada_F'), 1e6, 4):>6s} / {p['K_IIC'] / 1e6:.4f} "
-            f"{'-' if th is None else f'{abs(th):.0f}':>5s} / {'-' if p['theta0'] is None else int(p['theta0'])}")
-    log(f"MTS theta0 for a homogeneous isotropic plate at beta = {BETA:.0f} deg: {abs(mts_angle_for_crack(BETA)):.1f} deg")
+            f"{'-' if th is None else f'{th:+.0f}':>5s} / {'-' if p['theta0'] is None else '|' + str(int(p['theta0'])) + '|'}")
+    for o, m in CASES:
+        for k, v in derive(rows, o, m).items():
+            if k.endswith("_withheld") and "tada" not in k:
+                log(f"  {o} {m}: {k[:-9]} withheld: {v}")
+    log(f"theta0: counter-clockwise from the pre-crack's direction (x across, y along the load); the paper "
+        f"gives no sign. MTS for a homogeneous isotropic plate at beta = {BETA:.0f} deg: {mts_theta0():+.1f} deg")
 
 
 def refit(rows: dict, folder: str) -> None:
-    """Recompute E of every row from its saved curve (``<case>_<run>.npz``) with the current criterion."""
+    """Recompute E (and the crack growth) of every row from its run file with the current criteria."""
     from ..analysis import young_modulus
     from ..analysis.mechanics import StressStrain
     from ..body import SegmentCrack
     for (o, m, r), row in rows.items():
-        f = os.path.join(folder, f"{o}_{m}_{r}.npz")
+        f = os.path.join(folder, f"{o}_{m}_{r}.h5")
         if os.path.exists(f):
-            d = np.load(f)
+            d = read_tensile_run(f)
             fit = young_modulus(StressStrain(d["time"], d["strain"], d["stress"], d["broken"],
                                              SIZE[0] * SIZE[2], SIZE[1] - 2 * STRIP))
             row.update(E=fit.E, E_r2=fit.r2, E_window=list(fit.strain_range), E_points=fit.n_points,
                        E_criterion=fit.criterion)
-            if r == "mixed" and d["crack"].size == 4:
+            if r in ("mode1", "mixed") and d["crack"].size == 4:
                 c = d["crack"]
-                row.update(crack_angle(d["positions"], d["snapshots"], d["snapshot_times"],
-                                       SegmentCrack((c[0], c[1]), (c[2], c[3]))))
+                row.update(crack_growth(d["positions"], d["snapshots"], d["snapshot_times"],
+                                        SegmentCrack((c[0], c[1]), (c[2], c[3])), angle=r == "mixed"))
             try:
                 row["E_peak_fraction"] = young_modulus(StressStrain(d["time"], d["strain"], d["stress"], d["broken"],
                                                                     SIZE[0] * SIZE[2], SIZE[1] - 2 * STRIP),
@@ -204,7 +258,7 @@ def refit(rows: dict, folder: str) -> None:
 
 
 def qualitative_checks(folder: str, log=print, rows: dict | None = None) -> dict:
-    """The paper's qualitative findings, checked on the runs in ``folder`` (its npz files).
+    """The paper's qualitative findings, checked on the runs in ``folder`` (its run files).
 
     - aligned stiffer than random (E of the intact runs, each material);
     - the random network's crack path deviates from straight more than the aligned one's (RMS
@@ -226,8 +280,8 @@ def qualitative_checks(folder: str, log=print, rows: dict | None = None) -> dict
     res = {}
 
     def npz(o, m, r):
-        f = os.path.join(folder, f"{o}_{m}_{r}.npz")
-        return np.load(f) if os.path.exists(f) else None
+        f = os.path.join(folder, f"{o}_{m}_{r}.h5")
+        return read_tensile_run(f) if os.path.exists(f) else None
 
     for m in MATERIALS:
         a, r = rows.get(("aligned", m, "intact")), rows.get(("random", m, "intact"))
@@ -272,14 +326,27 @@ def qualitative_checks(folder: str, log=print, rows: dict | None = None) -> dict
     return res
 
 
+GRIPS = [(0.0, STRIP), (SIZE[1] - STRIP, SIZE[1])]     #: the loaded strips, y ranges [m]
+
+
+def mts_theta0() -> float:
+    """The MTS extension angle of the inclined crack [deg], signed as :func:`pdnet.analysis.extension_angle`.
+
+    ``centre_crack`` points the crack along (sin beta, cos beta): each tip's outward direction has
+    its x and y components of the same sign, so the MTS turn towards the x axis (perpendicular to the
+    load) is clockwise, i.e. negative, as ``mts_angle_for_crack`` gives it: -43.2 deg at beta = 60.
+    """
+    from ..analysis import mts_angle_for_crack
+    return mts_angle_for_crack(BETA)
+
+
 def table_figures(folder: str) -> list[str]:
-    """The figures of a ``pdnet paper-table`` output folder (its ``*.npz`` run files and table.json)."""
+    """The figures of a ``pdnet paper-table`` output folder (its ``*.h5`` run files and table.json)."""
     from ..analysis.figures import stress_strain_figure, damage_stages_figure, crack_angle_figure
-    from ..analysis.fracture import mts_angle_for_crack
     from ..body import SegmentCrack
     out = []
-    files = sorted(glob.glob(os.path.join(folder, "*_*_*.npz")))
-    runs = {os.path.basename(f)[:-4]: f for f in files}
+    files = sorted(glob.glob(os.path.join(folder, "*_*_*.h5")))
+    runs = {os.path.basename(f)[:-3]: f for f in files}
     table = {}
     jp = os.path.join(folder, "table.json")
     if os.path.exists(jp):
@@ -290,52 +357,67 @@ def table_figures(folder: str) -> list[str]:
         curves = {}
         for name, f in runs.items():
             if name.endswith("_" + run):
-                d = np.load(f)
+                d = read_tensile_run(f)
                 curves[name.rsplit("_", 1)[0].replace("_", " ")] = (d["strain"], d["stress"])
         if curves:
             out.append(stress_strain_figure(curves, os.path.join(folder, f"fig13_stress_strain_{run}.png"),
-                                            title=f"stress-strain, {run}"))
+                                            title=f"stress-strain, {RUN_LABEL[run]} networks"))
     for name, f in runs.items():
         if not (name.endswith("_mode1") or name.endswith("_mixed")):
             continue
-        d = np.load(f)
+        d = read_tensile_run(f)
         s, e, t = d["stress"], d["strain"], d["time"]
+        c = d["crack"]
+        crack = SegmentCrack((c[0], c[1]), (c[2], c[3])) if c.size == 4 else None
         k = int(np.argmax(s))
         lin = int(np.flatnonzero(s[:k + 1] >= 0.5 * s[k])[0])
         aft = np.flatnonzero(s[k:] <= 0.5 * s[k])
         prop = k + int(aft[0]) if aft.size else len(s) - 1
         idx = [lin, k, prop, len(s) - 1]
         snaps = [int(np.argmin(np.abs(d["snapshot_times"] - t[i]))) for i in idx]
-        labels = [f"{lab}\nt = {d['snapshot_times'][j] * 1e6:.3f} us" for lab, j in
+        labels = [f"{lab}, t = {d['snapshot_times'][j] * 1e6:.3f} us" for lab, j in
                   zip(("a) linear", "b) peak", "c) propagation", "d) severe damage"), snaps)]
+        o, m, r = name.split("_")
         out.append(damage_stages_figure(d["positions"], [d["snapshots"][j] for j in snaps], labels,
                                         os.path.join(folder, f"fig14_16_damage_{name}.png"),
-                                        curve=(e, s), marks=[(e[i], s[i]) for i in idx], title=name))
-        if name.endswith("_mixed") and d["crack"].size == 4:
-            c = d["crack"]
-            crack = SegmentCrack((c[0], c[1]), (c[2], c[3]))
+                                        curve=(e, s), marks=[(e[i], s[i]) for i in idx], crack=crack, grips=GRIPS,
+                                        title=f"{o} {m}, {RUN_LABEL[r]}: damage at the stages marked on the curve"))
+        if r == "mixed" and crack is not None:
             th = table.get(name, {}).get("theta0")
             t_th = table.get(name, {}).get("theta0_time")
             j = snaps[2] if t_th is None else int(np.argmin(np.abs(d["snapshot_times"] - t_th)))
-            out.append(crack_angle_figure(d["positions"], d["snapshots"][j], crack, th,
-                                          mts_angle_for_crack(60.0) if th is None or th < 0 else -mts_angle_for_crack(60.0),
-                                          os.path.join(folder, f"fig17_crack_angle_{name}.png"), title=name))
+            out.append(crack_angle_figure(d["positions"], d["snapshots"][j], crack, th, mts_theta0(),
+                                          os.path.join(folder, f"fig17_crack_angle_{name}.png"), grips=GRIPS,
+                                          title=f"{o} {m}, {RUN_LABEL[r]}, t = {d['snapshot_times'][j] * 1e6:.3f} us"))
     return out
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="pdnet paper-table", description=__doc__.split("\n\n")[0])
-    p.add_argument("--out", default="paper_table_out", help="folder for table.json, run files, figures")
+    p.add_argument("-o", "--output", "--out", dest="out", default="paper_table_out",
+                   help="folder for table.json, run files, figures (default paper_table_out)")
     p.add_argument("--fibres", type=int, default=150, help="fibres per face pair (paper: 150)")
     p.add_argument("--seed", type=int, default=1, help="random network seed")
     p.add_argument("--safety", type=float, default=0.5, help="dt as a fraction of the stable bound")
-    p.add_argument("--t-end", type=float, default=2.0, help="longest simulated time [us]")
+    p.add_argument("--t-end", default="2 us", help="longest simulated time, with its unit (default '2 us')")
     p.add_argument("--cases", default="all", help="comma list of orientation-material, e.g. random-doped")
     p.add_argument("--runs", default="intact,mode1,mixed", help="comma list of intact, mode1, mixed")
     p.add_argument("--threads", type=int, default=None, help="Numba threads")
     p.add_argument("--no-figures", action="store_true")
-    p.add_argument("--report", action="store_true", help="only print the table and checks of --out's runs")
+    p.add_argument("--report", action="store_true", help="only print the table and checks of the runs in -o")
     args = p.parse_args(argv)
+    from ..units import parse_quantity
+    try:
+        try:
+            float(args.t_end)
+        except ValueError:
+            pass
+        else:
+            raise ValueError(f"--t-end needs a unit, e.g. '{args.t_end} us', got {args.t_end!r}")
+        t_end = parse_quantity(args.t_end, name="--t-end")
+    except ValueError as e:
+        print(f"pdnet paper-table: error: {e}", file=sys.stderr)
+        return 2
     if args.fibres < 1:
         print(f"pdnet paper-table: error: --fibres must be >= 1, got {args.fibres}", file=sys.stderr)
         return 2
@@ -386,13 +468,13 @@ def main(argv=None) -> int:
     for o, m in cases:
         for r in runs:
             row, _ = run_case(o, m, r, fibres=args.fibres, seed=args.seed, safety=args.safety,
-                              t_end=args.t_end * 1e-6, out=args.out, log=lambda s: print(s, flush=True))
+                              t_end=t_end, out=args.out, log=lambda s: print(s, flush=True))
             rows[(o, m, r)] = row
             save()
     print_table(rows)
     print("\nqualitative findings of the paper, checked:")
     qualitative_checks(args.out)
-    print(f"total wall time {time.perf_counter() - t0:.0f} s; results in {jpath}")
+    print(f"total wall time {time.perf_counter() - t0:.3g} s; results in {jpath}")
     if not args.no_figures:
         for path in table_figures(args.out):
             print(f"wrote {path}")
