@@ -1,4 +1,4 @@
-"""Figures like the paper's Figs. 4-6 from an :class:`mdparams.Analysis` (matplotlib, Agg)."""
+"""Figures like the paper's Figs. 4-6 from an :class:`mdparams.Analysis` (matplotlib Figure objects, no pyplot)."""
 
 from __future__ import annotations
 
@@ -18,10 +18,7 @@ def write_plots(analysis, directory: str | Path) -> list[Path]:
     list of Path
         The files written.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
@@ -33,7 +30,8 @@ def write_plots(analysis, directory: str | Path) -> list[Path]:
     fit = analysis.elastic
     files = []
 
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig = Figure(figsize=(6, 4))
+    ax = fig.subplots()
     ax.plot(eps, analysis.stress * f_st, lw=0.5, color="0.6", label="stress (thermo rows)")
     lo, hi = fit.window
     x = np.linspace(lo, hi, 20)
@@ -45,9 +43,9 @@ def write_plots(analysis, directory: str | Path) -> list[Path]:
     files.append(out / "stress_strain.png")
     fig.tight_layout()
     fig.savefig(files[-1], dpi=120)
-    plt.close(fig)
 
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig = Figure(figsize=(6, 4))
+    ax = fig.subplots()
     p = analysis.poisson
     ax.plot(analysis.frame_strain, analysis.geometry.r_eff * f_len, "o", ms=3, label="R_eff per dump frame")
     x = np.linspace(lo, hi, 20)
@@ -58,9 +56,9 @@ def write_plots(analysis, directory: str | Path) -> list[Path]:
     files.append(out / "radius_strain.png")
     fig.tight_layout()
     fig.savefig(files[-1], dpi=120)
-    plt.close(fig)
 
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig = Figure(figsize=(6, 4))
+    ax = fig.subplots()
     ax.plot(eps, analysis.W * f_e, label="W_ext")
     ax.plot(eps, analysis.U * f_e, label="U = PE - PE0")
     ax.plot(eps, analysis.D * f_e, label="D = W_ext - U")
@@ -74,5 +72,4 @@ def write_plots(analysis, directory: str | Path) -> list[Path]:
     files.append(out / "energy_strain.png")
     fig.tight_layout()
     fig.savefig(files[-1], dpi=120)
-    plt.close(fig)
     return files

@@ -174,6 +174,10 @@ def _cmd_info(args) -> int:
 
 
 def _cmd_ensemble(args) -> int:
+    try:
+        import dask.distributed  # noqa: F401
+    except ImportError:
+        return _fail("pdnet ensemble needs Dask: pip install 'pdnet[ensemble]'")
     from .ensembles import ensemble, parse_seeds, parse_vary
     from .scene import SceneError
     try:

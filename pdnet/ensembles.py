@@ -211,14 +211,13 @@ def _write_outputs(res: EnsembleResult, vary_keys: list):
 
 
 def _plot(res: EnsembleResult, vary_keys: list):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
     done = [r for r in res.rows if r["status"] == "complete"]
     qs = [q for q in QUANTITIES if any(isinstance(r.get(q), (int, float)) for r in done)]
     if not qs:
         return
-    fig, axes = plt.subplots(1, len(qs), figsize=(3.2 * len(qs), 3.2), squeeze=False)
+    fig = Figure(figsize=(3.2 * len(qs), 3.2))
+    axes = fig.subplots(1, len(qs), squeeze=False)
     cases = sorted({tuple(r[k] for k in vary_keys) for r in done}, key=str)
     for ax, q in zip(axes[0], qs):
         data = [[r[q] for r in done if tuple(r[k] for k in vary_keys) == c and isinstance(r.get(q), (int, float))]
@@ -231,7 +230,6 @@ def _plot(res: EnsembleResult, vary_keys: list):
         ax.set_title(f"{q} [{UNITS.get(q, '')}]", fontsize=9)
     fig.tight_layout()
     fig.savefig(os.path.join(res.out_dir, "distributions.png"), dpi=120)
-    plt.close(fig)
 
 
 def ensemble(scene, seeds, vary=None, out_dir="ensemble", scheduler=None, n_workers=None,

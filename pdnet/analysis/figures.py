@@ -27,7 +27,7 @@ def stress_strain_figure(curves: dict, path: str, title: str = "stress-strain") 
             a.plot(np.asarray(e) * 100, np.asarray(s) / 1e6, label=label)
     emax = max(float(np.asarray(e)[int(np.argmax(s))]) for e, s in curves.values())
     ax[1].set_xlim(0, 100 * 0.6 * emax)
-    ax[1].set_title("rising part (to 60 % of the strain at the peak)", fontsize=9)
+    ax[1].set_title("rising part (to 60 % of the largest strain at a peak)", fontsize=9)
     for a in ax:
         a.set_xlabel("strain [%]")
         a.set_ylabel("stress [MPa]")

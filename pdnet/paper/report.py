@@ -302,7 +302,8 @@ def _calibration_figure(figdir: Path, stages: Path, cal, params) -> str:
         c = cal[m]
         scale = c.get("strain_scale", 1.0)
         area = pd["area"] if "area" in pd else 25e-12
-        state = "calibrated" if c["calibrated"] else "NOT CALIBRATED"
+        state = ("calibrated" if c["calibrated"] else "NOT CALIBRATED" if any(
+            n.startswith("NOT CALIBRATED") for n in c["notes"]) else "the paper's")
         ax.plot(pd["strain"] * scale * 100, pd["force"] / area / 1e6,
                 label=f"PD {m}, delta {c['horizon'] * 1e6:.3g} um ({state})"
                 + (f", strain x {scale:.3g}" if "strain_scale" in c else ""))
@@ -313,10 +314,10 @@ def _calibration_figure(figdir: Path, stages: Path, cal, params) -> str:
     with_md = any(p.get("md_curve") for p in params.values())
     ax.set_xlabel("strain [%]" + (" (PD strain scaled)" if with_md else ""))
     ax.set_ylabel("stress [MPa]")
-    ax.set_title("single fibre: PD at the calibrated horizon vs MD (paper Fig. 8a)" if calibrated else
-                 "single fibre: PD at the paper's horizon 60 um" + (" vs MD (no horizon calibrated)" if with_md
-                                                                    else " (no MD curve to calibrate against)"),
-                 fontsize=9)
+    ax.set_title("single fibre (paper Fig. 8a): PD at the calibrated horizon vs MD" if calibrated else
+                 "single fibre (paper Fig. 8a): PD at the paper's horizon 60 um\n" +
+                 ("vs MD: no horizon on the grid reaches the MD strength" if with_md
+                  else "no MD curve given, nothing calibrated"), fontsize=9)
     ax.legend(fontsize=7)
     path = figdir / "calibration_fibre.png"
     fig.savefig(path, dpi=120)
