@@ -136,10 +136,14 @@ def test_tangent_window_skips_a_start_up_and_is_scale_free():
 
 
 def test_tensile_strength_is_the_peak():
-    e, s = _synthetic()
+    """The synthetic curve's closed-form maximum: linear to 0.7 e_p, then E x e^(-x/a) added with
+    a = 0.1 e_p, whose maximum is at x = a: peak stress E e_p (0.7 + 0.1/e) at strain 0.8 e_p."""
+    E, ep = 400e6, 0.01
+    e, s = _synthetic(E=E, peak_strain=ep, n=2001)
     c = A.stress_strain(_series(e, s), area=2.5e-9, gauge_length=400e-6, speed=1.0)
-    pk, ep = A.tensile_strength(c)
-    assert pk == s.max() and ep == e[np.argmax(s)]
+    pk, e_pk = A.tensile_strength(c)
+    assert pk == pytest.approx(E * ep * (0.7 + 0.1 / math.e), rel=1e-5)
+    assert e_pk == pytest.approx(0.8 * ep, abs=2 * ep / 2000)
 
 
 # ---------------------------------------------------------------- crack paths
@@ -184,6 +188,7 @@ def test_crack_tips_and_tracking():
         A.crack_points(x, dmg, threshold=1.0)
 
 
+@pytest.mark.slow
 def test_figures_are_written(tmp_path):
     from pdnet.analysis import figures
     e, s = _synthetic()

@@ -51,6 +51,7 @@ def test_from_mdparams_result():
         bridge.pmb_from_md(reduced, horizon=60e-6, density=1250.0, warn=False)
 
 
+@pytest.mark.slow
 def test_calibration_finds_the_horizon_of_the_lammps_fibre():
     """Target: LAMMPS' peak force of fibre.in (546.09 nN at delta = 60 um, PERI_SEMANTICS.md) over the
     line's cross-section dx^2. The calibration, c and s0 following delta, must land within 2 % of
@@ -74,7 +75,21 @@ def test_calibration_finds_the_horizon_of_the_lammps_fibre():
                                  bracket=(55e-6, 90e-6), fibre=FIBRE)
 
 
-def test_strain_scale():
-    assert bridge.strain_scale(0.12, 0.0015) * 0.0015 == pytest.approx(0.12)
-    with pytest.raises(ValueError):
+def test_strain_scale_maps_the_pd_peak_onto_the_md_peak():
+    """The factor is applied to a PD fibre curve (the paper's fibre at Table 2's constants): the
+    scaled curve's peak must sit at the MD strain at the peak, and a zero strain is refused."""
+    import numba
+    import numpy as np
+    numba.set_num_threads(1)
+    try:
+        pd = bridge.fibre_test(bridge.pmb_constants(K="1.5424 GPa", G0="365 mJ/m^2", horizon="60 um",
+                                                    density=1250.0), **FIBRE)
+    finally:
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    md_strain_at_peak = 0.12
+    k = bridge.strain_scale(md_strain_at_peak, pd["strain_at_peak"])
+    scaled = k * pd["strain"]
+    assert scaled[int(np.argmax(pd["force"]))] == pytest.approx(md_strain_at_peak, rel=1e-12)
+    assert 1e-4 < pd["strain_at_peak"] < 1e-2 and k > 10       # PD fails far earlier than MD (paper 3.2)
+    with pytest.raises(ValueError, match="must be > 0"):
         bridge.strain_scale(0.1, 0.0)

@@ -54,6 +54,7 @@ def _cli(*args, **kw):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
 
 
+@pytest.mark.slow
 def test_killed_run_resumes_bitwise(tmp_path):
     steps = 4000
     scene = tmp_path / "s.toml"

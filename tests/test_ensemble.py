@@ -48,6 +48,7 @@ def test_parsers():
         parse_seeds("a:b")
 
 
+@pytest.mark.slow
 def test_ensemble_on_local_cluster(tmp_path):
     scene = tmp_path / "s.toml"
     scene.write_text(SCENE)
@@ -81,6 +82,7 @@ def test_ensemble_on_local_cluster(tmp_path):
     assert [r.get("peak_force") for r in again.rows] == [r.get("peak_force") for r in res.rows]
 
 
+@pytest.mark.slow
 def test_ensemble_on_a_running_scheduler_by_address(tmp_path):
     """--scheduler ADDRESS: tasks go to an already running Dask scheduler (here a LocalCluster's)."""
     from dask.distributed import LocalCluster

@@ -20,10 +20,21 @@ def slab(delta, t, alpha=0.0):
     return pdnet.PMB(c, delta, math.sqrt(4.0 * G_T / (c * t * delta**4)), alpha=alpha, density=RHO)
 
 
-def test_slab_constants_invert():
-    m = slab(20e-6, 5e-6)
-    assert math.pi * m.c * 5e-6 * (20e-6) ** 3 / 9 == pytest.approx(E_T, rel=1e-12)
-    assert m.c * m.s00**2 * 5e-6 * (20e-6) ** 4 / 4 == pytest.approx(G_T, rel=1e-12)
+def test_slab_constants_match_the_layer_energy_and_ha_bobaru():
+    """The slab's c, s00 against two independent references: the strain energy of a uniform
+    expansion s of a fine square layer of points, summed over its bonds (continuum:
+    pi c t s^2 delta^3 / 6 = E s^2 / (1 - nu) with nu = 1/3), and PMB.plane_stress (Ha & Bobaru)."""
+    import numpy as np
+    delta, t, s = 20e-6, 5e-6, 1e-4
+    m = slab(delta, t)
+    dx = delta / 40
+    k = np.arange(-40, 41)
+    xi = dx * np.hypot(*np.meshgrid(k, k))
+    xi = xi[(xi > 0) & (xi <= delta)]
+    w = 0.5 * np.sum(0.5 * m.c * s**2 * xi) * t * dx**2          # per unit volume of the point's cell
+    assert w == pytest.approx(E_T * s**2 / (1 - 1 / 3), rel=0.02)
+    hb = pdnet.PMB.plane_stress(E=E_T, G0=G_T, thickness=t, horizon=delta, density=RHO)
+    assert m.c == pytest.approx(hb.c, rel=1e-12) and m.s00 == pytest.approx(hb.s00, rel=1e-12)
 
 
 def test_intact_plate_modulus_matches_the_closed_form():

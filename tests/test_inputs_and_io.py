@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -176,11 +177,14 @@ def test_time_step_above_bound_warns_and_blow_up_is_reported(tmp_path):
     assert run["series"]["step"][-1] <= e.value.step
 
 
+@pytest.mark.slow
 def test_interrupted_run_leaves_a_readable_file(tmp_path):
     """A real SIGKILL to a running `pdnet run`: the file keeps every output written before it."""
     scene = tmp_path / "long.toml"
-    scene.write_text((REPO / "pdnet" / "data" / "plate.toml").read_text()
-                     .replace('t_end = "0.5 us"', 't_end = "50 us"').replace("every = 10", "every = 5"))
+    text = (REPO / "pdnet" / "data" / "plate.toml").read_text().replace('t_end = "0.5 us"', 't_end = "50 us"')
+    text = re.sub(r"(?m)^every = \d+$", "every = 5", text)
+    assert "\nevery = 5\n" in text
+    scene.write_text(text)
     out = tmp_path / "long.h5"
     env = dict(os.environ, PYTHONPATH=str(REPO))
     proc = subprocess.Popen([sys.executable, "-m", "pdnet.cli", "run", str(scene), "-o", str(out), "--quiet"],

@@ -71,6 +71,7 @@ def _compare(sim, frames, fd_names, fd, axis, vol_um3, nsteps_between, groups=("
     return pos_abs / max_u, force_err, broken_steps
 
 
+@pytest.mark.slow
 def test_fibre_matches_lammps_through_failure(lammps, tmp_path):
     """fibre.in at dt = 1e-4 us, 5000 steps through complete failure."""
     out = lammps(shared_path("lammps", "fibre.in"), tmp_path, dt=1e-4, tend=0.5, nout=10, ndump=1)
@@ -94,6 +95,7 @@ def test_fibre_matches_lammps_through_failure(lammps, tmp_path):
     assert abs(fd[k, names.index("v_Fr")] - 546.09) < 0.01
 
 
+@pytest.mark.slow
 def test_small_plate_matches_lammps_through_crack_growth(lammps, tmp_path):
     """plate.in shrunk to 200 x 200 um (delta = 3 dx), band pre-crack 2a = 80 um, crack runs through."""
     delta, c, s00 = 15.0, 0.6819 * (60.0 / 15.0) ** 4, 0.00148 * 2.0   # same K and G0 as delta = 60

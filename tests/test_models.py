@@ -136,6 +136,7 @@ def _pulled_plate(alpha=0.25, **kw):
                             initial_velocity=v0, **kw)
 
 
+@pytest.mark.slow
 def test_alpha_zero_fast_path_equals_the_general_kernel():
     """Same bonds broken, positions to round-off (the force sums are reassociated differently)."""
     a = _pulled_plate(alpha=0.0)
@@ -148,6 +149,7 @@ def test_alpha_zero_fast_path_equals_the_general_kernel():
     np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-11 * np.abs(a.x - a.x0).max())
 
 
+@pytest.mark.slow
 def test_contact_auto_equals_contact_on():
     """Tension (contact never active) and a compressive impact (contact active): same bits."""
     for v in (2.0, -40.0):
@@ -179,6 +181,7 @@ def test_compaction_changes_round_off_only_and_keeps_the_full_family():
     assert np.abs(ref.x - comp.x).max() < 1e-11 * u
 
 
+@pytest.mark.slow
 def test_float32_agrees_to_single_precision():
     ref = _pulled_plate()
     s = _pulled_plate(precision="float32")

@@ -62,6 +62,7 @@ def test_html_of_markdown_is_balanced(tmp_path):
     assert c.errors                                            # the checker itself can fail
 
 
+@pytest.mark.slow
 def test_pipeline_end_to_end_with_reuse(tmp_path):
     import numba
     numba.set_num_threads(1)        # tiny scenes: one thread is faster
@@ -102,6 +103,7 @@ def test_pipeline_end_to_end_with_reuse(tmp_path):
         Pipeline(rep, fibres=3).run(from_stage="nonsense")
 
 
+@pytest.mark.slow
 def test_md_path_needs_lj_scales_and_reports_the_calibration(tmp_path):
     md = {"pristine": str(shared_path("md", "kg_pristine")), "doped": str(shared_path("md", "kg_doped"))}
     with pytest.raises(PipelineError, match="LJ units; give --lj-scales"):

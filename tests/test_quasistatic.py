@@ -19,6 +19,7 @@ def _fibre(s00=0.00148):
     return pdnet.Simulation(body, mat, [pdnet.Velocity("bottom", (-1.0, 0, 0)), pdnet.Velocity("top", (1.0, 0, 0))])
 
 
+@pytest.mark.slow
 def test_relaxed_fibre_is_in_equilibrium_with_the_bar_stiffness():
     """Grips moved apart by 2 x 5 nm: ADR converges to |F_free| <= 1e-8 |F_grip|; the grip reaction is
     the same on both ends (static) and equals a direct sparse solve of the linearised bonds to 1e-4."""

@@ -112,7 +112,11 @@ def test_m_equal_1_and_10_run_stably(m):
     v0 = np.zeros((body.n, 3))
     v0[:, 0] = np.random.default_rng(5).normal(0.0, 0.05, body.n)
     sim = pdnet.Simulation(body, mat, initial_velocity=v0, dt="power", volume_correction=False)
-    assert sim.bonds.n_directed == (2 * 49 if m == 1 else sim.bonds.n_directed) and sim.bonds.n_directed > 0
+    # the bond count of the grid, counted here by brute force over all pairs of points (|xi| <= m dx kept)
+    x = body.positions
+    d = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=2)
+    expected = int(np.count_nonzero((d > 0) & (d <= m * dx * (1 + 1e-9))))
+    assert sim.bonds.n_directed == expected and (m != 1 or expected == 2 * 49)
     res = sim.run(steps=500, every=50)
     _assert_bounded(res)
 
@@ -167,6 +171,7 @@ def test_huge_prescribed_velocity_breaks_the_body_without_false_blowup():
     assert np.all(np.isfinite(sim.positions)) and sim.broken_bonds() > 0
 
 
+@pytest.mark.slow
 def test_energy_drift_over_1e5_steps():
     """An undamaged 3 x 3 x 3 cube (27 points, m = 2), white-noise velocities, dt = 0.8 x the power
     limit, 1e5 steps (one thread: 4 s): velocity Verlet has no secular drift. Measured:

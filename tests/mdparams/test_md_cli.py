@@ -7,6 +7,7 @@ import pytest
 from mdparams.cli import main
 
 
+@pytest.mark.slow
 def test_analyze_prints_table_and_writes_json(md, tmp_path, capsys):
     d = md / "kg_pristine"
     out = tmp_path / "p.json"
