@@ -7,6 +7,8 @@ with status 2 (bad input) or 1 (anything unexpected); never a traceback.
 from __future__ import annotations
 
 import argparse
+import os
+import re
 import sys
 import warnings
 
@@ -28,10 +30,13 @@ def _parser() -> argparse.ArgumentParser:
     a.add_argument("--dump", required=True, help="text dump with coordinates (plain or gzip)")
     a.add_argument("--axis", choices=["x", "y", "z"], help="fibre axis (default: from fix deform)")
     a.add_argument("--types", help="comma-separated atom types of the fibre, e.g. 1,2 (default: all)")
+    a.add_argument("-o", "--output", metavar="DIR",
+                   help="write parameters.json and the figures into this folder (as pdnet's -o)")
     a.add_argument("--json", help="write the results to this JSON file")
     a.add_argument("--plots", help="write figures into this directory")
-    a.add_argument("--lj-scales", nargs=3, type=float, metavar=("SIGMA_M", "EPSILON_J", "MASS_KG"),
-                   help="SI values of the LJ units (units lj only): results in GPa, nm, mJ/m^2")
+    a.add_argument("--lj-scales", nargs=3, type=_lj_scale, metavar=("SIGMA", "EPSILON", "MASS"),
+                   help="the LJ units (units lj only), SI numbers or with units, e.g. '0.5 nm' 4e-21 1.66e-25 "
+                        "(as pdnet paper --lj-scales): results in GPa, nm, mJ/m^2")
     a.add_argument("--window", nargs=2, type=float, metavar=("EPS_LO", "EPS_HI"), help="linear fit window in strain")
     a.add_argument("--initiation", default="peak", help="peak | dissipation | a strain (default peak)")
     a.add_argument("--separation", default="force", help="force | gap | a strain (default force)")
@@ -39,6 +44,25 @@ def _parser() -> argparse.ArgumentParser:
     i = sub.add_parser("info", help="summarise a LAMMPS log or dump")
     i.add_argument("file")
     return p
+
+
+def _lj_scale(text: str) -> float:
+    """One LJ scale: an SI number or '<number> <unit>' (m, nm, J, kg, ...), > 0."""
+    try:
+        v = float(text)
+    except ValueError:
+        m = re.fullmatch(r"\s*([-+0-9.eE]+)\s*([A-Za-z]+)\s*", text)
+        if not m or m.group(2) not in _SCALE_UNITS:
+            raise argparse.ArgumentTypeError(f"{text!r}: give an SI number or one of the units "
+                                             f"{', '.join(_SCALE_UNITS)}") from None
+        v = float(m.group(1)) * _SCALE_UNITS[m.group(2)]
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be > 0")
+    return v
+
+
+_SCALE_UNITS = {"m": 1.0, "nm": 1e-9, "A": 1e-10, "J": 1.0, "eV": 1.602176634e-19, "kg": 1.0, "g": 1e-3,
+                "amu": 1.66053906660e-27}
 
 
 def _criterion(text: str):
@@ -119,6 +143,10 @@ def main(argv: list[str] | None = None) -> int:
                     on_truncated="warn" if args.allow_truncated else "error",
                 )
                 print(result.parameters.table())
+                if args.output:
+                    os.makedirs(args.output, exist_ok=True)
+                    args.json = args.json or os.path.join(args.output, "parameters.json")
+                    args.plots = args.plots or args.output
                 if args.json:
                     result.parameters.to_json(args.json)
                     print(f"wrote {args.json}")
