@@ -274,5 +274,5 @@ class Pipeline:
         if self.md_types:
             cmd += ["--md-types", ",".join(str(t) for t in self.md_types)]
         if self.lj_scales:
-            cmd += ["--lj", f"'{self.lj_scales[0]:.6g} m'", f"'{self.lj_scales[1]:.6g} J'", f"'{self.lj_scales[2]:.6g} kg'"]
+            cmd += ["--lj-scales", f"'{self.lj_scales[0]:.6g} m'", f"'{self.lj_scales[1]:.6g} J'", f"'{self.lj_scales[2]:.6g} kg'"]
         return " ".join(cmd)

@@ -295,25 +295,32 @@ def _figures(out: Path, rows, cal, params) -> dict:
 
 def _calibration_figure(figdir: Path, stages: Path, cal, params) -> str:
     from matplotlib.figure import Figure
-    fig = Figure(figsize=(5.5, 3.8), layout="constrained")
-    ax = fig.subplots()
-    for m in cal:
+    with_md = any(p.get("md_curve") for p in params.values())
+    fig = Figure(figsize=(10 if with_md else 5.5, 3.8), layout="constrained")
+    axes = fig.subplots(1, 2 if with_md else 1, squeeze=False)[0]
+    ax = axes[0]
+    for k, m in enumerate(cal):
         pd = np.load(stages / f"pd_fibre_{m}.npz")
         c = cal[m]
         scale = c.get("strain_scale", 1.0)
         area = pd["area"] if "area" in pd else 25e-12
         state = ("calibrated" if c["calibrated"] else "NOT CALIBRATED" if any(
             n.startswith("NOT CALIBRATED") for n in c["notes"]) else "the paper's")
-        ax.plot(pd["strain"] * scale * 100, pd["force"] / area / 1e6,
-                label=f"PD {m}, delta {c['horizon'] * 1e6:.3g} um ({state})"
-                + (f", strain x {scale:.3g}" if "strain_scale" in c else ""))
+        for a in axes:
+            a.plot(pd["strain"] * scale * 100, pd["force"] / area / 1e6, color=f"C{2 * k}",
+                   label=f"PD {m}, delta {c['horizon'] * 1e6:.3g} um ({state})"
+                   + (f", strain x {scale:.3g}" if "strain_scale" in c else ""))
         if params[m].get("md_curve"):
             md = np.load(stages / params[m]["md_curve"])
-            ax.plot(md["strain"] * 100, md["stress"] / 1e6, ".", ms=2, alpha=0.5, label=f"MD {m}")
+            ax.plot(md["strain"] * 100, md["stress"] / 1e6, ".", ms=2, alpha=0.5, color=f"C{2 * k + 1}",
+                    label=f"MD {m}")
     calibrated = all(c["calibrated"] for c in cal.values())
-    with_md = any(p.get("md_curve") for p in params.values())
-    ax.set_xlabel("strain [%]" + (" (PD strain scaled)" if with_md else ""))
-    ax.set_ylabel("stress [MPa]")
+    for a in axes:
+        a.set_xlabel("strain [%]" + (" (PD strain scaled)" if with_md else ""))
+        a.set_ylabel("stress [MPa]")
+    if with_md:
+        axes[1].set_title("the PD fibres alone (their own stress scale)", fontsize=9)
+        axes[1].legend(fontsize=7)
     ax.set_title("single fibre (paper Fig. 8a): PD at the calibrated horizon vs MD" if calibrated else
                  "single fibre (paper Fig. 8a): PD at the paper's horizon 60 um\n" +
                  ("vs MD: no horizon on the grid reaches the MD strength" if with_md

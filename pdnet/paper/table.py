@@ -223,7 +223,7 @@ def print_table(rows, log=print):
             f"{_fmt(d.get('strength'), 1e6, 2):>7s} / {p['strength'] / 1e6:4.2f} "
             f"{_fmt(d.get('K_IC'), 1e6, 4):>8s} / {p['K_IC'] / 1e6:.4f} "
             f"{_fmt(d.get('K_IIC_paper_F'), 1e6, 4):>6s},{_fmt(d.get('K_IIC_tada_F'), 1e6, 4):>6s} / {p['K_IIC'] / 1e6:.4f} "
-            f"{'-' if th is None else f'{th:+.0f}':>5s} / {'-' if p['theta0'] is None else '|' + str(int(p['theta0'])) + '|'}")
+            f"{'-' if th is None else f'{th:+.0f}':>5s} / {'-' if p['theta0'] is None else '+-' + str(int(p['theta0']))}")
     for o, m in CASES:
         for k, v in derive(rows, o, m).items():
             if k.endswith("_withheld") and "tada" not in k:
