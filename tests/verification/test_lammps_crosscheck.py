@@ -14,8 +14,8 @@ from scipy.spatial import cKDTree
 import pdnet
 from pdnet import scenes
 
-from .conftest import shared_path
-from .lammps_ref import damage_dumps, read_fd
+from tests.conftest import shared_path
+from tests.verification.lammps_ref import damage_dumps, read_fd
 
 pytestmark = pytest.mark.lammps
 

@@ -18,7 +18,7 @@ from pdnet.io.lammps_data import LammpsDataError, read_lammps_data, write_lammps
 from pdnet.scene import SceneError, load_scene, parse_scene
 
 UM = 1e-6
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.mark.parametrize("kw, name", [

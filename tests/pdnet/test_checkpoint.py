@@ -14,7 +14,7 @@ import pytest
 import pdnet
 from pdnet.io.hdf5 import last_checkpoint, resume
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 SCENE = """
 [body]

@@ -12,9 +12,9 @@ import pytest
 from pdnet.io.hdf5 import read_run
 from pdnet.paper.pipeline import Pipeline, PipelineError
 
-from .conftest import shared_path
+from tests.conftest import shared_path
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[3]
 
 
 class _Checker(HTMLParser):
