@@ -1,0 +1,278 @@
+"""``pdnet paper``: the paper's whole chain, MD fibre -> PD constants -> networks -> report.
+
+Stages (each reads its inputs from and writes its outputs to files under
+``OUT/stages/``, so each can be re-run alone with ``--from STAGE``; a stage
+whose inputs did not change since its last run is reused, not recomputed):
+
+1. ``parameters``: E, nu, K, G0 of the pristine and the doped fibre: the paper's
+   Table 1 by default, or mdparams' analysis of the user's LAMMPS runs
+   (``--md-pristine DIR --md-doped DIR``; LJ runs need ``--lj SIGMA EPSILON MASS``).
+2. ``calibration``: PMB constants from (K, G0) and the horizon. With an MD curve the
+   horizon is calibrated so that the PD fibre's peak strength equals the MD fibre's
+   (:func:`pdnet.bridge.calibrate_horizon`) and the PD strain scale factor is
+   reported; Table 1 has no MD curve, so the paper's calibrated 60 um is used (and said).
+3. ``networks``: aligned and random networks, untreated and doped, loaded intact,
+   with a mode-I crack and with an inclined crack (12 runs; HDF5 run files).
+4. ``report``: ``summary.md`` / ``summary.html`` (the table with units), ``results.json``
+   (every number), figures, and the time each stage took.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from .. import bridge
+from .data import DENSITY, FIBRE, HORIZON as PAPER_HORIZON, TABLE1
+from .report import _jsonable
+
+STAGES = ("parameters", "calibration", "networks", "report")
+MATERIALS = ("pristine", "doped")
+ORIENTATIONS = ("aligned", "random")
+RUNS = ("intact", "mode1", "mixed")
+#: network sizes: quick keeps the paper's geometry (500 x 500 x 5 um, delta = 60 um, 2a = 200 um)
+#: with fewer, thicker fibres (the same solid volume); full is the paper's 150 fibres per face pair
+MODES = {"quick": {"fibres": 10, "t_end": 2e-6}, "full": {"fibres": 150, "t_end": 2e-6}}
+
+
+class PipelineError(ValueError):
+    """A pipeline input that cannot be used (the message says which)."""
+
+
+def _hash(obj) -> str:
+    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+class Pipeline:
+    """The staged pipeline writing into ``out`` (see the module docstring)."""
+
+    def __init__(self, out, *, mode="quick", md=None, lj_scales=None, md_types=None, seed=1, fibres=None,
+                 model="paper", log=print):
+        if mode not in MODES:
+            raise PipelineError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
+        self.out = Path(out)
+        self.mode = mode
+        self.md = md            # {"pristine": dir, "doped": dir} or None
+        self.lj_scales = lj_scales
+        self.md_types = md_types
+        self.seed = seed
+        self.fibres = fibres or MODES[mode]["fibres"]
+        self.t_end = MODES[mode]["t_end"]
+        self.model = model
+        self.log = log
+        (self.out / "stages").mkdir(parents=True, exist_ok=True)
+        (self.out / "runs").mkdir(exist_ok=True)
+        (self.out / "figures").mkdir(exist_ok=True)
+
+    # ---- stage bookkeeping ------------------------------------------------------------
+    def _path(self, stage):
+        return self.out / "stages" / f"{stage}.json"
+
+    def load(self, stage):
+        p = self._path(stage)
+        if not p.exists():
+            raise PipelineError(f"stage {stage!r} has no output yet ({p}); run the stages before it")
+        return json.loads(p.read_text())
+
+    def _inputs(self, stage):
+        if stage == "parameters":
+            md = None
+            if self.md:
+                md = {}
+                for k, d in self.md.items():
+                    files = sorted(str(p) for p in Path(d).iterdir() if p.is_file())
+                    md[k] = {f: os.path.getmtime(f) for f in files}
+            return {"md": md, "lj": self.lj_scales, "types": self.md_types}
+        prev = STAGES[STAGES.index(stage) - 1]
+        base = {"upstream": self.load(prev)["hash"]}
+        if stage == "networks":
+            base.update(fibres=self.fibres, seed=self.seed, t_end=self.t_end, model=self.model)
+        return base
+
+    def run(self, from_stage=None, until=None):
+        """Run the stages (up to ``until``), reusing the finished ones whose inputs did not change.
+
+        Returns {stage: {"wall_time": s, "reused": bool}}.
+        """
+        for name, val in (("--from", from_stage), ("until", until)):
+            if val is not None and val not in STAGES:
+                raise PipelineError(f"{name} must be one of {', '.join(STAGES)}, got {val!r}")
+        forced = False
+        times = {}
+        last = STAGES.index(until) if until else len(STAGES) - 1
+        for stage in STAGES[:last + 1]:
+            forced = forced or stage == from_stage
+            inputs = self._inputs(stage)
+            h = _hash(inputs)
+            p = self._path(stage)
+            if not forced and p.exists():
+                done = json.loads(p.read_text())
+                if done.get("inputs_hash") == h:
+                    self.log(f"[{stage}] reused ({p})")
+                    times[stage] = {"wall_time": done["wall_time"], "reused": True}
+                    continue
+            forced = True          # a stage that ran invalidates every later stage
+            self.log(f"[{stage}] running")
+            t0 = time.perf_counter()
+            result = getattr(self, f"_stage_{stage}")()
+            wall = time.perf_counter() - t0
+            record = {"stage": stage, "inputs_hash": h, "wall_time": wall, "result": _jsonable(result)}
+            record["hash"] = _hash(record["result"])
+            p.write_text(json.dumps(record, indent=1))
+            times[stage] = {"wall_time": wall, "reused": False}
+            self.log(f"[{stage}] done in {wall:.3g} s")
+        return times
+
+    # ---- 1. parameters ----------------------------------------------------------------
+    def _stage_parameters(self):
+        from ..units import parse_quantity
+        out = {}
+        if not self.md:
+            for m in MATERIALS:
+                t = TABLE1[m]
+                out[m] = {"source": "paper Table 1 (no MD curve)",
+                          "E": parse_quantity(t["E"]), "nu": t["nu"], "K": parse_quantity(t["K"]),
+                          "G0": parse_quantity(t["G0"]), "md_curve": None}
+            return out
+        import mdparams
+        for m in MATERIALS:
+            d = Path(self.md[m])
+            log = d / "log.lammps"
+            dumps = sorted(list(d.glob("*.lammpstrj")) + list(d.glob("dump.*")) + list(d.glob("*.dump*")))
+            if not log.exists() or not dumps:
+                raise PipelineError(f"--md-{m} {d}: needs log.lammps and a dump (*.lammpstrj, dump.*)")
+            try:
+                a = mdparams.analyze_run(log, dumps[0], types=self.md_types, lj_scales=self.lj_scales)
+            except mdparams.MDParamsError as e:
+                raise PipelineError(str(e)) from None
+            if a.units.reduced:
+                raise PipelineError(f"--md-{m} {d}: the run is in LJ units; give --lj-scales SIGMA EPSILON MASS "
+                                    "(the PD constants depend on them)")
+            p = a.parameters
+            from ..units import to_si
+            vals = {}
+            for k in ("E", "K", "G0"):
+                q = getattr(p, k)
+                if q.value is None:
+                    raise PipelineError(f"--md-{m} {d}: {k} is not defined ({q}); {p.details.get('notes', '')}")
+                vals[k] = to_si(q.value, q.unit)
+                vals[k + "_uncertainty"] = to_si(q.uncertainty, q.unit) if q.uncertainty is not None else None
+            # the MD force is noisy (thermal): the peak is that of the force averaged over +-1 % strain
+            # (mdparams' smoothing width for its initiation criterion); the peak strength is the
+            # equally averaged stress F / (pi R_eff^2) there (after the peak the fibre necks, so the
+            # stress can keep rising while the force falls)
+            eps = np.asarray(a.series.strain)
+            win = [np.abs(eps - e) <= 0.01 for e in eps]
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)     # rows without R_eff give NaN
+                f_s = np.array([np.nanmean(a.series.force[w]) for w in win])
+                k_pk = int(np.nanargmax(f_s))
+                smooth = np.array([np.nanmean(a.stress[w]) for w in win])
+            np.savez(self.out / "stages" / f"md_{m}.npz", strain=a.series.strain, stress=a.stress,
+                     force=a.series.force)
+            out[m] = {"source": f"mdparams on {log} and {dumps[0]}", **vals, "nu": p.nu.value,
+                      "nu_uncertainty": p.nu.uncertainty, "units": p.units,
+                      "lj_scales": self.lj_scales, "md_curve": f"md_{m}.npz",
+                      "md_peak_stress": float(smooth[k_pk]), "md_strain_at_peak": float(eps[k_pk]),
+                      "md_peak_force": float(f_s[k_pk]),
+                      "md_peak_note": "at the peak of the force averaged over +-1 % strain",
+                      "parameters_json": json.loads(p.to_json())}
+        return out
+
+    # ---- 2. bridge + calibration ------------------------------------------------------------
+    def _stage_calibration(self):
+        params = self.load("parameters")["result"]
+        out = {}
+        for m in MATERIALS:
+            p = params[m]
+            notes = []
+            with warnings.catch_warnings(record=True) as w:
+                warnings.simplefilter("always")
+                bridge.pmb_constants(K=p["K"], E=p["E"], nu=p["nu"], G0=p["G0"], horizon=PAPER_HORIZON,
+                                     density=DENSITY)
+            notes += [str(x.message) for x in w]
+            horizon, trials, err, calibrated = PAPER_HORIZON, [], None, False
+            if p.get("md_curve"):
+                target = p["md_peak_stress"]
+                bracket = (2 * FIBRE["spacing"], 0.25 * FIBRE["length"])      # m = 2 .. a quarter of the fibre
+                try:
+                    cal = bridge.calibrate_horizon(K=p["K"], G0=p["G0"], density=DENSITY, target_strength=target,
+                                                   bracket=bracket, fibre=FIBRE)
+                    horizon, trials, err, calibrated = cal.horizon, cal.trials, cal.rel_error, True
+                    notes.append(f"horizon calibrated against the MD peak strength {target / 1e6:.4g} MPa "
+                                 f"to {err:+.1e} in {len(trials)} PD runs")
+                except bridge.BracketError as e:
+                    why = ("the PD line fibre's strength falls with the horizon, so no horizon on the "
+                           f"{FIBRE['spacing'] * 1e6:.0f} um grid (delta >= 2 dx) reaches it" if e.target > e.strength_lo
+                           else "a longer fibre or a coarser grid would be needed to go below it")
+                    notes.append(f"NOT CALIBRATED: the MD peak strength {target / 1e6:.4g} MPa is outside the PD fibre's "
+                                 f"{min(e.strength_lo, e.strength_hi) / 1e6:.4g}-{max(e.strength_lo, e.strength_hi) / 1e6:.4g} MPa "
+                                 f"over horizons {e.lo * 1e6:.0f}-{e.hi * 1e6:.0f} um: {why}. The paper's "
+                                 f"{PAPER_HORIZON * 1e6:.0f} um horizon is used instead (docs/pipeline.md)")
+                except (ValueError, RuntimeError) as e:
+                    notes.append(f"NOT CALIBRATED: {e}. The paper's {PAPER_HORIZON * 1e6:.0f} um horizon is used instead")
+            else:
+                notes.append("no MD curve (the paper's Table 1 values): the paper's calibrated horizon 60 um is used")
+            mat = bridge.pmb_constants(K=p["K"], G0=p["G0"], horizon=horizon, density=DENSITY, warn=False)
+            fib = bridge.fibre_test(mat, **FIBRE)
+            np.savez(self.out / "stages" / f"pd_fibre_{m}.npz", strain=fib["strain"], force=fib["force"],
+                     area=FIBRE["spacing"] ** 2)
+            row = {"horizon": horizon, "calibrated": calibrated, "c": mat.c, "s00": mat.s00, "alpha": mat.alpha, "density": DENSITY,
+                   "c_micro": mat.c / 1e27, "trials": trials, "calibration_error": err,
+                   "pd_peak_force": fib["peak_force"], "pd_strength": fib["strength"],
+                   "pd_strain_at_peak": fib["strain_at_peak"], "notes": notes}
+            if p.get("md_curve"):
+                row["strain_scale"] = bridge.strain_scale(p["md_strain_at_peak"], fib["strain_at_peak"])
+            out[m] = row
+            self.log(f"  {m}: horizon {horizon * 1e6:.3f} um, c {mat.c / 1e27:.5g} pg/(us^2 um^5), "
+                     f"s00 {mat.s00:.5f}, PD fibre strength {fib['strength'] / 1e6:.4g} MPa")
+            for n in notes:
+                if n.startswith("NOT CALIBRATED"):
+                    self.log(f"  {m}: {n}")
+        return out
+
+    # ---- 3. networks --------------------------------------------------------------------------
+    def _stage_networks(self):
+        from .. import PMB
+        from .table import run_case
+        cal = self.load("calibration")["result"]
+        rows = []
+        for o in ORIENTATIONS:
+            for m in MATERIALS:
+                c = cal[m]
+                mat = PMB(c["c"], c["horizon"], c["s00"], alpha=c["alpha"], density=c["density"])
+                for r in RUNS:
+                    row, _ = run_case(o, mat, r, fibres=self.fibres, seed=self.seed, t_end=self.t_end,
+                                      out=str(self.out / "runs"), label=m, model=self.model,
+                                      log=lambda s: self.log(s))
+                    rows.append(row)
+        return {"rows": rows, "fibres": self.fibres, "seed": self.seed, "model": self.model}
+
+    # ---- 4. report ----------------------------------------------------------------------------
+    def _stage_report(self):
+        from .report import build
+        times = {st: {"wall_time": self.load(st)["wall_time"]} for st in STAGES[:-1]}
+        res = build(self.out, params=self.load("parameters")["result"], cal=self.load("calibration")["result"],
+                    net=self.load("networks")["result"], mode=self.mode, seed=self.seed, fibres=self.fibres,
+                    stage_times=times, command=self.command(), model=self.model)
+        return {"table": res["table"], "figures": res["figures"]}
+
+    def command(self) -> str:
+        """The command line that reproduces this report."""
+        cmd = ["pdnet paper", "-o", str(self.out), f"--{self.mode}"]
+        if self.fibres != MODES[self.mode]["fibres"]:
+            cmd += ["--fibres", str(self.fibres)]
+        if self.seed != 1:
+            cmd += ["--seed", str(self.seed)]
+        if self.md:
+            cmd += ["--md-pristine", str(self.md["pristine"]), "--md-doped", str(self.md["doped"])]
+        if self.md_types:
+            cmd += ["--md-types", ",".join(str(t) for t in self.md_types)]
+        if self.lj_scales:
+            cmd += ["--lj-scales", f"'{self.lj_scales[0]:.6g} m'", f"'{self.lj_scales[1]:.6g} J'", f"'{self.lj_scales[2]:.6g} kg'"]
+        return " ".join(cmd)
