@@ -281,7 +281,8 @@ class MatInfo:
     phi_target, phi : the solid volume fraction asked for and realised (the union of the fibres:
         material at crossings counted once, estimated by ``phi_samples`` random points, +- ``phi_error``)
     overlap : the fraction of the fibres' volume that lies inside another fibre (where fibres of one
-        layer cross); the points keep their full volume there, so the mass counts it twice
+        layer cross); the points keep their full volume there, so the mass counts it twice.
+        phi is the union: ``A sum(lengths) / box volume / (1 + overlap / (2 - overlap))``
     crossings_per_fibre : junctions per fibre (each crossing within d (1 + tolerance) is one)
     mean_free_segment : the mean length of fibre between consecutive junctions [m]
     directions : (n_fibres, 3) unit vectors; lengths : (n_fibres,) [m] (for the affine modulus)
@@ -475,7 +476,11 @@ def _crossings(P, Q, reach):
 
 
 def _union_fraction(P, Q, d, box, gen, n_samples):
-    """Monte Carlo: the fraction of the box inside at least one fibre, and of fibre volume in two or more."""
+    """The solid fraction of the union of the fibres, its error, and the fraction of fibre volume shared.
+
+    Sum of the fibres' volumes ``S = A sum l`` (exact) and, by Monte Carlo, the fraction ``m`` of the
+    union covered by two or more fibres: the union is ``S / (1 + m)`` when no point is in three.
+    """
     # the fibres as chains of spheres of radius d/2 every d/4 along the axis (a union within 1 %)
     L = np.linalg.norm(Q - P, axis=1)
     npts = np.maximum(2, np.ceil(L / (0.25 * d)).astype(np.int64) + 1)
@@ -488,10 +493,12 @@ def _union_fraction(P, Q, d, box, gen, n_samples):
     hits = tree.query_ball_point(x, 0.5 * d)
     inside = np.array([len(h) > 0 for h in hits])
     multi = np.array([len(np.unique(fid[h])) > 1 for h in hits])
-    phi = inside.mean()
-    err = math.sqrt(max(phi * (1 - phi), 1e-12) / n_samples)
-    overlap = multi.sum() / max(inside.sum(), 1)
-    return float(phi), float(err), float(overlap)
+    n_in = max(int(inside.sum()), 1)
+    m = multi.sum() / n_in
+    S = math.pi * d * d / 4.0 * float(L.sum()) / float(np.prod(box))
+    phi = S / (1.0 + m)
+    err = phi * math.sqrt(max(m * (1 - m), 1.0 / n_in) / n_in)
+    return float(phi), float(err), float(2.0 * m / (1.0 + m))
 
 
 def _frame(u):

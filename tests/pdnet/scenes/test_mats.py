@@ -1,0 +1,157 @@
+"""Fibre-resolved mats: one fibre against the closed forms of a beam, mats against phi E_f and Cox.
+
+References: E_f A and E_f pi d^4/64 of a circular fibre (closed forms), sigma_f (the fibre's input
+strength), phi E_f and phi sigma_f of fibres in parallel (rule of mixtures), the affine (Cox)
+modulus phi E_f / 3 of isotropic in-plane fibres.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import pdnet
+from pdnet.analysis.mechanics import young_modulus
+from pdnet.protocols import pull_mat
+from pdnet.quasistatic import relax
+from pdnet.scenes.mats import FibreLattice, FibreProperties, affine_modulus, fibre_mat, single_fibre
+
+# the pristine bead-spring fibre of ../shared/md at the README's LJ scales (E, peak stress, G0)
+FIBRE = FibreProperties(E=1.14e9, strength=55e6, G0=0.304)
+D = 2e-6
+
+
+def test_lattice_affine_constants_are_the_fibres():
+    """The derivation: affine EA = E_f A and EI = E_f pi d^4/64 (both closed forms), at any spacing."""
+    for h in (0.25 * D, 0.5 * D, D):
+        lat = FibreLattice(FIBRE, D, h)
+        assert lat.EA == pytest.approx(FIBRE.E * math.pi * D**2 / 4, rel=1e-9)
+        assert lat.EI == pytest.approx(FIBRE.E * math.pi * D**4 / 64, rel=1e-9)
+        assert lat.s0 == FIBRE.strength / FIBRE.E
+
+
+def test_derived_spacing_dissipates_G0_and_scales_as_E_G0_over_sigma2():
+    """G0 fixes the fibre's horizon: doubling G0 at fixed E, sigma_f about doubles it (E G0/sigma^2)."""
+    thin = 20e-9                       # an MD-sized fibre: its ties are short against the horizon
+    h1 = FibreLattice.derived_spacing_for(FIBRE, thin)
+    assert FibreLattice(FIBRE, thin, h1).G_break == pytest.approx(FIBRE.G0, rel=1e-6)
+    f2 = FibreProperties(E=FIBRE.E, strength=FIBRE.strength, G0=2 * FIBRE.G0)
+    h2 = FibreLattice.derived_spacing_for(f2, thin)
+    assert 1.9 < h2 / h1 < 2.1
+    scale = FIBRE.E * FIBRE.G0 / FIBRE.strength**2
+    assert 1.0 < h1 / scale < 3.0         # 2 E G0/sigma^2 for the strands alone (a 1D chain)
+
+
+def test_free_fibre_axial_stiffness_and_strength():
+    """A free fibre pulled slowly: E A within 1 % (closed form), peak stress = sigma_f within 1 %."""
+    m = single_fibre(40e-6, FIBRE, diameter=D, spacing=1e-6, grip_width=2.5e-6)
+    r = pull_mat(m, strain_rate=2e4, max_strain=0.08, area=m.lattice.area, every=10)
+    assert r.stopped == "failure"
+    E = young_modulus(r.curve, strain_window=(0.005, 0.04)).E
+    assert E == pytest.approx(FIBRE.E, rel=0.01)
+    assert r.peak[0] == pytest.approx(FIBRE.strength, rel=0.01)
+
+
+def test_free_fibre_bending_stiffness_cantilever():
+    """A clamped fibre (L/d = 20) under a tip load: F L^3 / (3 delta) = E_f pi d^4/64 within 10 %."""
+    L = 20 * D
+    h = 1e-6
+    m = single_fibre(L, FIBRE, diameter=D, spacing=h)
+    y = m.body.positions[:, 1]
+    m.body.add_group("clamp", y < 2 * h)
+    tip = m.body.add_group("tip", y > y.max() - 0.5 * h)
+    F = 1e-9
+    b = F / (tip.size * m.lattice.volume)
+    sim = pdnet.Simulation(m.body, m.material, [pdnet.Fixed("clamp"), pdnet.BodyForce((b, 0, 0), "tip")],
+                           bonds=m.bonds)
+    _, _, ok = relax(sim, tol=1e-8, max_iter=2_000_000)
+    assert ok
+    arm = y[tip].mean() - (y[m.body.group("clamp")].max() + 0.5 * h)
+    delta = sim.displacements[tip, 0].mean()
+    EI = F * arm**3 / (3 * delta)
+    assert EI == pytest.approx(FIBRE.E * math.pi * D**4 / 64, rel=0.10)
+
+
+def test_aligned_mat_is_fibres_in_parallel():
+    """Fibres along the load, grip to grip: E = phi E_f within 5 %, strength = phi sigma_f within 10 %."""
+    m = fibre_mat((60e-6, 60e-6, 5e-6), FIBRE, diameter=D, arrangement="aligned", grip_width=4e-6)
+    assert m.info.crossings_per_fibre == 0 and m.info.overlap == 0
+    phi = m.info.n_fibres * m.lattice.area / (60e-6 * 5e-6)       # exact for grip-to-grip fibres
+    assert m.info.phi == pytest.approx(phi, rel=1e-9)
+    r = pull_mat(m, strain_rate=0.06 / (20 * 60e-6 / FIBRE.wave_speed), max_strain=0.08, every=20)
+    E = young_modulus(r.curve, strain_window=(0.005, 0.04)).E
+    assert E == pytest.approx(phi * FIBRE.E, rel=0.05)
+    assert r.peak[0] == pytest.approx(phi * FIBRE.strength, rel=0.10)
+    assert affine_modulus(m.info.directions, m.info.lengths, phi * FIBRE.E) == pytest.approx(phi * FIBRE.E)
+
+
+def test_affine_modulus_closed_forms():
+    """Cox: phi E_f / 3 for isotropic in-plane fibres, phi E_f / 6 for isotropic 3D fibres."""
+    th = np.linspace(0, np.pi, 3601)[:-1]
+    n2 = np.column_stack([np.cos(th), np.sin(th), np.zeros_like(th)])
+    assert affine_modulus(n2, np.ones(th.size), 1.0) == pytest.approx(1 / 3, rel=1e-6)
+    g = np.random.default_rng(0).standard_normal((400_000, 3))
+    n3 = g / np.linalg.norm(g, axis=1)[:, None]
+    assert affine_modulus(n3, np.ones(len(n3)), 1.0, plane_stress=False) == pytest.approx(1 / 6, rel=0.01)
+
+
+@pytest.mark.parametrize("arrangement", ["random2d", "random3d"])
+def test_random_mat_geometry(arrangement):
+    """phi reached as the union of the fibres; junctions where fibres touch; reproducible from the seed."""
+    size = (80e-6, 80e-6, 5e-6)
+    a = fibre_mat(size, FIBRE, diameter=D, arrangement=arrangement, rng=3, grip_width=4e-6)
+    b = fibre_mat(size, FIBRE, diameter=D, arrangement=arrangement, rng=3, grip_width=4e-6)
+    np.testing.assert_array_equal(a.body.positions, b.body.positions)
+    np.testing.assert_array_equal(a.bonds.alive, b.bonds.alive)
+    assert a.info.phi == pytest.approx(0.2, abs=0.01)
+    assert a.info.crossings_per_fibre > 1
+    assert a.info.bonds_by_family["junction"] > 0
+    # every junction bond joins two different fibres whose axes are within d (1 + tolerance)
+    code = a.bonds.alive
+    rows = a.bonds.rows()
+    jb = code == 4
+    fi, fj = a.fibre_of_point[rows[jb]], a.fibre_of_point[a.bonds.indices[jb]]
+    assert np.all(fi != fj)
+    # both copies of every bond carry the same family
+    np.testing.assert_array_equal(code, code[a.bonds.mirror()])
+
+
+def test_junction_stiffness_sets_the_junction_family():
+    m = fibre_mat((60e-6, 60e-6, 5e-6), FIBRE, diameter=D, arrangement="random2d", rng=2,
+                  junction_stiffness=1e-3, junction_strength=2.0)
+    fam = m.material.families[m.material.index("junction")]
+    assert fam.c == pytest.approx(1e-3 * m.lattice.c)
+    assert fam.s0 == pytest.approx(2.0 * m.lattice.s0)
+
+
+def test_mat_threads_bitwise_equal():
+    import numba
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("needs 2 Numba threads")
+    out = []
+    for threads in (1, 2):
+        numba.set_num_threads(threads)
+        try:
+            m = fibre_mat((40e-6, 40e-6, 5e-6), FIBRE, diameter=D, arrangement="random2d", rng=5, grip_width=3e-6)
+            r = pull_mat(m, strain_rate=5e5, max_strain=0.07, every=20)
+        finally:
+            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+        out.append((r.series["reaction"], m.bonds.alive.copy()))
+    assert out[0][1].size > np.count_nonzero(out[0][1])        # bonds broke
+    for a, b in zip(out[0], out[1]):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_bad_mat_input_is_refused():
+    with pytest.raises(ValueError, match="arrangement"):
+        fibre_mat((60e-6, 60e-6, 5e-6), FIBRE, diameter=D, arrangement="woven", rng=1)
+    with pytest.raises(ValueError, match="diameter"):
+        fibre_mat((60e-6, 60e-6, 5e-6), FIBRE, diameter=6e-6, rng=1)
+    with pytest.raises(ValueError, match="rng"):
+        fibre_mat((60e-6, 60e-6, 5e-6), FIBRE, diameter=D, arrangement="random2d")
+    with pytest.raises(ValueError, match="strength"):
+        FibreProperties(E=1e9, strength=2e9, G0=0.3)
+    with pytest.raises(ValueError, match="cuts no bond"):
+        fibre_mat((60e-6, 60e-6, 5e-6), FIBRE, diameter=D, arrangement="random2d", rng=1,
+                  cracks=[pdnet.SegmentCrack((1.0, 1.0), (1.1, 1.0))])
