@@ -2,16 +2,17 @@
 
 from __future__ import annotations
 
-from os import PathLike
+from pdnet.errors import UserError
 
 __all__ = ["MDParamsError"]
 
 
-class MDParamsError(ValueError):
+class MDParamsError(UserError):
     """Bad input, or a quantity that cannot be derived honestly from the input.
 
     The message names the file and, where known, the line (1-based), so the CLI can print it
-    as one line.
+    as one line. A :class:`pdnet.errors.UserError` (the command lines of both packages print
+    it as one line and exit with status 2).
 
     Parameters
     ----------
@@ -22,12 +23,3 @@ class MDParamsError(ValueError):
     line : int, optional
         1-based line number in ``path``.
     """
-
-    def __init__(self, message: str, path: str | PathLike | None = None, line: int | None = None):
-        self.path = None if path is None else str(path)
-        self.line = line
-        self.reason = message
-        where = ""
-        if self.path is not None:
-            where = self.path + (f", line {line}" if line is not None else "") + ": "
-        super().__init__(where + message)

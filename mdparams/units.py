@@ -22,17 +22,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from pdnet.units import AVOGADRO, EV, KCAL, LAMMPS_STYLES  # the one table of LAMMPS styles
+
 from .errors import MDParamsError
 
 __all__ = ["LJScales", "UnitSystem", "unit_system", "UNIT_STYLES", "AVOGADRO", "KCAL", "EV"]
-
-AVOGADRO = 6.02214076e23  # 1/mol, exact (SI 2019)
-KCAL = 4184.0  # J per kcal (thermochemical), as LAMMPS uses
-EV = 1.602176634e-19  # J, exact (SI 2019)
-ATM = 101325.0  # Pa, exact
-AMU = 1.0e-3 / AVOGADRO  # kg per g/mol
-HARTREE = 4.3597447222071e-18  # J (CODATA 2018)
-BOHR = 5.29177210903e-11  # m (CODATA 2018)
 
 
 @dataclass(frozen=True)
@@ -128,17 +122,9 @@ class UnitSystem:
         return table[quantity]
 
 
-# style -> (length [m], energy [J], mass [kg], time [s], pressure [Pa])
+# style -> (length [m], energy [J], mass [kg], time [s], pressure [Pa]), from pdnet.units' table
 UNIT_STYLES: dict[str, tuple[float, float, float, float, float]] = {
-    "real": (1e-10, KCAL / AVOGADRO, AMU, 1e-15, ATM),
-    "metal": (1e-10, EV, AMU, 1e-12, 1e5),
-    "si": (1.0, 1.0, 1.0, 1.0, 1.0),
-    "cgs": (1e-2, 1e-7, 1e-3, 1.0, 0.1),
-    "electron": (BOHR, HARTREE, AMU, 1e-15, 1.0),
-    # micro: pg, um, us; energy pg um^2/us^2 = 1e-15 J; pressure pg/(um us^2) = 1e3 Pa
-    "micro": (1e-6, 1e-15, 1e-15, 1e-6, 1e3),
-    # nano: ag, nm, ns; energy ag nm^2/ns^2 = 1e-21 J; pressure ag/(nm ns^2) = 1e6 Pa
-    "nano": (1e-9, 1e-21, 1e-21, 1e-9, 1e6),
+    name: (u.length, u.energy, u.mass, u.time, u.pressure) for name, u in LAMMPS_STYLES.items()
 }
 
 

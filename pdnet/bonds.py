@@ -6,6 +6,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .errors import UserError
+from .limits import check_memory
+from .units import KERNEL_UNITS as KU
+
 __all__ = ["Bonds", "find_bonds", "pair_list"]
 
 
@@ -73,12 +77,52 @@ def pair_list(x: np.ndarray, radius: float) -> np.ndarray:
     the horizon distance are kept, as LAMMPS keeps them).
     """
     tree = cKDTree(x)
+    check_memory(_PAIR_BYTES * estimate_pairs(tree, radius),
+                 f"the neighbour list of {x.shape[0]} points (horizon {radius:.4g} kernel units)")
     pairs = tree.query_pairs(radius * (1.0 + 1e-9), output_type="ndarray").astype(np.int64)
     if pairs.size == 0:
         return pairs.reshape(0, 2)
     d = x[pairs[:, 0]] - x[pairs[:, 1]]
     rsq = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2]
     return pairs[rsq <= radius * radius]
+
+
+#: peak bytes per pair while the list is built (query_pairs output, distances, CSR, sort keys)
+_PAIR_BYTES = 120.0
+
+
+def estimate_pairs(tree: cKDTree, radius: float, sample: int = 200) -> float:
+    """Number of pairs within ``radius``, estimated from the neighbours of up to ``sample`` points."""
+    n = tree.n
+    if n < 2:
+        return 0.0
+    idx = np.linspace(0, n - 1, min(n, sample)).astype(np.int64)
+    counts = tree.query_ball_point(tree.data[idx], radius, return_length=True)
+    return 0.5 * n * float(np.mean(counts) - 1.0)
+
+
+#: points closer than this fraction of the point spacing are refused (coincident points)
+MIN_DISTANCE_FRACTION = 1e-3
+
+
+def _check_bonds(pairs: np.ndarray, x_kernel: np.ndarray, horizon_kernel: float, body) -> None:
+    """Refuse a bond family that cannot mean what the scene says: no bonds, coincident points."""
+    n = x_kernel.shape[0]
+    if n >= 2 and pairs.shape[0] == 0:
+        d, _ = cKDTree(x_kernel).query(x_kernel[: min(n, 1000)], k=2)
+        raise UserError(f"no bonds: the horizon ({horizon_kernel * KU.length:.4g} m) is below the distance to the nearest "
+                        f"neighbour ({float(np.min(d[:, 1])) * KU.length:.4g} m); raise the horizon or refine the spacing")
+    if body is None or pairs.shape[0] == 0:
+        return
+    d = x_kernel[pairs[:, 0]] - x_kernel[pairs[:, 1]]
+    dist = np.sqrt(np.einsum("ij,ij->i", d, d))
+    k = int(np.argmin(dist))
+    spacing = float(np.median(body.volumes)) ** (1.0 / 3.0) / KU.length       # kernel units
+    if dist[k] < MIN_DISTANCE_FRACTION * spacing:
+        i, j = (int(v) for v in pairs[k])
+        raise UserError(f"points {i} and {j} are {dist[k] * KU.length:.3g} m apart, less than {MIN_DISTANCE_FRACTION:g} "
+                        f"of the point spacing ({spacing * KU.length:.3g} m): coincident points (merge them or "
+                        "remove one)")
 
 
 def csr_from_pairs(n: int, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -105,12 +149,17 @@ def find_bonds(x_kernel: np.ndarray, horizon_kernel: float, body=None) -> Bonds:
     if n >= 2**31 - 1:
         raise ValueError(f"{n} points: int32 bond indices hold at most 2**31 - 2 points")
     pairs = pair_list(x_kernel, horizon_kernel)
+    _check_bonds(pairs, x_kernel, horizon_kernel, body)
     if body is not None and body.cracks and pairs.size:
         keep = np.ones(pairs.shape[0], dtype=bool)
         xi = body.positions[pairs[:, 0]]
         xj = body.positions[pairs[:, 1]]
-        for crack in body.cracks:
-            keep &= ~crack.cuts(xi, xj)
+        for k, crack in enumerate(body.cracks):
+            cut = crack.cuts(xi, xj)
+            if not cut.any():
+                raise UserError(f"crack {k} ({crack}) cuts no bond: it lies outside the body or between "
+                                "bonds; move it into the body")
+            keep &= ~cut
         pairs = pairs[keep]
     indptr, indices = csr_from_pairs(n, pairs)
     return Bonds(indptr, indices, np.ones(indices.shape[0], dtype=np.uint8))

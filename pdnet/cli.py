@@ -5,6 +5,8 @@ import argparse
 import os
 import sys
 
+from .errors import UserError, run_cli
+
 _DESC = """pdnet: bond-based (PMB) peridynamics of nanofibrous mats.
 
 commands:
@@ -24,10 +26,13 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="pdnet", description=_DESC,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--version", action="store_true", help="print the version and exit")
+    p.add_argument("--debug", action="store_true", help="show the traceback of an error")
     sub = p.add_subparsers(dest="command")
     r = sub.add_parser("run", help="run a scene file")
     r.add_argument("scene", nargs="?", help="scene TOML file, or the name of a shipped scene (fibre, plate)")
     r.add_argument("-o", "--output", help="HDF5 run file to write")
+    r.add_argument("--overwrite", action="store_true",
+                   help="replace an existing run file (written beside it, renamed when the run ends)")
     r.add_argument("--resume", metavar="RUN.h5", help="continue this run file from its last complete checkpoint")
     r.add_argument("--checkpoint-every", type=int, default=None, metavar="N",
                    help="write a checkpoint every N steps (overrides the scene's [output] checkpoint_every)")
@@ -44,6 +49,10 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: cores / --numba-threads)")
     e.add_argument("--numba-threads", type=int, default=1, help="Numba threads per task (default 1)")
     e.add_argument("-o", "--output", required=True, help="folder for run files and the summary")
+    e.add_argument("--max-tasks", type=int, default=None, metavar="N",
+                   help="allow up to N tasks (default 10000: a larger seed range is refused)")
+    e.add_argument("--timeout", type=float, default=30.0, metavar="S",
+                   help="seconds to wait for --scheduler to answer (default 30)")
     pt = sub.add_parser("paper-table", add_help=False,
                         help="Table 2: E, strength, K_IC, K_IIC, theta_0 of the four network cases")
     pt.add_argument("args", nargs=argparse.REMAINDER, help="options of pdnet.paper_table (see --help)")
@@ -68,9 +77,9 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _fail(msg: str) -> int:
+def _fail(msg: str, status: int = 2) -> int:
     print(f"pdnet: error: {msg}", file=sys.stderr)
-    return 2
+    return status
 
 
 def _cmd_resume(args) -> int:
@@ -83,8 +92,8 @@ def _cmd_resume(args) -> int:
         sim, res = resume(args.resume, progress=None if not args.quiet else False)
     except BlowUpError as e:
         return _fail(f"{e} (run file kept: {e.path})")
-    except (ValueError, KeyError, OSError) as e:
-        return _fail(f"{args.resume}: {e}")
+    except KeyboardInterrupt:
+        return _fail(f"interrupted; {args.resume} is marked interrupted: continue it with --resume", 130)
     if not args.quiet:
         print(f"resumed    {args.resume} to step {sim.step} (t = {sim.time:.4g} s), "
               f"{sim.broken_bonds()} broken bonds, {res.wall_time:.2f} s")
@@ -92,17 +101,17 @@ def _cmd_resume(args) -> int:
 
 
 def _cmd_run(args) -> int:
-    from .scene import load_scene, SceneError
+    from .scene import load_scene
     if args.resume:
         if args.scene or args.output:
             return _fail("--resume takes only the run file (the scene is stored in it)")
         return _cmd_resume(args)
     if not args.scene or not args.output:
         return _fail("run needs a scene and -o RUN.h5 (or --resume RUN.h5)")
-    try:
-        scene = load_scene(args.scene)
-    except SceneError as e:
-        return _fail(str(e))
+    from .io.hdf5 import check_output_path
+    scene_path = args.scene if os.path.exists(args.scene) else None
+    check_output_path(args.output, overwrite=args.overwrite, inputs=[scene_path] if scene_path else [])
+    scene = load_scene(args.scene)
     if args.checkpoint_every is not None:
         scene.output["checkpoint_every"] = args.checkpoint_every
     if args.checkpoint_minutes is not None:
@@ -117,9 +126,15 @@ def _cmd_run(args) -> int:
     import time
     t0 = time.perf_counter()
     try:
-        sim, res = scene.run(output=args.output, progress=None if not args.quiet else False)
+        sim, res = scene.run(output=args.output, progress=None if not args.quiet else False,
+                             overwrite=args.overwrite)
     except BlowUpError as e:
         return _fail(f"{e} (run file kept: {e.path})")
+    except KeyboardInterrupt:
+        return _fail(f"interrupted; {args.output} is marked interrupted (continue it with --resume "
+                     f"{args.output} if it has checkpoints)", 130)
+    except UserError as e:
+        raise UserError(f"{scene.source}: {e}") from None
     except (ValueError, KeyError) as e:
         return _fail(f"{scene.source}: {e}")
     if not args.quiet:
@@ -143,10 +158,7 @@ def _cmd_run(args) -> int:
 
 def _cmd_info(args) -> int:
     from .io.hdf5 import read_run
-    try:
-        run = read_run(args.run)
-    except (ValueError, OSError) as e:
-        return _fail(str(e))
+    run = read_run(args.run)
     a = run["attrs"]
     st = run["static"]
     se = run["series"]
@@ -173,15 +185,16 @@ def _cmd_info(args) -> int:
 
 
 def _cmd_ensemble(args) -> int:
-    from .ensembles import ensemble, parse_seeds, parse_vary
-    from .scene import SceneError
+    from .ensembles import MAX_TASKS, ensemble, parse_seeds, parse_vary
+    max_tasks = MAX_TASKS if args.max_tasks is None else args.max_tasks
     try:
-        seeds = parse_seeds(args.seeds)
+        seeds = parse_seeds(args.seeds, max_tasks=max_tasks)
         vary = parse_vary(args.vary)
-        res = ensemble(args.scene, seeds, vary, out_dir=args.output, scheduler=args.scheduler,
-                       n_workers=args.workers, numba_threads=args.numba_threads, progress=True)
-    except (SceneError, ValueError, OSError) as e:
-        return _fail(str(e))
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    res = ensemble(args.scene, seeds, vary, out_dir=args.output, scheduler=args.scheduler,
+                   n_workers=args.workers, numba_threads=args.numba_threads, progress=True,
+                   max_tasks=max_tasks, timeout=args.timeout)
     done = [r for r in res.rows if r["status"] == "complete"]
     print(f"{len(done)} of {len(res.rows)} tasks complete "
           f"({sum(bool(r.get('skipped')) for r in res.rows)} skipped as already done), {res.wall_time:.1f} s")
@@ -227,7 +240,7 @@ def _cmd_paper(args) -> int:
                         seed=args.seed, fibres=args.fibres, log=lambda s: print(s, flush=True))
         pipe.run(from_stage=args.from_stage)
     except PipelineError as e:
-        return _fail(str(e))
+        raise UserError(str(e)) from None
     print(f"report: {os.path.join(args.output, 'summary.md')} (and summary.html, results.json, figures/, runs/); "
           f"{time.perf_counter() - t0:.0f} s")
     return 0
@@ -235,9 +248,17 @@ def _cmd_paper(args) -> int:
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    if argv[:1] == ["paper-table"]:          # its own option parser (pdnet.paper_table)
+    debug = "--debug" in argv
+    if debug and argv[:1] != ["--debug"]:
+        argv = ["--debug"] + [a for a in argv if a != "--debug"]
+    if argv[1:2] == ["paper-table"] or argv[:1] == ["paper-table"]:   # its own option parser
         from .paper_table import main as paper_table_main
-        return paper_table_main(argv[1:])
+        rest = argv[argv.index("paper-table") + 1:]
+        return run_cli("pdnet", lambda: paper_table_main(rest), debug=debug)
+    return run_cli("pdnet", lambda: _main(argv), debug=debug)
+
+
+def _main(argv) -> int:
     p = _parser()
     args = p.parse_args(argv)
     if args.version:

@@ -4,8 +4,16 @@ Every (seed, parameter combination) is one task: the scene TOML is modified
 (``--vary material.horizon="60 um","50 um"``; the seed goes to ``[solver] seed``
 and, for scenes with a random microstructure, to ``[body] seed``), run into its
 own HDF5 run file, and summarised. A task that fails is reported with its error
-and does not stop the others; a task whose run file is complete (and whose
-summary was written) is skipped when the ensemble is run again.
+and does not stop the others. Each task is keyed by a hash of its complete input
+(the task's scene TOML with the varied values and seed, the folder that relative
+paths in it refer to, and the code version): a task whose run file is complete and
+whose summary carries the same hash is skipped when the ensemble is run again; an
+edited scene gives new hashes, so its tasks run again (the run files of the old
+input are left as they are).
+
+Options are checked before a cluster starts: workers and threads >= 1, at most
+``max_tasks`` tasks (default :data:`MAX_TASKS`), and a ``scheduler`` address must answer
+as a Dask scheduler within ``timeout`` seconds.
 
 Workers and threads: Numba kernels are themselves multi-threaded, so a
 ``LocalCluster`` gets ``cores // numba_threads`` worker processes with one Dask
@@ -17,16 +25,21 @@ from __future__ import annotations
 
 import copy
 import csv
+import hashlib
 import itertools
 import json
 import logging
 import math
 import os
+import socket
+import struct
 import time
 import tomllib
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from .errors import UserError
 
 __all__ = ["ensemble", "EnsembleResult", "parse_seeds", "parse_vary", "summarise_run"]
 
@@ -37,15 +50,25 @@ UNITS = {"E": "Pa", "strength": "Pa", "K_IC": "Pa m^0.5", "K_IIC": "Pa m^0.5", "
          "peak_force": "N", "strain_at_peak": "1", "final_damage": "1", "broken_bonds": "1"}
 
 
-def parse_seeds(text: str) -> list[int]:
-    """``"0:32"`` -> 0..31, ``"1,5,9"`` -> [1, 5, 9], ``"7"`` -> [7]."""
+#: more tasks than this are refused unless asked for (``max_tasks``, ``--max-tasks``)
+MAX_TASKS = 10000
+
+
+def parse_seeds(text: str, max_tasks: int = MAX_TASKS) -> list[int]:
+    """``"0:32"`` -> 0..31, ``"1,5,9"`` -> [1, 5, 9], ``"7"`` -> [7]; more than ``max_tasks`` seeds is an error."""
     try:
         if ":" in text:
             a, b = text.split(":", 1)
-            seeds = list(range(int(a), int(b)))
+            a, b = int(a), int(b)
+            if b - a > max_tasks:
+                raise ValueError(f"--seeds {text!r} gives {b - a} seeds, more than {max_tasks} tasks "
+                                 "(give --max-tasks to allow more)")
+            seeds = list(range(a, b))
         else:
             seeds = [int(s) for s in text.split(",") if s.strip()]
-    except ValueError:
+    except ValueError as e:
+        if "--max-tasks" in str(e):
+            raise
         raise ValueError(f"--seeds: expected 'A:B' or 'a,b,c' of integers, got {text!r}") from None
     if not seeds:
         raise ValueError(f"--seeds {text!r} gives no seed")
@@ -96,6 +119,27 @@ def _task_scene(data: dict, seed: int, combo: dict) -> dict:
     return d
 
 
+def code_version() -> str:
+    """pdnet's version and git commit (part of every task's input hash)."""
+    from . import __version__
+    from .solver import _git_commit
+    return f"{__version__} {_git_commit()}"
+
+
+def task_hash(scene_data: dict, base: str, code: str) -> str:
+    """Hash of a task's complete input: its scene (varied values and seed included), the folder its
+    relative paths refer to, the contents of the file it reads, and the code version ``code``."""
+    h = hashlib.sha256()
+    h.update(json.dumps(scene_data, sort_keys=True, default=str).encode())
+    h.update(os.path.abspath(base).encode())
+    p = scene_data.get("body", {}).get("path")
+    if isinstance(p, str) and os.path.isfile(os.path.join(base, p)):
+        with open(os.path.join(base, p), "rb") as fh:
+            h.update(hashlib.sha256(fh.read()).digest())
+    h.update(code.encode())
+    return h.hexdigest()[:16]
+
+
 def _task_name(seed: int, combo: dict) -> str:
     parts = [f"seed{seed}"] + [f"{k.split('.')[1]}={v}".replace(" ", "").replace("/", "_") for k, v in combo.items()]
     return "__".join(parts)
@@ -122,17 +166,20 @@ def summarise_run(run: dict, scene) -> dict:
     return out
 
 
-def _run_task(scene_data: dict, base: str, path: str, numba_threads: int) -> dict:
-    """One task (runs on a Dask worker): build, run, summarise; never raises."""
+def _run_task(scene_data: dict, base: str, path: str, numba_threads: int, key: str = "") -> dict:
+    """One task (runs on a Dask worker): build, run, summarise; never raises.
+
+    ``key``: the task's input hash (:func:`task_hash`); a complete run with a summary of the
+    same key is skipped."""
     t0 = time.perf_counter()
-    row = {"run_file": path, "status": "failed", "error": "", "wall_time": 0.0}
+    row = {"run_file": path, "status": "failed", "error": "", "wall_time": 0.0, "input_hash": key}
     summary_path = os.path.splitext(path)[0] + ".json"
     try:
         if os.path.exists(summary_path) and os.path.exists(path):
             from .io.hdf5 import read_run
-            if read_run(path)["attrs"].get("status") == "complete":
-                with open(summary_path) as fh:
-                    done = json.load(fh)
+            with open(summary_path) as fh:
+                done = json.load(fh)
+            if done.get("input_hash") == key and read_run(path)["attrs"].get("status") == "complete":
                 done["skipped"] = True
                 return done
         import numba
@@ -140,7 +187,7 @@ def _run_task(scene_data: dict, base: str, path: str, numba_threads: int) -> dic
         from .scene import parse_scene
         from .io.hdf5 import read_run
         scene = parse_scene(scene_data, source=os.path.basename(path), base=base)
-        sim, res = scene.run(output=path, progress=False)
+        sim, res = scene.run(output=path, progress=False, overwrite=True)    # this task's own file
         row.update(summarise_run(read_run(path), scene))
         row["status"] = "complete"
         row["points"] = sim.body.n
@@ -234,8 +281,46 @@ def _plot(res: EnsembleResult, vary_keys: list):
     plt.close(fig)
 
 
+def _check_scheduler(address: str, timeout: float) -> None:
+    """Refuse a scheduler address that does not answer as a Dask scheduler within ``timeout`` s.
+
+    A Dask scheduler writes its handshake as soon as a client connects: an 8-byte length, then a
+    small message. Anything else (no answer, a huge length) is refused here, before the Dask
+    client would wait or try to allocate the advertised length.
+    """
+    rest = address.split("://", 1)[1] if "://" in address else address
+    if address.startswith(("tls://", "ucx://", "inproc://")):
+        return                                   # Dask's own client handles these
+    host, _, port = rest.rpartition(":")
+    try:
+        port = int(port)
+    except ValueError:
+        raise UserError(f"--scheduler {address!r}: expected host:port or tcp://host:port") from None
+    try:
+        with socket.create_connection((host.strip("[]") or "127.0.0.1", port), timeout=timeout) as sock:
+            sock.settimeout(timeout)
+            head = b""
+            t_end = time.monotonic() + timeout
+            while len(head) < 8 and time.monotonic() < t_end:
+                chunk = sock.recv(8 - len(head))
+                if not chunk:
+                    break
+                head += chunk
+    except socket.timeout:
+        raise UserError(f"--scheduler {address}: no answer within {timeout:g} s (not a Dask scheduler?)") from None
+    except OSError as e:
+        raise UserError(f"--scheduler {address}: cannot connect ({e.strerror or e})") from None
+    if len(head) < 8:
+        raise UserError(f"--scheduler {address}: did not answer as a Dask scheduler within {timeout:g} s")
+    (nbytes,) = struct.unpack("<Q", head)
+    if nbytes > 1 << 26:
+        raise UserError(f"--scheduler {address}: does not answer as a Dask scheduler (its first message "
+                        f"announces {nbytes} bytes)")
+
+
 def ensemble(scene, seeds, vary=None, out_dir="ensemble", scheduler=None, n_workers=None,
-             numba_threads: int = 1, progress: bool = False) -> EnsembleResult:
+             numba_threads: int = 1, progress: bool = False, max_tasks: int = MAX_TASKS,
+             timeout: float = 30.0) -> EnsembleResult:
     """Run every (seed, combination of ``vary``) of a scene as a Dask task.
 
     Parameters
@@ -247,26 +332,52 @@ def ensemble(scene, seeds, vary=None, out_dir="ensemble", scheduler=None, n_work
     scheduler : address of a running Dask scheduler; None starts a ``LocalCluster``
         of ``n_workers`` (default ``cores // numba_threads``) processes with one thread each.
     numba_threads : Numba threads per task.
+    max_tasks : more tasks than this are refused (a typo in a seed range).
+    timeout : seconds for ``scheduler`` to answer as a Dask scheduler and for the client to connect.
     """
+    for name, v in (("workers", n_workers), ("numba_threads", numba_threads)):
+        if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
+            raise UserError(f"--{name.replace('_', '-')} must be a positive integer, got {v!r}")
+    if not (isinstance(timeout, (int, float)) and math.isfinite(timeout) and timeout > 0):
+        raise UserError(f"--timeout must be > 0 seconds, got {timeout!r}")
     from .scene import builtin_scene_path, parse_scene
     path = os.fspath(scene)
     if not os.path.exists(path) and builtin_scene_path(path):
         path = builtin_scene_path(path)
-    with open(path, "rb") as fh:
-        data = tomllib.load(fh)
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise UserError("no such scene file (shipped scenes: fibre, plate)", path) from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise UserError(f"not valid TOML: {e}", path) from None
     base = os.path.dirname(os.path.abspath(path))
     parse_scene(copy.deepcopy(data), source=path, base=base)      # fail early on a bad scene
     vary = dict(vary or {})
     keys = list(vary)
     combos = [dict(zip(keys, vals)) for vals in itertools.product(*(vary[k] for k in keys))] or [{}]
     seeds = list(seeds)
+    if len(seeds) * len(combos) > max_tasks:
+        raise UserError(f"{len(seeds)} seeds x {len(combos)} parameter combinations = {len(seeds) * len(combos)} "
+                        f"tasks, more than {max_tasks} (give --max-tasks to allow more)")
+    if combos != [{}]:                    # every varied scene is checked before a cluster starts
+        for combo in combos:
+            parse_scene(_task_scene(data, seeds[0], combo), source=f"{path} ({_task_name(seeds[0], combo)})",
+                        base=base)
+    if scheduler is not None:
+        _check_scheduler(scheduler, timeout)
+    if os.path.exists(out_dir) and not os.path.isdir(out_dir):
+        raise UserError(f"{out_dir}: exists and is not a folder")
     os.makedirs(out_dir, exist_ok=True)
     tasks = []
+    code = code_version()
     for seed in seeds:
         for combo in combos:
             name = _task_name(seed, combo)
-            tasks.append((name, seed, combo, _task_scene(data, seed, combo),
-                          os.path.abspath(os.path.join(out_dir, name + ".h5"))))
+            scene_data = _task_scene(data, seed, combo)
+            key = task_hash(scene_data, base, code)
+            tasks.append((name, seed, combo, scene_data,
+                          os.path.abspath(os.path.join(out_dir, f"{name}__{key[:10]}.h5")), key))
 
     from dask.distributed import Client, LocalCluster, as_completed
     cluster = None
@@ -277,13 +388,14 @@ def ensemble(scene, seeds, vary=None, out_dir="ensemble", scheduler=None, n_work
                                dashboard_address=None, silence_logs=logging.ERROR)
         client = Client(cluster)
     else:
-        client = Client(scheduler)
+        client = Client(scheduler, timeout=timeout)
     rows = []
     try:
-        futures = {client.submit(_run_task, t[3], base, t[4], numba_threads, pure=False, key=f"pdnet-{t[0]}"): t
+        futures = {client.submit(_run_task, t[3], base, t[4], numba_threads, t[5], pure=False,
+                                 key=f"pdnet-{t[0]}-{t[5][:10]}"): t
                    for t in tasks}
         for fut in as_completed(futures):
-            name, seed, combo, _, rpath = futures[fut]
+            name, seed, combo, _, rpath, _key = futures[fut]
             try:
                 row = fut.result()
             except Exception as e:         # e.g. a worker that died

@@ -12,12 +12,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .errors import UserError
 from .units import parse_quantity
 
 __all__ = ["Scene", "SceneError", "load_scene", "parse_scene", "builtin_scene_path"]
 
 
-class SceneError(ValueError):
+class SceneError(UserError):
     """A scene file that cannot be used; the message names the file and the key."""
 
 
@@ -33,6 +34,18 @@ _SCHEMA = {
     "output": {"every", "fields_every", "fields", "checkpoint_every", "checkpoint_minutes"},
 }
 _AXES = {"x": 0, "y": 1, "z": 2}
+
+#: the dimension of every dimensional key (a unit string of another dimension is refused)
+_DIMENSION = {
+    "body": {"length": "length", "spacing": "length", "width": "length", "height": "length",
+             "thickness": "length", "size": "length", "lattice_constant": "length", "merge_tolerance": "length",
+             "cross_section": "area"},
+    "material": {"c": "micromodulus", "K": "pressure", "G0": "energy per area", "horizon": "length",
+                 "s00": "dimensionless", "alpha": "dimensionless", "density": "density"},
+    "crack": {"p0": "length", "p1": "length", "center": "length", "half_length": "length"},
+    "loading": {"strip": "length", "speed": "speed"},
+    "solver": {"dt": "time", "t_end": "time", "safety": "dimensionless"},
+}
 
 
 @dataclass
@@ -57,8 +70,14 @@ class Scene:
                                           "setup_bonds", "seed") if k in self.solver}
         return Simulation(self.body, self.material, self.boundary, initial_velocity=self.initial_velocity, **kw)
 
-    def run(self, output: str | None = None, progress: bool | None = None):
-        """Build the simulation and run it as the scene's solver and output tables say."""
+    def run(self, output: str | None = None, progress: bool | None = None, overwrite: bool = False):
+        """Build the simulation and run it as the scene's solver and output tables say.
+
+        An existing ``output`` is refused unless ``overwrite`` (then replaced when the run ends)."""
+        if output is not None:
+            from .io.hdf5 import check_output_path
+            check_output_path(os.fspath(output), overwrite=overwrite,
+                              inputs=[self.source] if os.path.exists(self.source) else [])
         sim = self.simulation()
         sim.scene_base = self.base
         kw = {}
@@ -70,7 +89,8 @@ class Scene:
                       fields_every=self.output.get("fields_every", 0),
                       fields=tuple(self.output.get("fields", ("displacement", "velocity", "damage"))),
                       progress=progress, checkpoint_every=self.output.get("checkpoint_every", 0),
-                      checkpoint_minutes=self.output.get("checkpoint_minutes"), scene_text=self.text, **kw)
+                      checkpoint_minutes=self.output.get("checkpoint_minutes"), scene_text=self.text,
+                      overwrite=overwrite, **kw)
         return sim, res
 
 
@@ -131,7 +151,7 @@ def parse_scene(data: dict, source: str = "<dict>", base: str = ".") -> Scene:
                 raise err(f"[{table}] needs {key!r}")
             return default
         try:
-            return parse_quantity(t[key], name=f"[{table}] {key}")
+            return parse_quantity(t[key], name=f"[{table}] {key}", dimension=_DIMENSION[table][key])
         except ValueError as e:
             raise err(str(e)) from None
 
@@ -151,7 +171,7 @@ def parse_scene(data: dict, source: str = "<dict>", base: str = ".") -> Scene:
                 size = b.get("size")
                 if not isinstance(size, list) or len(size) != 3:
                     raise err("[body] size must be a list of 3 lengths for kind = 'block'")
-                body = scenes.block([parse_quantity(s, f"[body] size[{i}]") for i, s in enumerate(size)], sp)
+                body = scenes.block([parse_quantity(s, f"[body] size[{i}]", "length") for i, s in enumerate(size)], sp)
             load_axis_default = "y"
         elif kind in ("random_network", "aligned_network"):
             from .scenes import networks
@@ -161,7 +181,7 @@ def parse_scene(data: dict, source: str = "<dict>", base: str = ".") -> Scene:
             elif not isinstance(size, list) or len(size) != 3:
                 raise err("[body] size must be a list of 3 lengths (2W, 2L, t)")
             else:
-                size = [parse_quantity(v, f"[body] size[{i}]") for i, v in enumerate(size)]
+                size = [parse_quantity(v, f"[body] size[{i}]", "length") for i, v in enumerate(size)]
             sp = q("body", "spacing", default=networks.PAPER_NETWORK["spacing"])
             area = q("body", "cross_section", required=False)
             if kind == "random_network":
@@ -216,11 +236,11 @@ def parse_scene(data: dict, source: str = "<dict>", base: str = ".") -> Scene:
         ck = c.get("kind", "segment")
         try:
             if ck == "segment":
-                crack = SegmentCrack([parse_quantity(v, f"[[crack]] {k} p0") for v in c["p0"]],
-                                     [parse_quantity(v, f"[[crack]] {k} p1") for v in c["p1"]])
+                crack = SegmentCrack([parse_quantity(v, f"[[crack]] {k} p0", "length") for v in c["p0"]],
+                                     [parse_quantity(v, f"[[crack]] {k} p1", "length") for v in c["p1"]])
             elif ck == "band":
-                crack = BandCrack([parse_quantity(v, f"[[crack]] {k} center") for v in c["center"]],
-                                  parse_quantity(c["half_length"], f"[[crack]] {k} half_length"),
+                crack = BandCrack([parse_quantity(v, f"[[crack]] {k} center", "length") for v in c["center"]],
+                                  parse_quantity(c["half_length"], f"[[crack]] {k} half_length", "length"),
                                   axis=_AXES.get(c.get("axis", "x"), -1))
             else:
                 raise err(f"[[crack]] {k}: kind must be 'segment' or 'band', got {ck!r}")

@@ -19,7 +19,9 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 import subprocess
+import threading
 import time as _time
 import warnings
 from dataclasses import dataclass
@@ -119,6 +121,29 @@ def _git_commit() -> str:
     except (OSError, subprocess.SubprocessError):
         pass
     return "unknown"
+
+
+class _StopOnSignal:
+    """While installed (main thread only), SIGINT and SIGTERM set ``received`` instead of
+    stopping mid-step; a second signal stops at once (the default action)."""
+
+    def __init__(self):
+        self.received = None
+        self._old = {}
+
+    def _handle(self, signum, frame):
+        self.received = signal.Signals(signum).name
+        self.restore()
+
+    def install(self):
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old[sig] = signal.signal(sig, self._handle)
+
+    def restore(self):
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        self._old = {}
 
 
 class Simulation:
@@ -524,7 +549,7 @@ class Simulation:
             every: int = 100, fields_every: int = 0, fields=("displacement", "velocity", "damage"),
             progress: bool | None = None, checkpoint_every: int = 0,
             checkpoint_minutes: float | None = None, scene_text: str | None = None,
-            _writer=None) -> RunResult:
+            overwrite: bool = False, _writer=None) -> RunResult:
         """Advance ``steps`` steps (or until ``t_end`` [s]) and record observables every ``every`` steps.
 
         Parameters
@@ -537,9 +562,15 @@ class Simulation:
             file every N steps and/or every M minutes of wall time (at the next
             output step), so that :func:`pdnet.io.hdf5.resume` can continue it
             bit for bit. ``scene_text`` (the scene TOML) is stored for ``pdnet run --resume``.
+        overwrite : replace an existing ``output`` (atomically, when the run ends); without it
+            an existing file is refused.
 
         Raises :class:`BlowUpError` on non-finite or runaway values, after closing
-        the file with what was written.
+        the file with what was written (status ``failed``). SIGINT and SIGTERM stop the run
+        at the next output step (in the main thread): the last checkpoint is written where
+        checkpoints were asked for, the file is marked ``interrupted`` (resumable) and
+        :class:`KeyboardInterrupt` is raised. The file is marked ``complete`` only when the
+        requested end was reached.
         """
         if (steps is None) == (t_end is None):
             raise ValueError("give exactly one of steps and t_end")
@@ -566,7 +597,7 @@ class Simulation:
         if writer is None and output is not None:
             from .io.hdf5 import RunWriter
             writer = RunWriter(output, self, fields=tuple(fields) if fields_every else (),
-                               checkpoints=checkpointing,
+                               checkpoints=checkpointing, overwrite=overwrite,
                                run_options={"end_step": end, "every": every, "fields_every": fields_every,
                                             "fields": list(fields), "checkpoint_every": checkpoint_every,
                                             "checkpoint_minutes": checkpoint_minutes or 0.0},
@@ -616,7 +647,10 @@ class Simulation:
             bar = tqdm(total=steps, unit="step", leave=False)
         t0 = _time.perf_counter()
         last_checkpoint = t0
+        stop_signal = _StopOnSignal()
+        reached_end = False
         try:
+            stop_signal.install()
             if _writer is None:
                 record()
             else:
@@ -646,11 +680,19 @@ class Simulation:
                     if due:
                         writer.write_checkpoint(self)
                         last_checkpoint = now
+                if stop_signal.received and self.step < end:
+                    if writer is not None:
+                        if checkpointing:
+                            writer.write_checkpoint(self)
+                        writer.mark_interrupted(f"stopped by {stop_signal.received} at step {self.step} of {end}")
+                    raise KeyboardInterrupt(f"{stop_signal.received} at step {self.step}")
+            reached_end = True
         finally:
+            stop_signal.restore()
             if bar is not None:
                 bar.close()
             if writer is not None:
-                writer.close(wall_time=self.wall_time + (_time.perf_counter() - t0))
+                writer.close(wall_time=self.wall_time + (_time.perf_counter() - t0), complete=reached_end)
         self.wall_time += _time.perf_counter() - t0
         out = {k: np.asarray(v) for k, v in series.items()}
         return RunResult(out, list(self.driven), writer.path if writer else None, self.wall_time, steps)

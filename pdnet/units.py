@@ -1,9 +1,18 @@
-"""Units: SI inside, explicit conversions at the edges.
+"""Units: SI inside, explicit conversions at the edges, every unit checked against its dimension.
 
 Every public quantity in pdnet is SI (m, kg, s, N, Pa, J). The peridynamics
 literature (and the paper we implement) quotes PD constants in LAMMPS ``micro``
 units (pg, um, us), e.g. the micromodulus ``c`` in pg/(us^2 um^5); this module
 converts between the two.
+
+A unit string is accepted for a quantity only when its dimension is the quantity's:
+``parse_quantity("15 kg", "horizon", "length")`` is an error that names the key, the unit
+and the expected dimension.
+
+The LAMMPS unit styles (:data:`LAMMPS_STYLES`) are the one table for pdnet and mdparams,
+as https://docs.lammps.org/units.html defines them. ``real`` and ``metal`` are not
+mass-length-time systems: their energy (kcal/mol, eV), pressure (atm, bar) and density
+(g/cm^3) are units of their own, not derived from g/mol, Angstrom and fs/ps.
 
 The Numba kernels themselves run in LAMMPS ``micro`` units (see
 :data:`KERNEL_UNITS`): the numbers of a micro-scale scene are then O(1) and a
@@ -18,39 +27,59 @@ import re
 from dataclasses import dataclass
 
 __all__ = [
-    "UnitSystem", "LAMMPS_STYLES", "KERNEL_UNITS", "parse_quantity", "to_si", "from_si",
+    "UnitSystem", "LAMMPS_STYLES", "KERNEL_UNITS", "DIMENSIONS", "parse_quantity", "to_si", "from_si",
+    "lj_system", "AVOGADRO", "KCAL", "EV", "ATM", "AMU", "HARTREE", "BOHR",
 ]
+
+AVOGADRO = 6.02214076e23  # 1/mol, exact (SI 2019)
+KCAL = 4184.0  # J per kcal (thermochemical), as LAMMPS uses
+EV = 1.602176634e-19  # J, exact (SI 2019)
+ATM = 101325.0  # Pa, exact
+AMU = 1.0e-3 / AVOGADRO  # kg per g/mol
+HARTREE = 4.3597447222071e-18  # J (CODATA 2018)
+BOHR = 5.29177210903e-11  # m (CODATA 2018)
 
 
 @dataclass(frozen=True)
 class UnitSystem:
-    """A mechanical unit system given by its base units in SI.
+    """A LAMMPS unit style given by the SI value of its units.
 
     Attributes
     ----------
     name : str
     length, mass, time : float
         One unit of length [m], mass [kg] and time [s] of this system.
+    energy_unit, pressure_unit, density_unit : float or None
+        One unit of energy [J], pressure [Pa] and mass density [kg/m^3] where the style
+        defines its own (``real``: kcal/mol, atm, g/cm^3; ``metal``: eV, bar, g/cm^3);
+        None: derived from mass, length and time.
     """
 
     name: str
     length: float
     mass: float
     time: float
-
-    @property
-    def force(self) -> float:
-        """One unit of force in N."""
-        return self.mass * self.length / self.time**2
+    energy_unit: float | None = None
+    pressure_unit: float | None = None
+    density_unit: float | None = None
 
     @property
     def energy(self) -> float:
         """One unit of energy in J."""
-        return self.force * self.length
+        if self.energy_unit is not None:
+            return self.energy_unit
+        return self.mass * self.length**2 / self.time**2
+
+    @property
+    def force(self) -> float:
+        """One unit of force (energy / length) in N."""
+        return self.energy / self.length
 
     @property
     def pressure(self) -> float:
         """One unit of pressure (stress) in Pa."""
+        if self.pressure_unit is not None:
+            return self.pressure_unit
         return self.force / self.length**2
 
     @property
@@ -61,6 +90,8 @@ class UnitSystem:
     @property
     def density(self) -> float:
         """One unit of mass density in kg/m^3."""
+        if self.density_unit is not None:
+            return self.density_unit
         return self.mass / self.length**3
 
     @property
@@ -79,90 +110,127 @@ class UnitSystem:
         return self.force / self.length**3
 
 
-#: LAMMPS unit styles with fixed base units (``lj`` has none: its scales are the user's).
+#: LAMMPS unit styles with fixed units (``lj`` has none: see :func:`lj_system`).
 LAMMPS_STYLES: dict[str, UnitSystem] = {
     "si": UnitSystem("si", 1.0, 1.0, 1.0),
-    "cgs": UnitSystem("cgs", 1e-2, 1e-3, 1.0),
-    "micro": UnitSystem("micro", 1e-6, 1e-15, 1e-6),
-    "nano": UnitSystem("nano", 1e-9, 1e-21, 1e-9),
-    "metal": UnitSystem("metal", 1e-10, 1e-3 / 6.02214076e23, 1e-12),
-    "real": UnitSystem("real", 1e-10, 1e-3 / 6.02214076e23, 1e-15),
+    "cgs": UnitSystem("cgs", 1e-2, 1e-3, 1.0),                    # erg, dyne/cm^2, g/cm^3
+    "micro": UnitSystem("micro", 1e-6, 1e-15, 1e-6),              # pg um^2/us^2, pg/(um us^2), pg/um^3
+    "nano": UnitSystem("nano", 1e-9, 1e-21, 1e-9),                # ag nm^2/ns^2, ag/(nm ns^2), ag/nm^3
+    "metal": UnitSystem("metal", 1e-10, AMU, 1e-12, EV, 1e5, 1e3),
+    "real": UnitSystem("real", 1e-10, AMU, 1e-15, KCAL / AVOGADRO, ATM, 1e3),
+    # electron: amu, Bohr, fs, Hartree; pressure in Pa (LAMMPS manual)
+    "electron": UnitSystem("electron", BOHR, AMU, 1e-15, HARTREE, 1.0),
 }
+
+
+def lj_system(sigma: float, epsilon: float, mass: float) -> UnitSystem:
+    """The ``lj`` style with the user's scales: sigma [m], epsilon [J], mass [kg].
+
+    Time tau = sigma sqrt(m / epsilon), pressure epsilon / sigma^3, density m / sigma^3.
+    """
+    return UnitSystem("lj", sigma, mass, sigma * math.sqrt(mass / epsilon), epsilon)
+
 
 #: The unit system the kernels compute in (see the module docstring).
 KERNEL_UNITS = LAMMPS_STYLES["micro"]
 
-# Named units accepted in scene files, "500 um", "1 um/us", "0.6819 pg/(us^2 um^5)".
-_UNITS: dict[str, float] = {
-    # length
-    "m": 1.0, "mm": 1e-3, "um": 1e-6, "nm": 1e-9,
-    # time
-    "s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9,
-    # mass
-    "kg": 1.0, "g": 1e-3, "pg": 1e-15,
-    # velocity
-    "m/s": 1.0, "um/us": 1.0, "mm/s": 1e-3, "um/s": 1e-6,
-    # density
-    "kg/m^3": 1.0, "g/cm^3": 1e3, "pg/um^3": 1e3,
-    # stress / modulus
-    "Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "GPa": 1e9,
-    # energy release rate
-    "J/m^2": 1.0, "mJ/m^2": 1e-3, "N/m": 1.0,
-    # force
-    "N": 1.0, "nN": 1e-9, "uN": 1e-6,
-    # volume
-    "m^3": 1.0, "um^3": 1e-18,
-    # PMB micromodulus (3D)
-    "N/m^6": 1.0, "pg/(us^2 um^5)": LAMMPS_STYLES["micro"].micromodulus,
-    "nN/um^6": LAMMPS_STYLES["micro"].micromodulus,
-    # force density (body force)
-    "N/m^3": 1.0, "nN/um^3": 1e-9 / 1e-18,
-    # dimensionless
-    "": 1.0, "1": 1.0,
+#: The dimensions a quantity can have, as (mass, length, time) exponents.
+DIMENSIONS: dict[str, tuple[int, int, int]] = {
+    "dimensionless": (0, 0, 0),
+    "length": (0, 1, 0),
+    "area": (0, 2, 0),
+    "volume": (0, 3, 0),
+    "time": (0, 0, 1),
+    "mass": (1, 0, 0),
+    "speed": (0, 1, -1),
+    "density": (1, -3, 0),
+    "pressure": (1, -1, -2),
+    "energy per area": (1, 0, -2),
+    "force": (1, 1, -2),
+    "energy": (1, 2, -2),
+    "micromodulus": (1, -5, -2),
+    "force density": (1, -2, -2),
+}
+
+# Named units accepted in scene files, "500 um", "1 um/us", "0.6819 pg/(us^2 um^5)":
+# name -> (SI factor, dimension)
+_UNITS: dict[str, tuple[float, str]] = {
+    "m": (1.0, "length"), "mm": (1e-3, "length"), "um": (1e-6, "length"), "nm": (1e-9, "length"),
+    "s": (1.0, "time"), "ms": (1e-3, "time"), "us": (1e-6, "time"), "ns": (1e-9, "time"),
+    "kg": (1.0, "mass"), "g": (1e-3, "mass"), "pg": (1e-15, "mass"),
+    "m/s": (1.0, "speed"), "um/us": (1.0, "speed"), "mm/s": (1e-3, "speed"), "um/s": (1e-6, "speed"),
+    "kg/m^3": (1.0, "density"), "g/cm^3": (1e3, "density"), "pg/um^3": (1e3, "density"),
+    "Pa": (1.0, "pressure"), "kPa": (1e3, "pressure"), "MPa": (1e6, "pressure"), "GPa": (1e9, "pressure"),
+    "J/m^2": (1.0, "energy per area"), "mJ/m^2": (1e-3, "energy per area"), "N/m": (1.0, "energy per area"),
+    "N": (1.0, "force"), "nN": (1e-9, "force"), "uN": (1e-6, "force"),
+    "J": (1.0, "energy"),
+    "m^2": (1.0, "area"), "um^2": (1e-12, "area"), "nm^2": (1e-18, "area"),
+    "m^3": (1.0, "volume"), "um^3": (1e-18, "volume"),
+    "N/m^6": (1.0, "micromodulus"), "pg/(us^2 um^5)": (KERNEL_UNITS.micromodulus, "micromodulus"),
+    "nN/um^6": (KERNEL_UNITS.micromodulus, "micromodulus"),
+    "N/m^3": (1.0, "force density"), "nN/um^3": (1e-9 / 1e-18, "force density"),
+    "": (1.0, "dimensionless"), "1": (1.0, "dimensionless"),
 }
 
 _QUANTITY = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
 
 
-def parse_quantity(value, name: str = "value") -> float:
+def _units_of(dimension: str | None) -> str:
+    return ", ".join(sorted(u for u, (_, d) in _UNITS.items() if u and (dimension is None or d == dimension)))
+
+
+def parse_quantity(value, name: str = "value", dimension: str | None = None) -> float:
     """Return ``value`` in SI.
 
-    ``value`` is a number (taken as SI) or a string ``"<number> <unit>"`` with a
-    unit from the table in this module, e.g. ``"500 um"`` or ``"1 um/us"``.
-    Raises ``ValueError`` naming ``name`` for anything else.
+    ``value`` is a finite number (taken as SI) or a string ``"<number> <unit>"`` with a
+    unit from the table in this module, e.g. ``"500 um"`` or ``"1 um/us"``. With
+    ``dimension`` (a key of :data:`DIMENSIONS`) the unit must have that dimension.
+    Raises ``ValueError`` naming ``name`` for anything else (unknown unit, wrong
+    dimension, NaN or infinity).
     """
+    if dimension is not None and dimension not in DIMENSIONS:
+        raise ValueError(f"unknown dimension {dimension!r}; known: {', '.join(DIMENSIONS)}")
     if isinstance(value, bool):
         raise ValueError(f"{name}: expected a number or '<number> <unit>', got {value!r}")
     if isinstance(value, (int, float)):
-        return float(value)
-    if isinstance(value, str):
-        m = _QUANTITY.match(value)
-        if m is not None:
-            number, unit = m.groups()
-            unit = unit.replace(" ", "") if unit.startswith("pg/(") else unit
-            if unit == "pg/(us^2um^5)":
-                unit = "pg/(us^2 um^5)"
-            if unit in _UNITS:
-                return float(number) * _UNITS[unit]
-            raise ValueError(f"{name}: unknown unit {unit!r} in {value!r}; known units: "
-                             + ", ".join(sorted(u for u in _UNITS if u)))
-    raise ValueError(f"{name}: expected a number (SI) or '<number> <unit>', got {value!r}")
+        out = float(value)
+    elif isinstance(value, str) and (m := _QUANTITY.match(value)) is not None:
+        number, unit = m.groups()
+        unit = unit.replace(" ", "") if unit.startswith("pg/(") else unit
+        if unit == "pg/(us^2um^5)":
+            unit = "pg/(us^2 um^5)"
+        if unit not in _UNITS:
+            raise ValueError(f"{name}: unknown unit {unit!r} in {value!r}; known units"
+                             + (f" of {dimension}" if dimension else "") + ": " + _units_of(dimension))
+        factor, dim = _UNITS[unit]
+        if dimension is not None and dim != dimension:
+            raise ValueError(f"{name}: {value!r} is a {dim}, expected a {dimension} (units: {_units_of(dimension)})")
+        out = float(number) * factor
+    else:
+        raise ValueError(f"{name}: expected a number (SI) or '<number> <unit>', got {value!r}")
+    if not math.isfinite(out):
+        raise ValueError(f"{name}: must be a finite number, got {value!r}")
+    return out
 
 
-def to_si(value: float, unit: str) -> float:
+def to_si(value: float, unit: str, dimension: str | None = None) -> float:
     """Convert ``value`` given in ``unit`` (a name from the unit table) to SI."""
-    try:
-        return value * _UNITS[unit]
-    except KeyError:
-        raise ValueError(f"unknown unit {unit!r}") from None
+    return value * _factor(unit, dimension)
 
 
-def from_si(value: float, unit: str) -> float:
+def from_si(value: float, unit: str, dimension: str | None = None) -> float:
     """Convert an SI ``value`` to ``unit`` (a name from the unit table)."""
+    return value / _factor(unit, dimension)
+
+
+def _factor(unit: str, dimension: str | None) -> float:
     try:
-        return value / _UNITS[unit]
+        factor, dim = _UNITS[unit]
     except KeyError:
         raise ValueError(f"unknown unit {unit!r}") from None
+    if dimension is not None and dim != dimension:
+        raise ValueError(f"unit {unit!r} is a {dim}, expected a {dimension}")
+    return factor
 
 
 def is_finite_positive(x) -> bool:

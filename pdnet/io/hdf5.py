@@ -2,7 +2,8 @@
 
 Layout (schema ``pdnet-run`` version 1; every dataset has a ``units`` attribute)::
 
-    /                     attrs: schema, schema_version, status ("running", "complete", "failed"),
+    /                     attrs: schema, schema_version, status ("running", "complete", "interrupted",
+                                 "failed"),
                                  message, wall_time, provenance (version, git_commit, threads, seed, ...)
     /static/positions     (N, 3) m       reference positions
     /static/volumes       (N,)   m^3
@@ -15,14 +16,26 @@ Layout (schema ``pdnet-run`` version 1; every dataset has a ``units`` attribute)
 
 Written in SWMR mode and flushed after every append, so a run that is
 interrupted leaves a readable file with every output written so far. An XDMF
-sidecar (``RUN.xdmf``) lets ParaView open the snapshots.
+sidecar (``RUN.xdmf`` beside ``RUN.h5``, see :func:`sidecar_path`) lets ParaView open
+the snapshots. Every dataset carries a Fletcher-32 checksum (HDF5's filter): a corrupted
+checkpoint is refused on resume instead of continued.
+
+Files are never lost: an existing path is refused unless ``overwrite`` is given, and then
+the new run is written beside it (``RUN.h5.part``) and renamed over it when the run ends;
+a lock (``RUN.h5.lock``, held with ``flock`` while the run writes) refuses a second writer.
+Opening a file checks its size against the end-of-file address of its superblock first, so
+a truncated file fails at once instead of hanging.
 """
 from __future__ import annotations
 
+import fcntl
 import os
+import struct
 
 import h5py
 import numpy as np
+
+from ..errors import UserError
 
 
 SCHEMA = "pdnet-run"
@@ -33,15 +46,130 @@ _SERIES_UNITS = {"step": "1", "time": "s", "reaction": "N", "kinetic_energy": "J
 _FIELD_UNITS = {"displacement": "m", "velocity": "m/s", "damage": "1", "force": "N/m^3"}
 
 
+def check_output_path(path: str, overwrite: bool = False, inputs=()) -> None:
+    """Refuse an output path that would lose a file or cannot be written, before any work.
+
+    ``inputs``: paths read by the same command; writing over one of them is refused always.
+    """
+    if not path:
+        raise UserError("empty output path")
+    for src in inputs:
+        if src and os.path.exists(src) and os.path.exists(path) and os.path.samefile(src, path):
+            raise UserError(f"{path}: is an input of this command; choose another output path")
+    if os.path.isdir(path):
+        raise UserError(f"{path}: is a folder; give a file name for the run file")
+    d = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(d):
+        raise UserError(f"{path}: the folder {d} does not exist")
+    if not os.access(d, os.W_OK | os.X_OK):
+        raise UserError(f"{path}: the folder {d} is not writable")
+    if os.path.exists(path) and not overwrite:
+        raise UserError(f"{path}: exists (give --overwrite to replace it)")
+    side = sidecar_path(path)
+    if os.path.exists(side) and os.path.exists(path) and os.path.samefile(side, path):
+        raise UserError(f"{path}: its XDMF sidecar would be the file itself")
+
+
+def _acquire_lock(path: str):
+    """Hold ``path + ".lock"`` with flock (released when the process ends, even by SIGKILL)."""
+    lock = path + ".lock"
+    fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        raise UserError(f"{path}: another process is writing this run file (lock {lock} is held)") from None
+    os.ftruncate(fd, 0)
+    os.write(fd, f"{os.getpid()}\n".encode())
+    return fd
+
+
+def _release_lock(fd, path: str) -> None:
+    if fd is None:
+        return
+    try:
+        os.unlink(path + ".lock")
+    except OSError:
+        pass
+    os.close(fd)
+
+
+def _check_superblock(path: str) -> None:
+    """Fail at once on a file that is not HDF5 or is shorter than its superblock says."""
+    try:
+        size = os.path.getsize(path)
+        with open(path, "rb") as fh:
+            head = fh.read(48)
+    except FileNotFoundError:
+        raise UserError("no such file", path) from None
+    except IsADirectoryError:
+        raise UserError("is a folder, not a run file", path) from None
+    if head[:8] != b"\x89HDF\r\n\x1a\n":
+        raise UserError("not an HDF5 file (no HDF5 signature at its start)", path)
+    if len(head) < 12:
+        raise UserError(f"truncated HDF5 file ({size} bytes)", path)
+    version = head[8]
+    if version in (2, 3):
+        so = head[9]
+        if so not in (4, 8) or len(head) < 12 + 3 * so + so:
+            raise UserError(f"corrupted HDF5 superblock (offset size {so})", path)
+        eof = struct.unpack("<Q" if so == 8 else "<I", head[12 + 2 * so:12 + 3 * so])[0]
+        if size < eof:
+            raise UserError(f"truncated HDF5 file: {size} bytes, its superblock says {eof}", path)
+
+
+def open_run_file(path):
+    """Open a run file for reading; fails fast on a truncated, corrupted or non-HDF5 file.
+
+    A plain open is tried first. A file whose writer is still running or was killed is
+    flagged as open for writing; only then is it opened as a SWMR reader, after the size check.
+    """
+    path = os.fspath(path)
+    _check_superblock(path)
+    try:
+        return h5py.File(path, "r", libver="latest")
+    except OSError as e:
+        if "already open for write" not in str(e):
+            raise UserError(f"not a readable HDF5 run file ({e})", path) from None
+    try:
+        return h5py.File(path, "r", libver="latest", swmr=True)
+    except OSError as e:
+        raise UserError(f"not a readable HDF5 run file ({e})", path) from None
+
+
+def _check_state(state: dict, path: str) -> None:
+    """Refuse a checkpoint whose arrays cannot be a state (for files without checksums)."""
+    for k in ("x", "v", "f"):
+        if k in state and not np.all(np.isfinite(state[k])):
+            raise UserError(f"checkpoint array {k!r} holds non-finite values; it cannot be resumed", path)
+    if "alive" in state and state["alive"].size and state["alive"].max() > 1:
+        raise UserError("checkpoint bond flags are not 0/1; the checkpoint is corrupted", path)
+    if "indices" in state and "x" in state and state["indices"].size and (
+            state["indices"].min() < 0 or state["indices"].max() >= state["x"].shape[0]):
+        raise UserError("checkpoint bond indices are out of range; the checkpoint is corrupted", path)
+
+
 class RunWriter:
     """Append-only writer of one run file (see the module docstring for the layout)."""
 
-    def __init__(self, path, sim, fields=(), checkpoints=False, run_options=None, scene_text=None):
+    def __init__(self, path, sim, fields=(), checkpoints=False, run_options=None, scene_text=None,
+                 overwrite=False):
         self.path = os.fspath(path)
         self.fields = tuple(fields)
         n = sim.body.n
         self.n = n
-        f = h5py.File(self.path, "w", libver="latest")
+        check_output_path(self.path, overwrite=overwrite)
+        self._lock = _acquire_lock(self.path)
+        if os.path.exists(self.path) and not overwrite:      # created while we waited for the lock
+            _release_lock(self._lock, self.path)
+            raise UserError(f"{self.path}: exists (give --overwrite to replace it)")
+        # an existing file is replaced only when the new run ends (written beside, renamed)
+        self._write_path = self.path + ".part" if os.path.exists(self.path) else self.path
+        try:
+            f = h5py.File(self._write_path, "w", libver="latest")
+        except BaseException:
+            _release_lock(self._lock, self.path)
+            raise
         self.f = f
         for k, v in (run_options or {}).items():
             f.attrs[f"run.{k}"] = v
@@ -55,9 +183,9 @@ class RunWriter:
         for k, v in sim.provenance().items():
             f.attrs[f"provenance.{k}"] = v
         st = f.create_group("static")
-        d = st.create_dataset("positions", data=sim.body.positions)
+        d = st.create_dataset("positions", data=sim.body.positions, fletcher32=True)
         d.attrs["units"] = "m"
-        d = st.create_dataset("volumes", data=sim.body.volumes)
+        d = st.create_dataset("volumes", data=sim.body.volumes, fletcher32=True)
         d.attrs["units"] = "m^3"
         g = st.create_group("groups")
         for name, idx in sim.body.groups.items():
@@ -81,28 +209,28 @@ class RunWriter:
             chunks = (256,) + tuple(max(1, d) for d in shape)
             maxshape = (None,) + tuple(d if d > 0 else None for d in shape)
             ds = se.create_dataset(name, shape=(0,) + shape, maxshape=maxshape,
-                                   dtype=dtypes.get(name, np.float64), chunks=chunks)
+                                   dtype=dtypes.get(name, np.float64), chunks=chunks, fletcher32=True)
             ds.attrs["units"] = unit
         fl = f.create_group("fields")
         for name in ("step", "time"):
             ds = fl.create_dataset(name, shape=(0,), maxshape=(None,),
-                                   dtype=np.int64 if name == "step" else np.float64, chunks=(64,))
+                                   dtype=np.int64 if name == "step" else np.float64, chunks=(64,), fletcher32=True)
             ds.attrs["units"] = "1" if name == "step" else "s"
         for name in self.fields:
             shape = (n,) if name == "damage" else (n, 3)
             ds = fl.create_dataset(name, shape=(0,) + shape, maxshape=(None,) + shape,
-                                   dtype=np.float64, chunks=(1,) + shape)
+                                   dtype=np.float64, chunks=(1,) + shape, fletcher32=True)
             ds.attrs["units"] = _FIELD_UNITS[name]
         if checkpoints:
             # two slots written alternately: one always holds the last complete checkpoint
             cp = f.create_group("checkpoint")
             for slot in ("A", "B"):
                 g = cp.create_group(slot)
-                meta = g.create_dataset("meta", data=np.array([0, -1], dtype=np.int64))
+                meta = g.create_dataset("meta", data=np.array([0, -1], dtype=np.int64), fletcher32=True)
                 meta.attrs["meaning"] = "[complete (0/1), step]"
                 for name, arr in sim.get_state().items():
                     if name != "step":
-                        g.create_dataset(name, data=arr)
+                        g.create_dataset(name, data=arr, fletcher32=True)
             cp.attrs["units"] = "kernel units (LAMMPS micro: pg, um, us)"
         f.swmr_mode = True
         f.flush()
@@ -163,19 +291,26 @@ class RunWriter:
         the old one; nothing in it is lost.
         """
         path = os.fspath(path)
-        tmp = path + ".resume"
-        with h5py.File(path, "r", libver="latest", swmr=True) as src, \
-                h5py.File(tmp, "w", libver="latest") as dst:
-            for k, v in src.attrs.items():
-                dst.attrs[k] = v
-            for name in src:
-                src.copy(src[name], dst, name=name)
-        os.replace(tmp, path)
+        lock = _acquire_lock(path)
+        try:
+            tmp = path + ".resume"
+            with open_run_file(path) as src, h5py.File(tmp, "w", libver="latest") as dst:
+                for k, v in src.attrs.items():
+                    dst.attrs[k] = v
+                for name in src:
+                    src.copy(src[name], dst, name=name)
+            os.replace(tmp, path)
+            f = h5py.File(path, "r+", libver="latest")
+        except BaseException:
+            _release_lock(lock, path)
+            raise
         self = cls.__new__(cls)
         self.path = path
+        self._write_path = path
+        self._lock = lock
         self.fields = tuple(fields)
         self.n = sim.body.n
-        self.f = h5py.File(path, "r+", libver="latest")
+        self.f = f
         self._snapshots = int(self.f["fields"]["step"].shape[0])
         return self
 
@@ -200,12 +335,33 @@ class RunWriter:
         self.f.attrs["message"] = message
         self.f.flush()
 
-    def close(self, wall_time: float = 0.0):
+    def mark_interrupted(self, message: str):
+        self.f.attrs["status"] = "interrupted"
+        self.f.attrs["message"] = message
+        self.f.flush()
+
+    def close(self, wall_time: float = 0.0, complete: bool = True):
+        """Close the file; a run still ``running`` becomes ``complete`` only when ``complete``
+        (the requested end was reached), else ``interrupted``. Renames a replacement over the
+        old file and releases the lock."""
         if self.f.id.valid:
             if self.f.attrs["status"] == "running":
-                self.f.attrs["status"] = "complete"
+                self.f.attrs["status"] = "complete" if complete else "interrupted"
+                if not complete and not self.f.attrs.get("message"):
+                    self.f.attrs["message"] = "stopped before the requested end"
             self.f.attrs["wall_time"] = wall_time
             self.f.close()
+            if self._write_path != self.path:
+                os.replace(self._write_path, self.path)
+                self._write_path = self.path
+            _release_lock(self._lock, self.path)
+
+
+def sidecar_path(h5path: str) -> str:
+    """The XDMF sidecar of a run file: ``RUN.h5`` -> ``RUN.xdmf``; any other name gets ``.xdmf``
+    appended (``run.xdmf`` -> ``run.xdmf.xdmf``), so the sidecar is never the run file itself."""
+    root, ext = os.path.splitext(h5path)
+    return root + ".xdmf" if ext.lower() in (".h5", ".hdf5", ".hdf") else h5path + ".xdmf"
 
 
 def write_xdmf(h5path: str, n: int, nsnap: int, fields, times) -> str:
@@ -234,7 +390,7 @@ def write_xdmf(h5path: str, n: int, nsnap: int, fields, times) -> str:
                          f"{base}:/fields/{name}</DataItem></DataItem></Attribute>")
         lines.append("</Grid>")
     lines += ["</Grid>", "</Domain>", "</Xdmf>"]
-    path = os.path.splitext(h5path)[0] + ".xdmf"
+    path = sidecar_path(h5path)
     with open(path, "w") as fh:
         fh.write("\n".join(lines) + "\n")
     return path
@@ -243,18 +399,23 @@ def write_xdmf(h5path: str, n: int, nsnap: int, fields, times) -> str:
 def last_checkpoint(path) -> tuple[dict, dict]:
     """The last complete checkpoint of a run file: (state dict, run attributes)."""
     path = os.fspath(path)
-    with h5py.File(path, "r", libver="latest", swmr=True) as f:
+    with open_run_file(path) as f:
         if "checkpoint" not in f:
-            raise ValueError(f"{path}: has no checkpoints (run with checkpoint_every / --checkpoint-every)")
+            raise UserError("has no checkpoints (run with checkpoint_every / --checkpoint-every)", path)
         best = None
         for slot in ("A", "B"):
             complete, step = f["checkpoint"][slot]["meta"][:]
             if complete and (best is None or step > best[1]):
                 best = (slot, int(step))
         if best is None:
-            raise ValueError(f"{path}: no complete checkpoint yet")
+            raise UserError("no complete checkpoint yet", path)
         g = f["checkpoint"][best[0]]
-        state = {k: g[k][:] for k in g if k != "meta"}
+        try:
+            state = {k: g[k][:] for k in g if k != "meta"}
+        except OSError as e:
+            raise UserError(f"checkpoint {best[0]} (step {best[1]}) is corrupted ({e}); it cannot be resumed",
+                            path) from None
+        _check_state(state, path)
         state["step"] = best[1]
         attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
     return state, attrs
@@ -271,17 +432,20 @@ def resume(path, sim=None, progress=None):
     """
     state, attrs = last_checkpoint(path)
     if attrs.get("status") == "complete":
-        raise ValueError(f"{path}: the run is already complete")
+        raise UserError("the run is already complete", path)
+    if attrs.get("status") == "failed":
+        raise UserError(f"the run failed ({attrs.get('message', '')}); continuing it would continue past the "
+                        "failure. Run the scene again (with a smaller dt) instead", path)
     if sim is None:
         if "scene_toml" not in attrs:
-            raise ValueError(f"{path}: no scene stored in the file; pass the Simulation to resume()")
+            raise UserError("no scene stored in the file; pass the Simulation to resume()", path)
         import tomllib
         from ..scene import parse_scene
         scene = parse_scene(tomllib.loads(attrs["scene_toml"]), source=f"{path}:scene_toml",
                             base=attrs.get("scene_base", "."))
         sim = scene.simulation()
     if abs(sim.dt - float(attrs["provenance.dt"])) > 1e-15 * sim.dt:
-        raise ValueError(f"{path}: the simulation's dt {sim.dt!r} differs from the run's {attrs['provenance.dt']!r}")
+        raise UserError(f"the simulation's dt {sim.dt!r} differs from the run's {attrs['provenance.dt']!r}", path)
     sim.set_state(state)
     all_fields = tuple(v.decode() if isinstance(v, bytes) else str(v) for v in attrs["run.fields"])
     fields = all_fields if int(attrs["run.fields_every"]) else ()
@@ -298,22 +462,27 @@ def resume(path, sim=None, progress=None):
 def read_run(path) -> dict:
     """Read a run file into plain dicts: ``attrs``, ``static``, ``series``, ``fields`` (SI)."""
     path = os.fspath(path)
-    try:
-        f = h5py.File(path, "r", libver="latest", swmr=True)
-    except OSError as e:
-        raise ValueError(f"{path}: not a readable HDF5 run file ({e})") from None
-    with f:
-        if f.attrs.get("schema") != SCHEMA:
-            raise ValueError(f"{path}: not a pdnet run file (schema attribute {f.attrs.get('schema')!r})")
-        out = {"attrs": {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}}
-        st = f["static"]
-        out["static"] = {"positions": st["positions"][:], "volumes": st["volumes"][:],
-                         "groups": {k: v[:] for k, v in st["groups"].items()},
-                         "material": dict(st["material"].attrs),
-                         "bonds": dict(st["bonds"].attrs),
-                         "driven_groups": [s.decode() for s in st.attrs["driven_groups"]]}
-        out["series"] = {k: v[:] for k, v in f["series"].items()}
-        out["fields"] = {k: v[:] for k, v in f["fields"].items()}
-        out["units"] = {f"series/{k}": v.attrs["units"] for k, v in f["series"].items()}
-        out["units"].update({f"fields/{k}": v.attrs["units"] for k, v in f["fields"].items()})
+    with open_run_file(path) as f:
+        try:
+            return _read_open_run(f)
+        except KeyError as e:
+            raise UserError(f"not a complete pdnet run file (missing {e.args[0] if e.args else e})", path) from None
+        except OSError as e:
+            raise UserError(f"corrupted run file ({e})", path) from None
+
+
+def _read_open_run(f) -> dict:
+    if f.attrs.get("schema") != SCHEMA:
+        raise UserError(f"not a pdnet run file (schema attribute {f.attrs.get('schema')!r})", f.filename)
+    out = {"attrs": {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}}
+    st = f["static"]
+    out["static"] = {"positions": st["positions"][:], "volumes": st["volumes"][:],
+                     "groups": {k: v[:] for k, v in st["groups"].items()},
+                     "material": dict(st["material"].attrs),
+                     "bonds": dict(st["bonds"].attrs),
+                     "driven_groups": [s.decode() for s in st.attrs["driven_groups"]]}
+    out["series"] = {k: v[:] for k, v in f["series"].items()}
+    out["fields"] = {k: v[:] for k, v in f["fields"].items()}
+    out["units"] = {f"series/{k}": v.attrs["units"] for k, v in f["series"].items()}
+    out["units"].update({f"fields/{k}": v.attrs["units"] for k, v in f["fields"].items()})
     return out

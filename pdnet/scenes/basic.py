@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..body import Body
+from ..limits import check_memory
 
 __all__ = ["block", "plate", "fibre", "add_strips", "linear_profile"]
 
@@ -11,7 +12,10 @@ __all__ = ["block", "plate", "fibre", "add_strips", "linear_profile"]
 def _count(name: str, length: float, spacing: float) -> int:
     if not (np.isfinite(length) and length > 0):
         raise ValueError(f"{name} must be > 0, got {length!r}")
-    n = int(round(length / spacing))
+    ratio = length / spacing
+    if not np.isfinite(ratio):
+        raise ValueError(f"{name} = {length!r} m is not a finite number of spacings ({spacing!r} m)")
+    n = int(round(ratio))
     if n < 1 or abs(n * spacing - length) > 1e-6 * spacing:
         raise ValueError(f"{name} = {length!r} m is not a whole number of spacings ({spacing!r} m)")
     return n
@@ -33,6 +37,9 @@ def block(size, spacing: float, *, origin=(0.0, 0.0, 0.0)) -> Body:
     if not (np.isfinite(spacing) and spacing > 0):
         raise ValueError(f"spacing must be > 0, got {spacing!r}")
     counts = [_count(f"size[{k}]", float(s), spacing) for k, s in enumerate(size)]
+    # about 200 bytes per point for the lattice and a simulation's per-point arrays
+    check_memory(200.0 * float(np.prod(np.array(counts, dtype=float))),
+                 f"a block of {' x '.join(map(str, counts))} points")
     # positions are built in kernel units (um) where the lattice values are exact
     # binary fractions, then converted: this keeps bond lengths at exactly the
     # horizon distance on the right side of the cut-off after unit conversion

@@ -1,0 +1,82 @@
+"""The one exception type for bad input, and the one place that turns errors into a CLI exit.
+
+:class:`UserError` is what the library raises when the input (a file, a key, a parameter)
+cannot be used; its message names the file, line or key. ``mdparams.MDParamsError`` and
+``pdnet.scene.SceneError`` derive from it. Both command lines run their commands through
+:func:`run_cli`: a user error is one line on stderr and exit status 2; an unexpected internal
+error is one line plus a pointer to ``--debug`` (exit status 1); ``--debug`` shows the traceback.
+"""
+from __future__ import annotations
+
+import sys
+from os import PathLike
+
+__all__ = ["UserError", "run_cli"]
+
+
+class UserError(ValueError):
+    """Bad input: a file, key or parameter that cannot be used as given.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong, in words.
+    path : str or PathLike, optional
+        The file concerned; the message is prefixed with it.
+    line : int, optional
+        1-based line number in ``path``.
+    """
+
+    def __init__(self, message: str, path: str | PathLike | None = None, line: int | None = None):
+        self.path = None if path is None else str(path)
+        self.line = line
+        self.reason = message
+        where = ""
+        if self.path is not None:
+            where = self.path + (f", line {line}" if line is not None else "") + ": "
+        super().__init__(where + message)
+
+
+def _oserror_line(exc: OSError) -> str:
+    name = getattr(exc, "filename", None)
+    what = exc.strerror or str(exc)
+    return f"{name}: {what}" if name else what
+
+
+def run_cli(prog: str, command, debug: bool = False) -> int:
+    """Run ``command()`` (returns an exit status) as a command line does.
+
+    User errors (:class:`UserError`, a missing or unwritable file) print
+    ``<prog>: error: <message>`` and return 2; Ctrl-C returns 130; anything else prints one
+    line and a pointer to ``--debug`` and returns 1. With ``debug`` every error is re-raised
+    (the traceback is shown).
+    """
+    try:
+        return command()
+    except UserError as exc:
+        if debug:
+            raise
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        if debug:
+            raise
+        print(f"{prog}: error: {_oserror_line(exc)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        if debug:
+            raise
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return 130
+    except MemoryError as exc:
+        if debug:
+            raise
+        print(f"{prog}: error: out of memory ({exc or 'no details'}); the problem is too large for this "
+              "machine", file=sys.stderr)
+        return 2
+    except Exception as exc:  # an internal error: one line, the traceback on request
+        if debug:
+            raise
+        print(f"{prog}: internal error: {type(exc).__name__}: {exc} (run again with --debug for the traceback)",
+              file=sys.stderr)
+        return 1
