@@ -1,7 +1,9 @@
 """Command line: ``mdparams analyze`` and ``mdparams info``.
 
 A failure prints one line, ``mdparams: error: <file>, line <n>: <what>``, to stderr and exits
-with status 2 (bad input) or 1 (anything unexpected); never a traceback.
+with status 2 (bad input) or 1 (anything unexpected, with a pointer to ``--debug``, which shows
+the traceback). An output file (``--json``) that exists is kept unless ``--overwrite`` is given;
+one that is an input of the command is refused.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ class _Parser(argparse.ArgumentParser):
 
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="mdparams", description="Nanofibre E, nu, K and G0 from a LAMMPS tensile run.")
+    p.add_argument("--debug", action="store_true", help="show the traceback of an error")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     a = sub.add_parser("analyze", help="analyse a tensile run (log + dump)")
     a.add_argument("--log", required=True, help="LAMMPS log of the tensile run")
@@ -29,12 +32,14 @@ def _parser() -> argparse.ArgumentParser:
     a.add_argument("--axis", choices=["x", "y", "z"], help="fibre axis (default: from fix deform)")
     a.add_argument("--types", help="comma-separated atom types of the fibre, e.g. 1,2 (default: all)")
     a.add_argument("--json", help="write the results to this JSON file")
+    a.add_argument("--overwrite", action="store_true", help="replace an existing --json file")
     a.add_argument("--plots", help="write figures into this directory")
     a.add_argument("--lj-scales", nargs=3, type=float, metavar=("SIGMA_M", "EPSILON_J", "MASS_KG"),
                    help="SI values of the LJ units (units lj only): results in GPa, nm, mJ/m^2")
     a.add_argument("--window", nargs=2, type=float, metavar=("EPS_LO", "EPS_HI"), help="linear fit window in strain")
     a.add_argument("--initiation", default="peak", help="peak | dissipation | a strain (default peak)")
-    a.add_argument("--separation", default="force", help="force | gap | a strain (default force)")
+    a.add_argument("--separation", default="auto",
+                   help="auto | force | gap | a strain (default auto: gap when the log gives a pair cutoff, else force)")
     a.add_argument("--allow-truncated", action="store_true", help="read a cut-off dump up to its last complete frame")
     i = sub.add_parser("info", help="summarise a LAMMPS log or dump")
     i.add_argument("file")
@@ -96,22 +101,34 @@ def _info(path: str) -> str:
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``mdparams`` console script; returns the exit status."""
-    args = _parser().parse_args(argv)
-    try:
-        from .errors import MDParamsError
-    except Exception as exc:  # pragma: no cover - broken installation
-        print(f"mdparams: error: {exc}", file=sys.stderr)
-        return 1
-    try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
+def _check_output(path: str, inputs: list[str], overwrite: bool) -> None:
+    import os
+
+    from .errors import MDParamsError
+
+    for src in inputs:
+        if os.path.exists(src) and os.path.exists(path) and os.path.samefile(src, path):
+            raise MDParamsError("is an input of this command; choose another output path", path)
+    if os.path.isdir(path):
+        raise MDParamsError("is a folder; give a file name", path)
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise MDParamsError(f"the folder {folder} does not exist", path)
+    if os.path.exists(path) and not overwrite:
+        raise MDParamsError("exists (give --overwrite to replace it)", path)
+
+
+def _run(args) -> int:
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
             if args.command == "info":
                 print(_info(args.file))
             else:
                 from .pipeline import analyze_run
 
+                if args.json:
+                    _check_output(args.json, [args.log, args.dump], args.overwrite)
                 result = analyze_run(
                     args.log, args.dump, args.axis, _types(args.types), args.lj_scales,
                     window=None if args.window is None else tuple(args.window),
@@ -120,25 +137,32 @@ def main(argv: list[str] | None = None) -> int:
                 )
                 print(result.parameters.table())
                 if args.json:
-                    result.parameters.to_json(args.json)
+                    import os
+
+                    tmp = args.json + ".part"
+                    result.parameters.to_json(tmp)
+                    os.replace(tmp, args.json)
                     print(f"wrote {args.json}")
                 if args.plots:
                     from .plots import write_plots
 
                     for f in write_plots(result, args.plots):
                         print(f"wrote {f}")
-        for w in caught:
-            print(f"mdparams: warning: {w.message}", file=sys.stderr)
-        return 0
-    except MDParamsError as exc:
-        print(f"mdparams: error: {exc}", file=sys.stderr)
-        return 2
-    except OSError as exc:
-        print(f"mdparams: error: {getattr(exc, 'filename', '') or ''}: {exc.strerror or exc}", file=sys.stderr)
-        return 2
-    except Exception as exc:  # one line, never a traceback
-        print(f"mdparams: error: unexpected {type(exc).__name__}: {exc}", file=sys.stderr)
-        return 1
+        finally:
+            for w in caught:
+                print(f"mdparams: warning: {w.message}", file=sys.stderr)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``mdparams`` console script; returns the exit status."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    debug = "--debug" in argv
+    argv = (["--debug"] if debug else []) + [a for a in argv if a != "--debug"]
+    args = _parser().parse_args(argv)
+    from pdnet.errors import run_cli
+
+    return run_cli("mdparams", lambda: _run(args), debug=debug)
 
 
 if __name__ == "__main__":  # pragma: no cover

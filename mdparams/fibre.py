@@ -287,21 +287,24 @@ def tension_series(log: LammpsLog, axis: str | int, units: UnitSystem, run: Ther
     """Strain, axial force and extensive potential energy of the tensile run of a log.
 
     The axial force is ``F = -P_aa V / L_a``; V is the ``Volume`` column, or ``Lx Ly Lz``
-    when the block has no ``Volume``.
+    when the block has no ``Volume``. A NaN or infinity in any column used is an error that
+    names the log line of its row.
     """
     ax = AXES[axis_index(axis)]
     run = run or _pick_run(log, ax)
     path = log.path
-    p = run.column(f"P{ax}{ax}", path) * units.pressure
-    length = run.column(f"L{ax}", path) * units.length
+    col = run.finite_column
+    p = col(f"P{ax}{ax}", path) * units.pressure
+    length = col(f"L{ax}", path) * units.length
     if "Volume" in run:
-        volume = run["Volume"] * units.length**3
+        volume = col("Volume", path) * units.length**3
     else:
-        volume = run.column("Lx", path) * run.column("Ly", path) * run.column("Lz", path) * units.length**3
+        volume = col("Lx", path) * col("Ly", path) * col("Lz", path) * units.length**3
     force = -p * volume / length
+    col("PotEng", path)
     pe = run.extensive("PotEng", path) * units.energy
     strain = (length - length[0]) / length[0]
-    return TensionSeries(run.steps.astype(np.int64), strain, length, force, pe, run, units)
+    return TensionSeries(col("Step", path).astype(np.int64), strain, length, force, pe, run, units)
 
 
 def interpolate_to_rows(steps_rows: np.ndarray, geometry: FibreGeometry, values: np.ndarray) -> np.ndarray:

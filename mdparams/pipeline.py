@@ -108,7 +108,7 @@ def analyze_run(
     *,
     window: tuple[float, float] | None = None,
     initiation: str | float = "peak",
-    separation: str | float = "force",
+    separation: str | float = "auto",
     smooth: float = 0.02,
     force_fraction: float = 0.05,
     cutoff: float | None = None,
@@ -121,13 +121,24 @@ def analyze_run(
     units = unit_system(style, _scales(lj_scales))
     ax = fibre_axis(lg, axis)
     series = tension_series(lg, ax, units)
-    geometry = frame_geometry(iter_dump(dump, on_truncated=on_truncated), ax, types)
+    seen: dict = {"natoms": set(), "units": set()}
+
+    def frames():
+        for fr in iter_dump(dump, on_truncated=on_truncated):
+            seen["natoms"].add(fr.natoms)
+            if fr.units:
+                seen["units"].add(fr.units)
+            yield fr
+
+    geometry = frame_geometry(frames(), ax, types)
     dump = str(dump)
+    notes: list[str] = []
     # dump lengths in the analysis unit
     geometry = FibreGeometry(
         geometry.steps, geometry.r_ave * units.length, geometry.r_eff * units.length,
         geometry.box_length * units.length, geometry.gap * units.length, geometry.natoms, geometry.coordinates,
     )
+    _check_same_run(lg, series, geometry, seen, units, dump, notes)
     l0 = series.length[0]
     frame_strain = (geometry.box_length - l0) / l0
     r_rows = interpolate_to_rows(series.steps, geometry, geometry.r_eff)
@@ -139,7 +150,6 @@ def analyze_run(
         )
     stress = series.force / (np.pi * r_rows**2)
     eps = series.strain
-    notes: list[str] = []
 
     elastic = youngs_modulus(eps, stress, window, smooth=smooth, path=lg.path)
     poisson = poisson_ratio(frame_strain, geometry.r_eff, elastic.window, path=dump)
@@ -172,11 +182,25 @@ def analyze_run(
     else:
         notes.append("no pair cutoff known (pair_style without one): gap criterion of separation skipped")
 
+    if separation == "auto":
+        # every criterion the inputs allow: the gap (an empty slab wider than the cutoff) when a
+        # dump and a cutoff exist, else the force; both are reported
+        if crit["separation"]["gap"] is not None:
+            separation = "gap"
+        else:
+            separation = "force"
+            if crit["separation"]["force"] is None:
+                notes.append("no separation found by the force criterion, and the gap criterion needs a pair cutoff")
+        notes.append(f"separation criterion: {separation} (auto); strains by criterion: "
+                     + ", ".join(f"{k} {'none' if v is None else format(v, '.4g')}"
+                                 for k, v in crit["separation"].items()))
+
     def choose(kind: str, choice) -> float | None:
         if isinstance(choice, (int, float)) and not isinstance(choice, bool):
             return float(choice)
         if choice not in crit[kind]:
-            raise MDParamsError(f"{kind} criterion must be one of {', '.join(crit[kind])} or a strain, not {choice!r}")
+            raise MDParamsError(f"{kind} criterion must be one of {', '.join(crit[kind])}"
+                                + (", auto" if kind == "separation" else "") + f" or a strain, not {choice!r}")
         return crit[kind][choice]
 
     eps_i = choose("initiation", initiation)
@@ -216,7 +240,8 @@ def analyze_run(
         ),
         R0=Quantity(poisson.R0 * f_len, u_len, poisson.R0_uncertainty * f_len),
         strain_initiation=Quantity(eps_i, "1", None if eps_i is None else _spread(crit["initiation"], eps_i)),
-        strain_separation=Quantity(eps_s, "1", None if eps_s is None else _spread(crit["separation"], eps_s)),
+        strain_separation=Quantity(eps_s, "1", None if eps_s is None else max(
+            _spread(crit["separation"], eps_s), _frame_spacing(frame_strain, eps_s))),
         units=style,
         details={
             "log": lg.path,
@@ -252,6 +277,44 @@ def analyze_run(
     return Analysis(params, series, geometry, frame_strain, r_rows, stress, W, U, D, elastic, poisson, fracture, crit, units)
 
 
+def _frame_spacing(frame_strain: np.ndarray, eps: float) -> float:
+    """Strain between the two dump frames around ``eps``: the resolution of a frame-based strain."""
+    fs = np.sort(np.asarray(frame_strain, dtype=float))
+    if fs.size < 2:
+        return 0.0
+    k = int(np.clip(np.searchsorted(fs, eps), 1, fs.size - 1))
+    return float(fs[k] - fs[k - 1])
+
+
+def _check_same_run(lg, series, geometry, seen, units, dump, notes) -> None:
+    """Refuse a log and a dump that are not of the same run: unit style, atom count, box length."""
+    style = lg.unit_style()
+    other = seen["units"] - {style}
+    if other:
+        raise MDParamsError(f"the dump is written in units {sorted(other)[0]!r} but the log {lg.path} in {style!r}: "
+                            "not the same run", dump)
+    natoms = series.run.natoms
+    if natoms and seen["natoms"]:
+        most = max(seen["natoms"])
+        if most > natoms:
+            raise MDParamsError(f"the dump has {most} atoms per frame but the log's tensile run {natoms} "
+                                f"({lg.path}, line {series.run.first_line}): not the same run", dump)
+        if most < natoms:
+            notes.append(f"the dump holds {most} of the run's {natoms} atoms (a dump of a group)")
+    lo, hi = series.steps[0], series.steps[-1]
+    inside = (geometry.steps >= lo) & (geometry.steps <= hi)
+    if inside.any():
+        log_len = np.interp(geometry.steps[inside], series.steps, series.length)
+        rel = np.abs(geometry.box_length[inside] - log_len) / np.abs(log_len)
+        k = int(np.argmax(rel))
+        if rel[k] > 2e-3:
+            f_len, u_len = units.report("length")
+            raise MDParamsError(
+                f"the box length of the dump at step {int(geometry.steps[inside][k])} is "
+                f"{geometry.box_length[inside][k] * f_len:.6g} {u_len}, the log's {log_len[k] * f_len:.6g} {u_len} "
+                f"({lg.path}): the log and the dump are not of the same run", dump)
+
+
 def _spread(by_criterion: dict, chosen: float) -> float:
     """Largest distance between the chosen strain and the other criteria's (0 if none)."""
     others = [v for v in by_criterion.values() if v is not None]
@@ -283,7 +346,9 @@ def analyze(
         in reduced units.
     **options
         ``window=(eps_lo, eps_hi)``, ``initiation="peak"|"dissipation"|strain``,
-        ``separation="force"|"gap"|strain``, ``smooth=0.02`` (strain), ``force_fraction=0.05``,
+        ``separation="auto"|"force"|"gap"|strain`` (auto: the gap criterion when the log gives a
+        pair cutoff, else the force; both are reported in ``details``), ``smooth=0.02`` (strain),
+        ``force_fraction=0.05``,
         ``cutoff`` (pair cutoff in the run's length unit, default from ``pair_style``),
         ``on_truncated="error"|"warn"`` for a cut-off dump. See :func:`analyze_run`.
 

@@ -64,16 +64,18 @@ class UnitSystem:
     density_unit: float | None = None
 
     @property
+    def force(self) -> float:
+        """One unit of force in N (energy / length)."""
+        if self.energy_unit is not None:
+            return self.energy_unit / self.length
+        return self.mass * self.length / self.time**2
+
+    @property
     def energy(self) -> float:
         """One unit of energy in J."""
         if self.energy_unit is not None:
             return self.energy_unit
-        return self.mass * self.length**2 / self.time**2
-
-    @property
-    def force(self) -> float:
-        """One unit of force (energy / length) in N."""
-        return self.energy / self.length
+        return self.force * self.length
 
     @property
     def pressure(self) -> float:
@@ -110,12 +112,14 @@ class UnitSystem:
         return self.force / self.length**3
 
 
-#: LAMMPS unit styles with fixed units (``lj`` has none: see :func:`lj_system`).
+#: LAMMPS unit styles with fixed units (``lj`` has none: see :func:`lj_system`). Where the
+#: manual's value of a derived unit is a round number, it is given exactly (the micro density
+#: stays derived: the kernels convert with it, bit for bit as LAMMPS does).
 LAMMPS_STYLES: dict[str, UnitSystem] = {
     "si": UnitSystem("si", 1.0, 1.0, 1.0),
-    "cgs": UnitSystem("cgs", 1e-2, 1e-3, 1.0),                    # erg, dyne/cm^2, g/cm^3
-    "micro": UnitSystem("micro", 1e-6, 1e-15, 1e-6),              # pg um^2/us^2, pg/(um us^2), pg/um^3
-    "nano": UnitSystem("nano", 1e-9, 1e-21, 1e-9),                # ag nm^2/ns^2, ag/(nm ns^2), ag/nm^3
+    "cgs": UnitSystem("cgs", 1e-2, 1e-3, 1.0, 1e-7, 0.1, 1e3),    # erg, dyne/cm^2, g/cm^3
+    "micro": UnitSystem("micro", 1e-6, 1e-15, 1e-6, None, 1e3),   # pg um^2/us^2, pg/(um us^2), pg/um^3
+    "nano": UnitSystem("nano", 1e-9, 1e-21, 1e-9, None, 1e6, 1e6),  # ag nm^2/ns^2, ag/(nm ns^2), ag/nm^3
     "metal": UnitSystem("metal", 1e-10, AMU, 1e-12, EV, 1e5, 1e3),
     "real": UnitSystem("real", 1e-10, AMU, 1e-15, KCAL / AVOGADRO, ATM, 1e3),
     # electron: amu, Bohr, fs, Hartree; pressure in Pa (LAMMPS manual)

@@ -24,6 +24,7 @@ slower on large dumps (see ``benchmarks/md_reader_speed.py``).
 from __future__ import annotations
 
 import gzip
+import zlib
 import io
 import warnings
 from dataclasses import dataclass, field
@@ -187,6 +188,10 @@ class Frame:
         if kind.endswith("+image"):
             img = np.column_stack([self.columns[c] for c in ("ix", "iy", "iz")]).astype(float)
             r = r + img @ h.T
+        bad = np.flatnonzero(~np.isfinite(r).all(axis=1))
+        if bad.size:
+            raise MDParamsError(f"atom coordinates at step {self.timestep} are not finite ({bad.size} atom(s))",
+                                self.path, self.atoms_line + 1 + int(bad[0]))
         return r
 
     def sorted_by_id(self) -> "Frame":
@@ -306,88 +311,104 @@ def iter_dump(path: str | Path, *, on_truncated: str = "error", parse_atoms: boo
     try:
         fh = _open(path)
     except OSError as exc:
-        raise MDParamsError(f"cannot read dump: {exc.strerror}", path) from None
-    with fh:
-        lineno = 0
-        units = None
+        raise MDParamsError(f"cannot read dump: {exc.strerror or exc}", path) from None
+    try:
+        yield from _frames(fh, path, on_truncated, parse_atoms)
+    except MDParamsError:
+        raise
+    except (EOFError, gzip.BadGzipFile, zlib.error) as exc:
+        _truncated(path, None, on_truncated, f"the gzip stream is cut off or corrupted ({exc or type(exc).__name__})")
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise MDParamsError(f"not a readable LAMMPS dump ({exc})", path) from None
+    except OSError as exc:
+        raise MDParamsError(f"cannot read dump: {exc.strerror or exc}", path) from None
+    finally:
+        fh.close()
 
-        def readline() -> bytes:
-            nonlocal lineno
-            ln = fh.readline()
-            if ln:
-                lineno += 1
-            return ln
 
-        line = readline()
-        if not line:
-            raise MDParamsError("empty file: not a LAMMPS dump", path, 1)
-        if not line.startswith(b"ITEM:"):
-            raise MDParamsError(f"not a LAMMPS text dump: first line is {line[:60]!r}, expected 'ITEM: ...'", path, 1)
-        while line:
-            frame_line = lineno
-            time = None
-            timestep = natoms = None
-            box = None
-            while True:
-                text = line.decode("ascii", "replace").strip()
-                if not text.startswith("ITEM:"):
-                    raise MDParamsError(f"expected an 'ITEM:' header, found {text[:60]!r}", path, lineno)
-                item = text[5:].strip()
-                if item == "UNITS":
-                    units = readline().decode().strip()
-                elif item == "TIME":
-                    time = float(readline())
-                elif item == "TIMESTEP":
-                    value = readline()
-                    if not value:
-                        return _truncated(path, lineno, on_truncated, "after ITEM: TIMESTEP")
-                    timestep = int(value)
-                elif item.startswith("NUMBER OF ATOMS"):
-                    value = readline()
-                    if not value:
-                        return _truncated(path, lineno, on_truncated, "after ITEM: NUMBER OF ATOMS")
-                    natoms = int(value)
-                elif item.startswith("BOX BOUNDS"):
-                    hline = lineno
-                    blines = [readline() for _ in range(3)]
-                    if not all(blines):
-                        return _truncated(path, lineno, on_truncated, "inside BOX BOUNDS")
-                    box = _parse_box(text, blines, path, hline)
-                elif item.startswith("ATOMS"):
-                    break
-                else:
-                    raise MDParamsError(f"unknown dump header 'ITEM: {item[:40]}'", path, lineno)
-                line = readline()
-                if not line:
-                    return _truncated(path, lineno, on_truncated, "before ITEM: ATOMS")
-            atoms_line = lineno
-            names = text.split()[2:]
-            if timestep is None or natoms is None or box is None:
-                raise MDParamsError("frame lacks TIMESTEP, NUMBER OF ATOMS or BOX BOUNDS before ITEM: ATOMS", path, atoms_line)
-            if not names:
-                raise MDParamsError("ITEM: ATOMS without column names (pre-2011 dump format)", path, atoms_line)
-            lines = [fh.readline() for _ in range(natoms)]
-            got = sum(1 for ln in lines if ln)
-            lineno += got
-            complete = got == natoms and (natoms == 0 or lines[-1].endswith(b"\n"))
-            if not complete:
-                return _truncated(
-                    path, atoms_line, on_truncated,
-                    f"frame at step {timestep} ends early: {got} of {natoms} atom lines"
-                    + ("" if got < natoms else " (last line incomplete)"),
-                )
-            columns = _parse_atoms(b"".join(lines), names, natoms, path, atoms_line + 1) if parse_atoms else {}
-            yield Frame(timestep, natoms, box, columns, time, units, path, frame_line, atoms_line)
+def _frames(fh, path: str, on_truncated: str, parse_atoms: bool) -> Iterator[Frame]:
+    """The frames of an open dump (see :func:`iter_dump`)."""
+    lineno = 0
+    units = None
+
+    def readline() -> bytes:
+        nonlocal lineno
+        ln = fh.readline()
+        if ln:
+            lineno += 1
+        return ln
+
+    line = readline()
+    if not line:
+        raise MDParamsError("empty file: not a LAMMPS dump", path, 1)
+    if not line.startswith(b"ITEM:"):
+        raise MDParamsError(f"not a LAMMPS text dump: first line is {line[:60]!r}, expected 'ITEM: ...'", path, 1)
+    while line:
+        frame_line = lineno
+        time = None
+        timestep = natoms = None
+        box = None
+        while True:
+            text = line.decode("ascii", "replace").strip()
+            if not text.startswith("ITEM:"):
+                raise MDParamsError(f"expected an 'ITEM:' header, found {text[:60]!r}", path, lineno)
+            item = text[5:].strip()
+            if item == "UNITS":
+                units = readline().decode().strip()
+            elif item == "TIME":
+                time = float(readline())
+            elif item == "TIMESTEP":
+                value = readline()
+                if not value:
+                    return _truncated(path, lineno, on_truncated, "after ITEM: TIMESTEP")
+                timestep = int(value)
+            elif item.startswith("NUMBER OF ATOMS"):
+                value = readline()
+                if not value:
+                    return _truncated(path, lineno, on_truncated, "after ITEM: NUMBER OF ATOMS")
+                natoms = int(value)
+            elif item.startswith("BOX BOUNDS"):
+                hline = lineno
+                blines = [readline() for _ in range(3)]
+                if not all(blines):
+                    return _truncated(path, lineno, on_truncated, "inside BOX BOUNDS")
+                box = _parse_box(text, blines, path, hline)
+            elif item.startswith("ATOMS"):
+                break
+            else:
+                raise MDParamsError(f"unknown dump header 'ITEM: {item[:40]}'", path, lineno)
             line = readline()
-            while line and not line.strip():
-                line = readline()
+            if not line:
+                return _truncated(path, lineno, on_truncated, "before ITEM: ATOMS")
+        atoms_line = lineno
+        names = text.split()[2:]
+        if timestep is None or natoms is None or box is None:
+            raise MDParamsError("frame lacks TIMESTEP, NUMBER OF ATOMS or BOX BOUNDS before ITEM: ATOMS", path, atoms_line)
+        if not names:
+            raise MDParamsError("ITEM: ATOMS without column names (pre-2011 dump format)", path, atoms_line)
+        lines = [fh.readline() for _ in range(natoms)]
+        got = sum(1 for ln in lines if ln)
+        lineno += got
+        complete = got == natoms and (natoms == 0 or lines[-1].endswith(b"\n"))
+        if not complete:
+            return _truncated(
+                path, atoms_line, on_truncated,
+                f"frame at step {timestep} ends early: {got} of {natoms} atom lines"
+                + ("" if got < natoms else " (last line incomplete)"),
+            )
+        columns = _parse_atoms(b"".join(lines), names, natoms, path, atoms_line + 1) if parse_atoms else {}
+        yield Frame(timestep, natoms, box, columns, time, units, path, frame_line, atoms_line)
+        line = readline()
+        while line and not line.strip():
+            line = readline()
 
 
-def _truncated(path: str, line: int, mode: str, what: str) -> None:
+def _truncated(path: str, line: int | None, mode: str, what: str) -> None:
     message = f"{what}; the dump is cut off (killed or still-running job?)"
     if mode == "error":
         raise MDParamsError(message + "; read the complete frames with on_truncated='warn' (CLI: --allow-truncated)", path, line)
-    warnings.warn(f"{path}, line {line}: {message}; stopped before it", UserWarning, stacklevel=3)
+    where = path if line is None else f"{path}, line {line}"
+    warnings.warn(f"{where}: {message}; stopped before it", UserWarning, stacklevel=3)
     return None
 
 

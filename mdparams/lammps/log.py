@@ -109,6 +109,8 @@ class ThermoRun:
         their line numbers.
     truncated : bool
         True when the log ended inside this block (no ``Loop time`` line).
+    row_lines : numpy.ndarray
+        1-based log line of each row (shape ``[n_rows]``), for errors that name a row.
     """
 
     index: int
@@ -123,6 +125,7 @@ class ThermoRun:
     last_line: int
     messages: list[tuple[int, str]] = field(default_factory=list)
     truncated: bool = False
+    row_lines: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=np.int64))
 
     @property
     def names(self) -> list[str]:
@@ -175,6 +178,17 @@ class ThermoRun:
     def steps(self) -> np.ndarray:
         """The ``Step`` column."""
         return self.column("Step")
+
+    def finite_column(self, name: str, path: str | None = None) -> np.ndarray:
+        """:meth:`column`, refusing a NaN or infinite value with the log line of its row."""
+        values = self.column(name, path)
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            line = int(self.row_lines[bad[0]]) if len(self.row_lines) == len(values) else self.first_line
+            raise MDParamsError(
+                f"column {name!r} of '{self.command}' is {values[bad[0]]} ({bad.size} non-finite value(s) in "
+                "this thermo block)", path, line)
+        return values
 
 
 @dataclass
@@ -328,6 +342,7 @@ class _Parser:
         )
         run._names = names  # type: ignore[attr-defined]
         run._rows = []  # type: ignore[attr-defined]
+        run._lines = []  # type: ignore[attr-defined]
         self.runs.append(run)
         return run
 
@@ -397,18 +412,21 @@ def read_log(path: str | Path) -> LammpsLog:
     state = "input"  # input | expect_header | one | multi | yaml_head | yaml
     yaml_keys: list[str] = []
     multi_row: dict[str, float] | None = None
+    multi_line = 0
     last = len(lines)
 
     def finish(run: ThermoRun, truncated: bool) -> None:
-        nonlocal multi_row
+        nonlocal multi_row, multi_line
         if run.layout == "multi" and multi_row is not None:
             run._rows.append([multi_row.get(k, math.nan) for k in run._names])
+            run._lines.append(multi_line)
             multi_row = None
         names = run._names
         rows = np.array(run._rows, dtype=float).reshape(-1, len(names)) if run._rows else np.empty((0, len(names)))
         run.columns = {n: rows[:, i].copy() for i, n in enumerate(names)}
         run.truncated = truncated
-        del run._rows, run._names
+        run.row_lines = np.array(run._lines, dtype=np.int64)
+        del run._rows, run._names, run._lines
         if truncated:
             warnings.warn(
                 f"{path}: the log ends inside the thermo block of '{run.command}' (line {run.first_line}); "
@@ -477,6 +495,7 @@ def read_log(path: str | Path) -> LammpsLog:
                         lineno,
                     )
                 run._rows.append([float(w) for w in words])
+                run._lines.append(lineno)
                 run.last_line = lineno
             elif stripped:
                 run.messages.append((lineno, stripped))
@@ -486,7 +505,9 @@ def read_log(path: str | Path) -> LammpsLog:
             if m:
                 if multi_row is not None:
                     run._rows.append([multi_row.get(k, math.nan) for k in run._names])
+                    run._lines.append(multi_line)
                 multi_row = {"Step": float(m.group(1)), "CPU": float(m.group(2))}
+                multi_line = lineno
                 run.last_line = lineno
                 continue
             pairs = _KEY_VALUE.findall(line)
@@ -527,6 +548,7 @@ def read_log(path: str | Path) -> LammpsLog:
                         f"YAML thermo row has {len(values)} values, keywords list {len(run._names)}", path, lineno
                     )
                 run._rows.append([float(v) for v in values])
+                run._lines.append(lineno)
                 run.last_line = lineno
             elif stripped == "...":
                 state = "yaml_done"
