@@ -8,6 +8,7 @@ error is one line plus a pointer to ``--debug`` (exit status 1); ``--debug`` sho
 """
 from __future__ import annotations
 
+import os
 import sys
 from os import PathLike
 
@@ -58,6 +59,12 @@ def run_cli(prog: str, command, debug: bool = False) -> int:
             raise
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:              # output piped into `head`: stop quietly
+        try:
+            sys.stdout = open(os.devnull, "w")
+        except OSError:
+            pass
+        return 1
     except OSError as exc:
         if debug:
             raise

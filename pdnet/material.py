@@ -106,6 +106,9 @@ class PMB:
         K = _check("K", K)
         G0 = _check("G0", G0)
         delta = _check("horizon", horizon)
+        if not math.isfinite(18.0 * K / (math.pi * max(delta**4, 1e-300))) or delta**4 == 0.0:
+            raise ValueError(f"PMB.from_bulk: horizon = {delta!r} m gives c = 18 K / (pi delta^4) beyond "
+                             "floating point; give the horizon in metres")
         return cls(c=18.0 * K / (math.pi * delta**4),
                    horizon=delta,
                    s00=math.sqrt(5.0 * G0 / (9.0 * K * delta)),
@@ -128,6 +131,9 @@ class PMB:
         G0 = _check("G0", G0)
         t = _check("thickness", thickness)
         delta = _check("horizon", horizon)
+        if t * delta**3 == 0.0 or not math.isfinite(9.0 * E / (math.pi * t * delta**3)):
+            raise ValueError(f"PMB.plane_stress: thickness {t!r} m and horizon {delta!r} m give c beyond "
+                             "floating point; give them in metres")
         return cls(c=9.0 * E / (math.pi * t * delta**3), horizon=delta,
                    s00=math.sqrt(4.0 * math.pi * G0 / (9.0 * E * delta)),
                    alpha=alpha, density=density, dimension=2, thickness=t)

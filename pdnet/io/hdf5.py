@@ -29,6 +29,7 @@ a truncated file fails at once instead of hanging.
 from __future__ import annotations
 
 import fcntl
+import io
 import os
 import struct
 
@@ -94,8 +95,88 @@ def _release_lock(fd, path: str) -> None:
     os.close(fd)
 
 
-def _check_superblock(path: str) -> None:
-    """Fail at once on a file that is not HDF5 or is shorter than its superblock says."""
+_M32 = 0xFFFFFFFF
+
+
+def _rot32(x, k):
+    return ((x << k) | (x >> (32 - k))) & _M32
+
+
+def _lookup3(data: bytes, initval: int = 0) -> int:
+    """Bob Jenkins' lookup3 ``hashlittle`` (what HDF5 uses for its metadata checksums)."""
+    n = len(data)
+    a = b = c = (0xDEADBEEF + n + initval) & _M32
+    k = 0
+    while n > 12:
+        a = (a + int.from_bytes(data[k:k + 4], "little")) & _M32
+        b = (b + int.from_bytes(data[k + 4:k + 8], "little")) & _M32
+        c = (c + int.from_bytes(data[k + 8:k + 12], "little")) & _M32
+        a = (a - c) & _M32; a ^= _rot32(c, 4); c = (c + b) & _M32
+        b = (b - a) & _M32; b ^= _rot32(a, 6); a = (a + c) & _M32
+        c = (c - b) & _M32; c ^= _rot32(b, 8); b = (b + a) & _M32
+        a = (a - c) & _M32; a ^= _rot32(c, 16); c = (c + b) & _M32
+        b = (b - a) & _M32; b ^= _rot32(a, 19); a = (a + c) & _M32
+        c = (c - b) & _M32; c ^= _rot32(b, 4); b = (b + a) & _M32
+        n -= 12
+        k += 12
+    if n == 0:
+        return c
+    tail = data[k:k + n] + bytes(12 - n)
+    a = (a + int.from_bytes(tail[0:4], "little")) & _M32
+    b = (b + int.from_bytes(tail[4:8], "little")) & _M32
+    c = (c + int.from_bytes(tail[8:12], "little")) & _M32
+    c ^= b; c = (c - _rot32(b, 14)) & _M32
+    a ^= c; a = (a - _rot32(c, 11)) & _M32
+    b ^= a; b = (b - _rot32(a, 25)) & _M32
+    c ^= b; c = (c - _rot32(b, 16)) & _M32
+    a ^= c; a = (a - _rot32(c, 4)) & _M32
+    b ^= a; b = (b - _rot32(a, 14)) & _M32
+    c ^= b; c = (c - _rot32(b, 24)) & _M32
+    return c
+
+
+class _ClearedFlags(io.RawIOBase):
+    """A read-only view of an HDF5 file whose superblock's "open for writing" flags read as 0
+    (with the superblock checksum recomputed), as ``h5clear -s`` would leave it, without
+    changing the file. Lets a file whose writer is running or was killed be opened by a plain
+    reader: a SWMR reader retries failed metadata checksums for a long time instead of failing."""
+
+    def __init__(self, path: str, superblock: bytes):
+        self._fh = open(path, "rb")
+        sb = bytearray(superblock)
+        sb[11] = 0
+        sb[44:48] = _lookup3(bytes(sb[:44])).to_bytes(4, "little")
+        self._sb = bytes(sb)
+
+    def readable(self):
+        return True
+
+    def seekable(self):
+        return True
+
+    def seek(self, offset, whence=io.SEEK_SET):
+        return self._fh.seek(offset, whence)
+
+    def tell(self):
+        return self._fh.tell()
+
+    def readinto(self, buf):
+        pos = self._fh.tell()
+        n = self._fh.readinto(buf)
+        if n and pos < len(self._sb):
+            end = min(len(self._sb), pos + n)
+            memoryview(buf)[0:end - pos] = self._sb[pos:end]
+        return n
+
+    def close(self):
+        self._fh.close()
+        super().close()
+
+
+def _check_superblock(path: str) -> bytes:
+    """Fail at once on a file that is not HDF5 or is shorter than its superblock says.
+
+    Returns the first 48 bytes (the superblock of versions 2 and 3)."""
     try:
         size = os.path.getsize(path)
         with open(path, "rb") as fh:
@@ -116,23 +197,24 @@ def _check_superblock(path: str) -> None:
         eof = struct.unpack("<Q" if so == 8 else "<I", head[12 + 2 * so:12 + 3 * so])[0]
         if size < eof:
             raise UserError(f"truncated HDF5 file: {size} bytes, its superblock says {eof}", path)
+        if so == 8 and int.from_bytes(head[44:48], "little") != _lookup3(head[:44]):
+            raise UserError("corrupted HDF5 superblock (checksum mismatch)", path)
+    return head
 
 
 def open_run_file(path):
     """Open a run file for reading; fails fast on a truncated, corrupted or non-HDF5 file.
 
-    A plain open is tried first. A file whose writer is still running or was killed is
-    flagged as open for writing; only then is it opened as a SWMR reader, after the size check.
+    Never a SWMR reader (it retries corrupted metadata for many minutes). A file whose writer
+    is running or was killed (flagged as open for writing) is read through a view with the
+    flags cleared (:class:`_ClearedFlags`); the file itself is not changed.
     """
     path = os.fspath(path)
-    _check_superblock(path)
+    head = _check_superblock(path)
     try:
+        if head[8] in (2, 3) and head[11] != 0 and head[9] == 8:
+            return h5py.File(_ClearedFlags(path, head[:48]), "r")
         return h5py.File(path, "r", libver="latest")
-    except OSError as e:
-        if "already open for write" not in str(e):
-            raise UserError(f"not a readable HDF5 run file ({e})", path) from None
-    try:
-        return h5py.File(path, "r", libver="latest", swmr=True)
     except OSError as e:
         raise UserError(f"not a readable HDF5 run file ({e})", path) from None
 
@@ -464,16 +546,19 @@ def read_run(path) -> dict:
     path = os.fspath(path)
     with open_run_file(path) as f:
         try:
-            return _read_open_run(f)
+            return _read_open_run(f, path)
         except KeyError as e:
-            raise UserError(f"not a complete pdnet run file (missing {e.args[0] if e.args else e})", path) from None
+            what = str(e.args[0]) if e.args else str(e)
+            if "Unable to" in what and "doesn't exist" not in what:   # h5py: unreadable metadata
+                raise UserError(f"corrupted run file ({what})", path) from None
+            raise UserError(f"not a complete pdnet run file (missing {what})", path) from None
         except OSError as e:
             raise UserError(f"corrupted run file ({e})", path) from None
 
 
-def _read_open_run(f) -> dict:
+def _read_open_run(f, path: str) -> dict:
     if f.attrs.get("schema") != SCHEMA:
-        raise UserError(f"not a pdnet run file (schema attribute {f.attrs.get('schema')!r})", f.filename)
+        raise UserError(f"not a pdnet run file (schema attribute {f.attrs.get('schema')!r})", path)
     out = {"attrs": {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}}
     st = f["static"]
     out["static"] = {"positions": st["positions"][:], "volumes": st["volumes"][:],
