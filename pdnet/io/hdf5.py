@@ -47,6 +47,26 @@ _SERIES_UNITS = {"step": "1", "time": "s", "reaction": "N", "kinetic_energy": "J
 _FIELD_UNITS = {"displacement": "m", "velocity": "m/s", "damage": "1", "force": "N/m^3"}
 
 
+def _fixed(value):
+    """An attribute value with strings as fixed-length bytes, never HDF5 variable-length strings:
+    those live in the global heap, which has no checksum, and HDF5 can loop forever on a corrupted
+    one. Numbers pass unchanged."""
+    if isinstance(value, str):
+        return np.bytes_(value.encode("utf-8"))
+    if isinstance(value, (list, tuple)) and value and all(isinstance(v, str) for v in value):
+        return np.array([v.encode("utf-8") for v in value], dtype="S")
+    return value
+
+
+def _text(value):
+    """Decode what :func:`_fixed` wrote (and the variable-length strings of older files)."""
+    if isinstance(value, bytes):
+        return value.decode("utf-8")
+    if isinstance(value, np.ndarray) and value.dtype.kind in "SO":
+        return [v.decode("utf-8") if isinstance(v, bytes) else str(v) for v in value]
+    return value
+
+
 def check_output_path(path: str, overwrite: bool = False, inputs=()) -> None:
     """Refuse an output path that would lose a file or cannot be written, before any work.
 
@@ -254,31 +274,31 @@ class RunWriter:
             raise
         self.f = f
         for k, v in (run_options or {}).items():
-            f.attrs[f"run.{k}"] = v
+            f.attrs[f"run.{k}"] = _fixed(v)
         if scene_text is not None:
-            f.attrs["scene_toml"] = scene_text
-            f.attrs["scene_base"] = os.path.abspath(getattr(sim, "scene_base", "."))
-        f.attrs["schema"] = SCHEMA
-        f.attrs["schema_version"] = SCHEMA_VERSION
-        f.attrs["status"] = "running"
-        f.attrs["message"] = ""
+            f.attrs["scene_toml"] = _fixed(scene_text)
+            f.attrs["scene_base"] = _fixed(os.path.abspath(getattr(sim, "scene_base", ".")))
+        f.attrs["schema"] = _fixed(SCHEMA)
+        f.attrs["schema_version"] = _fixed(SCHEMA_VERSION)
+        f.attrs["status"] = _fixed("running")
+        f.attrs["message"] = _fixed("")
         for k, v in sim.provenance().items():
-            f.attrs[f"provenance.{k}"] = v
+            f.attrs[f"provenance.{k}"] = _fixed(v)
         st = f.create_group("static")
         d = st.create_dataset("positions", data=sim.body.positions, fletcher32=True)
-        d.attrs["units"] = "m"
+        d.attrs["units"] = _fixed("m")
         d = st.create_dataset("volumes", data=sim.body.volumes, fletcher32=True)
-        d.attrs["units"] = "m^3"
+        d.attrs["units"] = _fixed("m^3")
         g = st.create_group("groups")
         for name, idx in sim.body.groups.items():
             g.create_dataset(name, data=idx)
         m = st.create_group("material")
         for k, v in sim.material.to_dict().items():
-            m.attrs[k] = v
-        m.attrs["units"] = "c: N/m^6, horizon: m, s00: 1, alpha: 1, density: kg/m^3"
+            m.attrs[k] = _fixed(v)
+        m.attrs["units"] = _fixed("c: N/m^6, horizon: m, s00: 1, alpha: 1, density: kg/m^3")
         b = st.create_group("bonds")
-        b.attrs["directed"] = sim.bonds.n_directed
-        b.attrs["physical"] = sim.bonds.n_directed // 2
+        b.attrs["directed"] = _fixed(sim.bonds.n_directed)
+        b.attrs["physical"] = _fixed(sim.bonds.n_directed // 2)
         st.attrs["driven_groups"] = np.array(sim.driven, dtype="S")
         se = f.create_group("series")
         ng = len(sim.driven)
@@ -292,28 +312,28 @@ class RunWriter:
             maxshape = (None,) + tuple(d if d > 0 else None for d in shape)
             ds = se.create_dataset(name, shape=(0,) + shape, maxshape=maxshape,
                                    dtype=dtypes.get(name, np.float64), chunks=chunks, fletcher32=True)
-            ds.attrs["units"] = unit
+            ds.attrs["units"] = _fixed(unit)
         fl = f.create_group("fields")
         for name in ("step", "time"):
             ds = fl.create_dataset(name, shape=(0,), maxshape=(None,),
                                    dtype=np.int64 if name == "step" else np.float64, chunks=(64,), fletcher32=True)
-            ds.attrs["units"] = "1" if name == "step" else "s"
+            ds.attrs["units"] = _fixed("1" if name == "step" else "s")
         for name in self.fields:
             shape = (n,) if name == "damage" else (n, 3)
             ds = fl.create_dataset(name, shape=(0,) + shape, maxshape=(None,) + shape,
                                    dtype=np.float64, chunks=(1,) + shape, fletcher32=True)
-            ds.attrs["units"] = _FIELD_UNITS[name]
+            ds.attrs["units"] = _fixed(_FIELD_UNITS[name])
         if checkpoints:
             # two slots written alternately: one always holds the last complete checkpoint
             cp = f.create_group("checkpoint")
             for slot in ("A", "B"):
                 g = cp.create_group(slot)
                 meta = g.create_dataset("meta", data=np.array([0, -1], dtype=np.int64), fletcher32=True)
-                meta.attrs["meaning"] = "[complete (0/1), step]"
+                meta.attrs["meaning"] = _fixed("[complete (0/1), step]")
                 for name, arr in sim.get_state().items():
                     if name != "step":
                         g.create_dataset(name, data=arr, fletcher32=True)
-            cp.attrs["units"] = "kernel units (LAMMPS micro: pg, um, us)"
+            cp.attrs["units"] = _fixed("kernel units (LAMMPS micro: pg, um, us)")
         f.swmr_mode = True
         f.flush()
         self._snapshots = 0
@@ -407,19 +427,19 @@ class RunWriter:
         for name in fl:
             fl[name].resize(keepf, axis=0)
         self._snapshots = keepf
-        self.f.attrs["status"] = "running"
-        self.f.attrs["message"] = ""
+        self.f.attrs["status"] = _fixed("running")
+        self.f.attrs["message"] = _fixed("")
         self.f.swmr_mode = True
         self.f.flush()
 
     def mark_failed(self, message: str):
-        self.f.attrs["status"] = "failed"
-        self.f.attrs["message"] = message
+        self.f.attrs["status"] = _fixed("failed")
+        self.f.attrs["message"] = _fixed(message)
         self.f.flush()
 
     def mark_interrupted(self, message: str):
-        self.f.attrs["status"] = "interrupted"
-        self.f.attrs["message"] = message
+        self.f.attrs["status"] = _fixed("interrupted")
+        self.f.attrs["message"] = _fixed(message)
         self.f.flush()
 
     def close(self, wall_time: float = 0.0, complete: bool = True):
@@ -427,11 +447,11 @@ class RunWriter:
         (the requested end was reached), else ``interrupted``. Renames a replacement over the
         old file and releases the lock."""
         if self.f.id.valid:
-            if self.f.attrs["status"] == "running":
-                self.f.attrs["status"] = "complete" if complete else "interrupted"
+            if _text(self.f.attrs["status"]) == "running":
+                self.f.attrs["status"] = _fixed("complete" if complete else "interrupted")
                 if not complete and not self.f.attrs.get("message"):
-                    self.f.attrs["message"] = "stopped before the requested end"
-            self.f.attrs["wall_time"] = wall_time
+                    self.f.attrs["message"] = _fixed("stopped before the requested end")
+            self.f.attrs["wall_time"] = _fixed(wall_time)
             self.f.close()
             if self._write_path != self.path:
                 os.replace(self._write_path, self.path)
@@ -499,7 +519,7 @@ def last_checkpoint(path) -> tuple[dict, dict]:
                             path) from None
         _check_state(state, path)
         state["step"] = best[1]
-        attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+        attrs = {k: _text(v) for k, v in f.attrs.items()}
     return state, attrs
 
 
@@ -529,7 +549,7 @@ def resume(path, sim=None, progress=None):
     if abs(sim.dt - float(attrs["provenance.dt"])) > 1e-15 * sim.dt:
         raise UserError(f"the simulation's dt {sim.dt!r} differs from the run's {attrs['provenance.dt']!r}", path)
     sim.set_state(state)
-    all_fields = tuple(v.decode() if isinstance(v, bytes) else str(v) for v in attrs["run.fields"])
+    all_fields = tuple(str(v) for v in attrs["run.fields"])
     fields = all_fields if int(attrs["run.fields_every"]) else ()
     writer = RunWriter.reopen(path, sim, fields=fields)
     writer.truncate_after(sim.step)
@@ -557,17 +577,17 @@ def read_run(path) -> dict:
 
 
 def _read_open_run(f, path: str) -> dict:
-    if f.attrs.get("schema") != SCHEMA:
-        raise UserError(f"not a pdnet run file (schema attribute {f.attrs.get('schema')!r})", path)
-    out = {"attrs": {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}}
+    if _text(f.attrs.get("schema")) != SCHEMA:
+        raise UserError(f"not a pdnet run file (schema attribute {_text(f.attrs.get('schema'))!r})", path)
+    out = {"attrs": {k: _text(v) for k, v in f.attrs.items()}}
     st = f["static"]
     out["static"] = {"positions": st["positions"][:], "volumes": st["volumes"][:],
                      "groups": {k: v[:] for k, v in st["groups"].items()},
-                     "material": dict(st["material"].attrs),
+                     "material": {k: _text(v) for k, v in st["material"].attrs.items()},
                      "bonds": dict(st["bonds"].attrs),
                      "driven_groups": [s.decode() for s in st.attrs["driven_groups"]]}
     out["series"] = {k: v[:] for k, v in f["series"].items()}
     out["fields"] = {k: v[:] for k, v in f["fields"].items()}
-    out["units"] = {f"series/{k}": v.attrs["units"] for k, v in f["series"].items()}
-    out["units"].update({f"fields/{k}": v.attrs["units"] for k, v in f["fields"].items()})
+    out["units"] = {f"series/{k}": _text(v.attrs["units"]) for k, v in f["series"].items()}
+    out["units"].update({f"fields/{k}": _text(v.attrs["units"]) for k, v in f["fields"].items()})
     return out
