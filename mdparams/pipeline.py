@@ -189,7 +189,7 @@ def analyze_run(
             separation = "gap"
         else:
             separation = "force"
-            if crit["separation"]["force"] is None:
+            if crit["separation"]["force"] is None and cutoff_si is None:
                 notes.append("no separation found by the force criterion, and the gap criterion needs a pair cutoff")
         notes.append(f"separation criterion: {separation} (auto); strains by criterion: "
                      + ", ".join(f"{k} {'none' if v is None else format(v, '.4g')}"

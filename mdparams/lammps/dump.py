@@ -208,7 +208,8 @@ def _open(path: str):
     with open(path, "rb") as fh:
         magic = fh.read(2)
     if magic == b"\x1f\x8b":
-        return io.BufferedReader(gzip.open(path, "rb"), buffer_size=1 << 20)
+        # a small buffer: a cut-off gzip stream loses at most this much before its EOFError
+        return io.BufferedReader(gzip.open(path, "rb"), buffer_size=1 << 16)
     return open(path, "rb", buffering=1 << 20)
 
 
