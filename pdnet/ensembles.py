@@ -360,24 +360,37 @@ def ensemble(scene, seeds, vary=None, out_dir="ensemble", scheduler=None, n_work
     if len(seeds) * len(combos) > max_tasks:
         raise UserError(f"{len(seeds)} seeds x {len(combos)} parameter combinations = {len(seeds) * len(combos)} "
                         f"tasks, more than {max_tasks} (give --max-tasks to allow more)")
-    if combos != [{}]:                    # every varied scene is checked before a cluster starts
-        for combo in combos:
-            parse_scene(_task_scene(data, seeds[0], combo), source=f"{path} ({_task_name(seeds[0], combo)})",
-                        base=base)
+    # every varied scene is checked before a cluster starts: the tasks of an invalid combination
+    # fail with its error, without running; when no combination is valid nothing starts at all
+    invalid = {}
+    if combos != [{}]:
+        for i, combo in enumerate(combos):
+            try:
+                parse_scene(_task_scene(data, seeds[0], combo), source=f"{path} ({_task_name(seeds[0], combo)})",
+                            base=base)
+            except ValueError as e:
+                invalid[i] = f"{type(e).__name__}: {e}"
+        if len(invalid) == len(combos):
+            raise UserError(f"no valid parameter combination; the first: {invalid[0].split(': ', 1)[1]}")
     if scheduler is not None:
         _check_scheduler(scheduler, timeout)
     if os.path.exists(out_dir) and not os.path.isdir(out_dir):
         raise UserError(f"{out_dir}: exists and is not a folder")
     os.makedirs(out_dir, exist_ok=True)
-    tasks = []
+    tasks, rows = [], []
     code = code_version()
     for seed in seeds:
-        for combo in combos:
+        for i, combo in enumerate(combos):
             name = _task_name(seed, combo)
             scene_data = _task_scene(data, seed, combo)
             key = task_hash(scene_data, base, code)
-            tasks.append((name, seed, combo, scene_data,
-                          os.path.abspath(os.path.join(out_dir, f"{name}__{key[:10]}.h5")), key))
+            rpath = os.path.abspath(os.path.join(out_dir, f"{name}__{key[:10]}.h5"))
+            if i in invalid:
+                rows.append({"run_file": rpath, "status": "failed", "error": invalid[i], "wall_time": 0.0,
+                             "skipped": False, "input_hash": key, "task": name, "seed": seed, **combo})
+            else:
+                tasks.append((name, seed, combo, scene_data, rpath, key))
+    order = {_task_name(seed, combo): k for k, (seed, combo) in enumerate(itertools.product(seeds, combos))}
 
     from dask.distributed import Client, LocalCluster, as_completed
     cluster = None
@@ -389,7 +402,6 @@ def ensemble(scene, seeds, vary=None, out_dir="ensemble", scheduler=None, n_work
         client = Client(cluster)
     else:
         client = Client(scheduler, timeout=timeout)
-    rows = []
     try:
         futures = {client.submit(_run_task, t[3], base, t[4], numba_threads, t[5], pure=False,
                                  key=f"pdnet-{t[0]}-{t[5][:10]}"): t
@@ -410,7 +422,6 @@ def ensemble(scene, seeds, vary=None, out_dir="ensemble", scheduler=None, n_work
         client.close()
         if cluster is not None:
             cluster.close()
-    order = {t[0]: i for i, t in enumerate(tasks)}
     rows.sort(key=lambda r: order[r["task"]])
     res = EnsembleResult(rows, _aggregate(rows, keys), time.perf_counter() - t0, out_dir)
     _write_outputs(res, keys)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import warnings
 
 from .errors import UserError
 
@@ -31,8 +32,12 @@ def format_bytes(n: float) -> str:
 
 
 def check_memory(nbytes: float, what: str) -> None:
-    """Raise :class:`UserError` when ``what`` needs more than the available memory (estimate printed)."""
+    """Raise :class:`UserError` when ``what`` needs more than the available memory; warn (with the
+    estimate) above half of it. Called before the arrays are built."""
     avail = available_memory()
     if nbytes > avail:
         raise UserError(f"{what} needs about {format_bytes(nbytes)}, more than the {format_bytes(avail)} "
                         "of memory available on this machine")
+    if nbytes > 0.5 * avail:
+        warnings.warn(f"{what} needs about {format_bytes(nbytes)} of the {format_bytes(avail)} of memory "
+                      "available", RuntimeWarning, stacklevel=3)

@@ -365,8 +365,8 @@ def test_ensemble_options_checked_before_a_cluster(tmp_path):
         ensemble(scene, [0], out_dir=tmp_path / "e", n_workers=-2)
     with pytest.raises(ValueError, match="more than 10000 tasks"):
         parse_seeds("0:1000000000")
-    with pytest.raises(UserError, match="expected a length"):
-        ensemble(scene, [0], {"material.horizon": ["15 um", "15 kg"]}, out_dir=tmp_path / "e")
+    with pytest.raises(UserError, match="no valid parameter combination.*expected a length"):
+        ensemble(scene, [0], {"material.horizon": ["15 kg", "15 us"]}, out_dir=tmp_path / "e")
     assert time.perf_counter() - t0 < 30 and not (tmp_path / "e").exists()
 
 
@@ -479,3 +479,17 @@ def test_run_file_has_no_variable_length_strings(run_file):
         kinds.extend(h5py.h5a.open(f.id, k.encode()).dtype.kind for k in f.attrs)
         f.visititems(visit)
     assert kinds and "O" not in kinds
+
+
+def test_edited_scene_reruns_its_ensemble_tasks(tmp_path):
+    from pdnet.ensembles import ensemble
+    scene = _scene(tmp_path, steps=200, cp=0)
+    out = tmp_path / "e"
+    first = ensemble(scene, [0], out_dir=str(out), n_workers=1)
+    again = ensemble(scene, [0], out_dir=str(out), n_workers=1)
+    assert first.rows[0]["status"] == "complete" and again.rows[0]["skipped"]
+    scene.write_text(scene.read_text().replace("s00 = 0.00148", "s00 = 0.002"))
+    edited = ensemble(scene, [0], out_dir=str(out), n_workers=1)
+    assert edited.rows[0]["status"] == "complete" and not edited.rows[0]["skipped"]
+    assert edited.rows[0]["run_file"] != first.rows[0]["run_file"]
+    assert os.path.exists(first.rows[0]["run_file"])            # the old run is not lost
