@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from pdnet.units import AVOGADRO, EV, KCAL, LAMMPS_STYLES  # the one table of LAMMPS styles
+from pdnet.units import AVOGADRO, EV, KCAL, LAMMPS_STYLES, lj_system  # the one table of LAMMPS styles
 
 from .errors import MDParamsError
 
@@ -151,8 +151,8 @@ def unit_system(style: str, lj_scales: LJScales | None = None) -> UnitSystem:
     if style == "lj":
         if lj_scales is None:
             return UnitSystem("lj", 1.0, 1.0, 1.0, 1.0, 1.0, reduced=True)
-        s, e, m = lj_scales.sigma, lj_scales.epsilon, lj_scales.mass
-        return UnitSystem("lj", s, e, m, s * math.sqrt(m / e), e / s**3)
+        u = lj_system(lj_scales.sigma, lj_scales.epsilon, lj_scales.mass)
+        return UnitSystem("lj", u.length, u.energy, u.mass, u.time, u.pressure)
     if lj_scales is not None:
         raise MDParamsError(f"LJ scales were given but the unit style is {style!r}, not 'lj'")
     if style not in UNIT_STYLES:

@@ -132,7 +132,11 @@ def lj_system(sigma: float, epsilon: float, mass: float) -> UnitSystem:
 
     Time tau = sigma sqrt(m / epsilon), pressure epsilon / sigma^3, density m / sigma^3.
     """
-    return UnitSystem("lj", sigma, mass, sigma * math.sqrt(mass / epsilon), epsilon)
+    for name, v in (("sigma", sigma), ("epsilon", epsilon), ("mass", mass)):
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise ValueError(f"LJ scale {name} must be a positive finite number, got {v!r}")
+    return UnitSystem("lj", sigma, mass, sigma * math.sqrt(mass / epsilon), epsilon, epsilon / sigma**3,
+                      mass / sigma**3)
 
 
 #: The unit system the kernels compute in (see the module docstring).

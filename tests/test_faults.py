@@ -493,3 +493,18 @@ def test_edited_scene_reruns_its_ensemble_tasks(tmp_path):
     assert edited.rows[0]["status"] == "complete" and not edited.rows[0]["skipped"]
     assert edited.rows[0]["run_file"] != first.rows[0]["run_file"]
     assert os.path.exists(first.rows[0]["run_file"])            # the old run is not lost
+
+
+def test_lj_style_with_argon_scales():
+    # argon: sigma 3.4 A, epsilon 1.65e-21 J, m 6.63e-26 kg -> tau = sigma sqrt(m / epsilon) = 2.155 ps
+    # (the textbook value, e.g. Allen & Tildesley), pressure epsilon / sigma^3 = 41.98 MPa
+    from mdparams.units import LJScales, unit_system
+    from pdnet.units import lj_system
+    u = lj_system(3.4e-10, 1.65e-21, 6.63e-26)
+    assert u.time == pytest.approx(2.155e-12, rel=1e-3)
+    assert u.pressure == pytest.approx(1.65e-21 / 3.4e-10**3) and u.pressure == pytest.approx(41.98e6, rel=1e-3)
+    assert u.energy == 1.65e-21 and u.force == pytest.approx(1.65e-21 / 3.4e-10)
+    m = unit_system("lj", LJScales(3.4e-10, 1.65e-21, 6.63e-26))
+    assert (m.length, m.energy, m.mass, m.time, m.pressure) == (u.length, u.energy, u.mass, u.time, u.pressure)
+    with pytest.raises(ValueError, match="epsilon"):
+        lj_system(3.4e-10, -1.0, 6.63e-26)
