@@ -34,6 +34,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--overwrite", action="store_true",
                    help="replace an existing run file (written beside it, renamed when the run ends)")
     r.add_argument("--resume", metavar="RUN.h5", help="continue this run file from its last complete checkpoint")
+    r.add_argument("--refine-dt", type=int, default=None, metavar="K",
+                   help="with --resume of a failed run: continue from the last checkpoint with dt / K")
     r.add_argument("--checkpoint-every", type=int, default=None, metavar="N",
                    help="write a checkpoint every N steps (overrides the scene's [output] checkpoint_every)")
     r.add_argument("--checkpoint-minutes", type=float, default=None, metavar="M",
@@ -89,7 +91,7 @@ def _cmd_resume(args) -> int:
     from .io.hdf5 import resume
     from .solver import BlowUpError
     try:
-        sim, res = resume(args.resume, progress=None if not args.quiet else False)
+        sim, res = resume(args.resume, progress=None if not args.quiet else False, refine=args.refine_dt)
     except BlowUpError as e:
         return _fail(f"{e} (run file kept: {e.path})")
     except KeyboardInterrupt:
@@ -108,6 +110,8 @@ def _cmd_run(args) -> int:
         return _cmd_resume(args)
     if not args.scene or not args.output:
         return _fail("run needs a scene and -o RUN.h5 (or --resume RUN.h5)")
+    if args.refine_dt is not None:
+        return _fail("--refine-dt goes with --resume RUN.h5")
     from .io.hdf5 import check_output_path
     scene_path = args.scene if os.path.exists(args.scene) else None
     check_output_path(args.output, overwrite=args.overwrite, inputs=[scene_path] if scene_path else [])

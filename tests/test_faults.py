@@ -508,3 +508,38 @@ def test_lj_style_with_argon_scales():
     assert (m.length, m.energy, m.mass, m.time, m.pressure) == (u.length, u.energy, u.mass, u.time, u.pressure)
     with pytest.raises(ValueError, match="epsilon"):
         lj_system(3.4e-10, -1.0, 6.63e-26)
+
+
+def test_failed_run_continues_only_with_a_finer_dt_recorded(tmp_path):
+    """A run that blows up (dt 1.0001 x the critical step of a small lattice, stretched) is
+    refused by resume; with refine=4 it continues from its last checkpoint at dt / 4, times kept,
+    and the change is recorded in the file."""
+    import warnings
+    from pdnet import scenes, stability
+    body = scenes.block((30e-6, 30e-6, 30e-6), 5e-6)
+    body.add_group("probe", [0])
+    mat = pdnet.PMB(0.6819e27, 15e-6, 1.0, alpha=0.0, density=1250.0)
+    crit = stability.critical_time_step(pdnet.Simulation(body, mat))
+    v0 = np.zeros((body.n, 3))
+    v0[:, 0] = 0.05 * (body.positions[:, 0] - body.positions[:, 0].mean()) / 30e-6
+
+    def build(dt):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return pdnet.Simulation(body, mat, [pdnet.Velocity("probe", (None, None, None))],
+                                    initial_velocity=v0, dt=dt)
+    out = tmp_path / "r.h5"
+    with pytest.raises(pdnet.BlowUpError):
+        build(1.0001 * crit).run(steps=3000, every=10, output=str(out), checkpoint_every=10)
+    assert pdnet.read_run(out)["attrs"]["status"] == "failed"
+    with pytest.raises(UserError, match="the run failed"):
+        hdf5.resume(out, build(1.0001 * crit))
+    t_ckpt = hdf5.last_checkpoint(out)[0]["step"] * 1.0001 * crit
+    sim, _ = hdf5.resume(out, build(1.0001 * crit / 4), refine=4)
+    run = pdnet.read_run(out)
+    assert run["attrs"]["status"] == "complete"
+    assert run["attrs"]["provenance.dt"] == pytest.approx(1.0001 * crit / 4)
+    assert "after failed" in run["attrs"]["dt_changes"][0]
+    assert sim.time == pytest.approx(3000 * 1.0001 * crit)               # the requested end, in time
+    t = run["series"]["time"]
+    assert np.all(np.diff(t) > 0) and t[0] < t_ckpt < t[-1]
