@@ -2,7 +2,6 @@
 writes over an input. The table of these cases is docs/reliability.md."""
 from __future__ import annotations
 
-import gzip
 import re
 
 import numpy as np
