@@ -21,7 +21,7 @@ from pdnet.errors import UserError
 from pdnet.io import hdf5
 from pdnet.units import LAMMPS_STYLES, parse_quantity
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 # a 100-point line fibre, 500 steps: fast
 FIBRE = """
