@@ -42,6 +42,11 @@ from ..errors import UserError
 SCHEMA = "pdnet-run"
 SCHEMA_VERSION = 1
 
+# The file format written: HDF5 1.10's, the oldest that has SWMR, and never "latest". HDF5 2.0's
+# latest format writes a filtered (Fletcher-32) dataset's layout in a version that the HDF5 1.14
+# inside VTK, and so ParaView's XDMF reader, cannot decode ("Cannot find dataset //static/positions").
+_LIBVER = ("v110", "v110")
+
 _SERIES_UNITS = {"step": "1", "time": "s", "reaction": "N", "kinetic_energy": "J",
                  "strain_energy": "J", "broken_bonds": "1", "max_damage": "1"}
 _FIELD_UNITS = {"displacement": "m", "velocity": "m/s", "damage": "1", "force": "N/m^3"}
@@ -234,7 +239,7 @@ def open_run_file(path):
     try:
         if head[8] in (2, 3) and head[11] != 0 and head[9] == 8:
             return h5py.File(_ClearedFlags(path, head[:48]), "r")
-        return h5py.File(path, "r", libver="latest")
+        return h5py.File(path, "r", libver=_LIBVER)
     except OSError as e:
         raise UserError(f"not a readable HDF5 run file ({e})", path) from None
 
@@ -249,6 +254,14 @@ def _check_state(state: dict, path: str) -> None:
     if "indices" in state and "x" in state and state["indices"].size and (
             state["indices"].min() < 0 or state["indices"].max() >= state["x"].shape[0]):
         raise UserError("checkpoint bond indices are out of range; the checkpoint is corrupted", path)
+
+
+def _copy_run_file(path: str, tmp: str, libver) -> None:
+    with open_run_file(path) as src, h5py.File(tmp, "w", libver=libver) as dst:
+        for k, v in src.attrs.items():
+            dst.attrs[k] = v
+        for name in src:
+            src.copy(src[name], dst, name=name)
 
 
 class RunWriter:
@@ -268,7 +281,7 @@ class RunWriter:
         # an existing file is replaced only when the new run ends (written beside, renamed)
         self._write_path = self.path + ".part" if os.path.exists(self.path) else self.path
         try:
-            f = h5py.File(self._write_path, "w", libver="latest")
+            f = h5py.File(self._write_path, "w", libver=_LIBVER)
         except BaseException:
             _release_lock(self._lock, self.path)
             raise
@@ -366,7 +379,13 @@ class RunWriter:
             self._append(fl[name], val)
         self.f.flush()
         self._snapshots += 1
-        write_xdmf(self.path, self.n, self._snapshots, self.fields, fl["time"][:])
+        if self._write_path == self.path:
+            # a replacement (RUN.h5.part) gets its sidecar when it is renamed over RUN.h5: until
+            # then the sidecar keeps describing the old run file, which is still there
+            self._write_sidecar()
+
+    def _write_sidecar(self):
+        write_xdmf(self.path, self.n, self._snapshots, self.fields, self.f["fields"]["time"][:])
 
     def write_checkpoint(self, sim):
         """Write the full state into the older checkpoint slot; mark it complete last."""
@@ -396,13 +415,17 @@ class RunWriter:
         lock = _acquire_lock(path)
         try:
             tmp = path + ".resume"
-            with open_run_file(path) as src, h5py.File(tmp, "w", libver="latest") as dst:
-                for k, v in src.attrs.items():
-                    dst.attrs[k] = v
-                for name in src:
-                    src.copy(src[name], dst, name=name)
+            libver = _LIBVER
+            try:
+                _copy_run_file(path, tmp, libver)
+            except RuntimeError as e:
+                if "out of bounds" not in str(e):
+                    raise
+                # written in HDF5's newest format (by pdnet builds before _LIBVER): kept in it
+                libver = (_LIBVER[0], "latest")
+                _copy_run_file(path, tmp, libver)
             os.replace(tmp, path)
-            f = h5py.File(path, "r+", libver="latest")
+            f = h5py.File(path, "r+", libver=libver)
         except BaseException:
             _release_lock(lock, path)
             raise
@@ -452,10 +475,15 @@ class RunWriter:
                 if not complete and not self.f.attrs.get("message"):
                     self.f.attrs["message"] = _fixed("stopped before the requested end")
             self.f.attrs["wall_time"] = _fixed(wall_time)
+            replaced = self._write_path != self.path
+            if replaced:
+                times = self.f["fields"]["time"][:]
             self.f.close()
-            if self._write_path != self.path:
+            if replaced:
                 os.replace(self._write_path, self.path)
                 self._write_path = self.path
+                if self._snapshots:
+                    write_xdmf(self.path, self.n, self._snapshots, self.fields, times)
             _release_lock(self._lock, self.path)
 
 
