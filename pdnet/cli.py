@@ -74,6 +74,8 @@ def _parser() -> argparse.ArgumentParser:
     pp.add_argument("--seed", type=int, default=1, help="random network seed (default 1)")
     pp.add_argument("--from", dest="from_stage", default=None,
                     help="re-run from this stage on: parameters, calibration, networks, report")
+    pp.add_argument("--overwrite", action="store_true",
+                    help="recompute stages whose inputs changed, replacing the earlier report in the folder")
     pp.add_argument("--threads", type=int, default=None, help="Numba threads")
     i = sub.add_parser("info", help="summarise a run file")
     i.add_argument("run", help="HDF5 run file")
@@ -256,7 +258,8 @@ def _cmd_paper(args) -> int:
     t0 = time.perf_counter()
     try:
         pipe = Pipeline(args.output, mode="full" if args.full else "quick", md=md, lj_scales=lj, md_types=types,
-                        seed=args.seed, fibres=args.fibres, log=lambda s: print(s, flush=True))
+                        seed=args.seed, fibres=args.fibres, log=lambda s: print(s, flush=True),
+                        overwrite=args.overwrite)
         pipe.run(from_stage=args.from_stage)
     except PipelineError as e:
         raise UserError(str(e)) from None

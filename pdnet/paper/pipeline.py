@@ -18,6 +18,7 @@ whose inputs did not change since its last run is reused, not recomputed):
 """
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import json
 import os
@@ -52,7 +53,7 @@ class Pipeline:
     """The staged pipeline writing into ``out`` (see the module docstring)."""
 
     def __init__(self, out, *, mode="quick", md=None, lj_scales=None, md_types=None, seed=1, fibres=None,
-                 model="paper", log=print):
+                 model="paper", log=print, overwrite=False):
         if mode not in MODES:
             raise PipelineError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
         self.out = Path(out)
@@ -65,6 +66,13 @@ class Pipeline:
         self.t_end = MODES[mode]["t_end"]
         self.model = model
         self.log = log
+        self.overwrite = overwrite
+        if self.out.exists() and not self.out.is_dir():
+            raise PipelineError(f"{self.out}: is a file; give a folder for the report")
+        if (self.out.is_dir() and not (self.out / "stages").is_dir() and any(self.out.iterdir())
+                and not overwrite):
+            raise PipelineError(f"{self.out}: exists and is not a pdnet paper report (no stages/); give "
+                                "--overwrite to write the report into it, or choose another -o")
         (self.out / "stages").mkdir(parents=True, exist_ok=True)
         (self.out / "runs").mkdir(exist_ok=True)
         (self.out / "figures").mkdir(exist_ok=True)
@@ -97,14 +105,50 @@ class Pipeline:
     def run(self, from_stage=None, until=None):
         """Run the stages (up to ``until``), reusing the finished ones whose inputs did not change.
 
+        A stage whose earlier result in the folder came from other inputs is recomputed only with
+        ``overwrite`` or from ``from_stage`` on (else :class:`PipelineError`, before any work); a
+        second pipeline on the same folder is refused while one runs (lock ``stages/lock``).
         Returns {stage: {"wall_time": s, "reused": bool}}.
         """
         for name, val in (("--from", from_stage), ("until", until)):
             if val is not None and val not in STAGES:
                 raise PipelineError(f"{name} must be one of {', '.join(STAGES)}, got {val!r}")
+        last = STAGES.index(until) if until else len(STAGES) - 1
+        lock = self.out / "stages" / "lock"
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                raise PipelineError(f"{self.out}: another pdnet paper is writing this report "
+                                    f"(lock {lock} is held)") from None
+            self._check_replace(from_stage, last)
+            return self._run(from_stage, last)
+        finally:
+            os.close(fd)
+
+    def _check_replace(self, from_stage, last):
+        """Refuse, unless ``overwrite``, to recompute a stage whose earlier result (of other
+        inputs) is in the folder. Stages whose inputs did not change are reused, stages that
+        never finished are run, and ``--from STAGE`` asks for its stages to be recomputed."""
+        first = None
+        for stage in STAGES[:last + 1]:
+            p = self._path(stage)
+            if stage == from_stage or not p.exists() or \
+                    json.loads(p.read_text()).get("inputs_hash") != _hash(self._inputs(stage)):
+                first = stage
+                break
+        if first is None or first == from_stage or self.overwrite:
+            return
+        done = [s for s in STAGES[STAGES.index(first):last + 1] if self._path(s).exists()]
+        if done:
+            raise PipelineError(f"{self.out}: holds a report made from other inputs (its stage {first!r} "
+                                f"would be recomputed, replacing {', '.join(done)}); give --overwrite to "
+                                "replace it, or choose another -o")
+
+    def _run(self, from_stage, last):
         forced = False
         times = {}
-        last = STAGES.index(until) if until else len(STAGES) - 1
         for stage in STAGES[:last + 1]:
             forced = forced or stage == from_stage
             inputs = self._inputs(stage)

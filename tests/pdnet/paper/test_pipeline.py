@@ -135,3 +135,47 @@ def test_cli_paper_errors():
     out = subprocess.run([sys.executable, "-m", "pdnet.cli", "paper", "--md-pristine", "/nonexistent"],
                          capture_output=True, text=True, env={"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"})
     assert out.returncode == 2 and "give both --md-pristine and --md-doped" in out.stderr
+
+
+def test_report_folder_of_other_inputs_is_kept_unless_overwrite(tmp_path):
+    rep = tmp_path / "rep"
+    Pipeline(rep, log=lambda s: None).run(until="parameters")
+    first = (rep / "stages" / "parameters.json").read_text()
+    assert Pipeline(rep, log=lambda s: None).run(until="parameters")["parameters"]["reused"]
+    # other inputs: refused before any work, the earlier stage kept
+    with pytest.raises(PipelineError, match=r"other inputs .*'parameters'.*give --overwrite"):
+        Pipeline(rep, md_types=[1], log=lambda s: None).run(until="parameters")
+    assert (rep / "stages" / "parameters.json").read_text() == first
+    # --from asks for the recomputation; --overwrite allows it
+    assert not Pipeline(rep, log=lambda s: None).run(from_stage="parameters", until="parameters")["parameters"]["reused"]
+    assert not Pipeline(rep, md_types=[1], overwrite=True, log=lambda s: None).run(until="parameters")["parameters"]["reused"]
+
+
+def test_report_folder_that_is_not_a_report_or_is_busy(tmp_path):
+    import fcntl
+    import os
+    other = tmp_path / "mine"
+    other.mkdir()
+    (other / "summary.md").write_text("my notes")
+    with pytest.raises(PipelineError, match="is not a pdnet paper report.*--overwrite"):
+        Pipeline(other)
+    assert (other / "summary.md").read_text() == "my notes" and not (other / "stages").exists()
+    (tmp_path / "f").write_text("")
+    with pytest.raises(PipelineError, match="is a file"):
+        Pipeline(tmp_path / "f")
+    rep = Pipeline(tmp_path / "rep", log=lambda s: None)
+    fd = os.open(tmp_path / "rep" / "stages" / "lock", os.O_RDWR | os.O_CREAT)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        with pytest.raises(PipelineError, match="another pdnet paper is writing"):
+            rep.run(until="parameters")
+    finally:
+        os.close(fd)
+    rep.run(until="parameters")
+
+
+def test_cli_paper_refuses_a_folder_that_is_not_a_report(tmp_path):
+    (tmp_path / "notes.txt").write_text("x")
+    out = subprocess.run([sys.executable, "-m", "pdnet.cli", "paper", "-o", str(tmp_path)],
+                         capture_output=True, text=True, env={"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"})
+    assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1 and "--overwrite" in out.stderr
