@@ -17,9 +17,15 @@ The plate constants are chosen for E = 257 MPa, G0 = 0.0242 J/m^2 (the paper's P
 delta = 60 um, t = 5 um), with alpha = 0 (a constant critical stretch, which is what G0 assumes).
 
     .venv/bin/python benchmarks/validation_fracture.py            # about 5 minutes on 2 cores
+
+The mixed-mode plate alone, at chosen (dx, delta) pairs in um and strip speeds, with the angle
+measured in several windows (the convergence table of docs/validation.md):
+
+    NUMBA_NUM_THREADS=1 .venv/bin/python benchmarks/validation_fracture.py --mixed 1.25:5 docs/figures
 """
 from __future__ import annotations
 
+import argparse
 import math
 import os
 import sys
@@ -93,14 +99,82 @@ def mixed(dx, delta, speed=SPEED):
     theta = A.extension_angle(run.positions, run.snapshots[j], body.cracks[0], r_min=delta,
                               r_max=3.0 * delta, region=region)
     out = {"dx": dx, "delta": delta, "theta0": theta, "t": run.snapshot_times[j], "peak": c.stress[k],
-           "points": body.n, "bonds": run.n_bonds, "wall": time.perf_counter() - t0,
-           "positions": run.positions, "damage": run.snapshots[j], "crack": body.cracks[0]}
+           "points": body.n, "bonds": run.n_bonds, "wall": time.perf_counter() - t0, "steps": run.steps,
+           "positions": run.positions, "damage": run.snapshots[j], "crack": body.cracks[0],
+           "snapshots": run.snapshots, "times": run.snapshot_times, "extension": ext, "region": region}
     return out
 
 
+#: measurement windows of the convergence table: (label, r_min, r_max [m] given delta)
+WINDOWS = (("1-3 delta", lambda d: (d, 3 * d)),
+           ("1-2 delta", lambda d: (d, 2 * d)),
+           ("2-4 delta", lambda d: (2 * d, 4 * d)),
+           ("20-60 um", lambda d: (20e-6, 60e-6)))
+
+
+def mixed_windows(r) -> dict:
+    """theta_0 [deg] of a :func:`mixed` run in each of WINDOWS, at the snapshot where both tips have
+    grown by 3 horizons (label "3 delta") and where they have grown by 60 um (label "60 um")."""
+    ext = r["extension"]
+    out = {}
+    for when, reach in (("3 delta", 3.0 * r["delta"]), ("60 um", 60e-6)):
+        j = int(np.argmax(ext >= reach)) if np.any(ext >= reach) else len(ext) - 1
+        for label, win in WINDOWS:
+            lo, hi = win(r["delta"])
+            try:
+                th = A.extension_angle(r["positions"], r["snapshots"][j], r["crack"], r_min=lo, r_max=hi,
+                                       region=r["region"])
+            except ValueError:
+                th = float("nan")
+            out[(when, label)] = (th, float(r["times"][j]))
+    return out
+
+
+def mixed_table(cases, speeds, outdir):
+    """The mixed-mode convergence table: one row per (dx, delta, speed), theta_0 in every window."""
+    mts_inf = A.mts_angle_for_crack(60.0)
+    print(f"## Mixed mode, beta = 60 deg: MTS theta_0 = {mts_inf:.1f} deg (infinite plate)")
+    print()
+    cols = [f"{lab} at {when}" for when in ("3 delta", "60 um") for lab, _ in WINDOWS]
+    print("| dx [um] | delta [um] | speed [m/s] | points | steps | " + " | ".join(cols) + " | wall [s] |")
+    print("|---" * (6 + len(cols)) + "|")
+    from pdnet.analysis.figures import crack_angle_figure
+    for dx, delta in cases:
+        for v in speeds:
+            r = mixed(dx, delta, speed=v)
+            w = mixed_windows(r)
+            cells = [f"{w[(when, lab)][0]:.1f} ({w[(when, lab)][1] * 1e6:.2f} us)"
+                     for when in ("3 delta", "60 um") for lab, _ in WINDOWS]
+            print(f"| {dx * 1e6:.3g} | {delta * 1e6:.3g} | {v:g} | {r['points']} | {r['steps']} | "
+                  + " | ".join(cells) + f" | {r['wall']:.0f} |", flush=True)
+            if outdir:
+                tag = "" if v == SPEED else f"_v{v:g}"
+                p = crack_angle_figure(r["positions"], r["damage"], r["crack"], r["theta0"], mts_inf,
+                                       os.path.join(outdir, f"validation_mixed_dx{dx * 1e6:.3g}{tag}.png"),
+                                       title=f"homogeneous plate, dx {dx * 1e6:.3g} um, "
+                                             f"delta {delta * 1e6:.3g} um")
+                print(f"figure: {p}", flush=True)
+
+
+def _pairs(text):
+    try:
+        return [tuple(float(v) * 1e-6 for v in item.split(":")) for item in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected DX:DELTA[,DX:DELTA...] in um, got {text!r}") from None
+
+
 def main(argv=None):
-    outdir = (argv or sys.argv[1:] or ["docs/figures"])[0]
+    ap = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
+    ap.add_argument("outdir", nargs="?", default="docs/figures", help="folder for the figures")
+    ap.add_argument("--mixed", type=_pairs, metavar="DX:DELTA,...",
+                    help="only the mixed-mode convergence table for these (dx, delta) pairs in um")
+    ap.add_argument("--speeds", default=str(SPEED), help=f"strip speeds [m/s] of --mixed (default {SPEED})")
+    args = ap.parse_args(argv)
+    outdir = args.outdir
     os.makedirs(outdir, exist_ok=True)
+    if args.mixed:
+        mixed_table(args.mixed, [float(v) for v in args.speeds.split(",")], outdir)
+        return
     print("## Mode I: K_IC (Eq. 24 at the peak stress) vs sqrt(E G0) =", f"{A.lefm_toughness(E_TARGET, G_TARGET):.1f} Pa m^0.5")
     print()
     print("### Loading rate (dx = 10 um, delta = 40 um)")
