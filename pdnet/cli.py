@@ -11,6 +11,7 @@ commands:
   run SCENE.toml -o RUN.h5   run a scene (or a shipped one by name: fibre, plate)
   run --resume RUN.h5        continue an interrupted run from its last checkpoint
   info RUN.h5                summarise a run file
+  export SCENE.toml -o DIR   the scene as a LAMMPS data file and deck (pair peri/pmb, runs with MPI)
   paper [-o REPORT] [--quick|--full] [--md-pristine DIR --md-doped DIR --lj-sigma ...]
                              the paper's chain: MD fibre -> PD constants -> networks -> report
   paper-table [--out DIR] [--fibres M] [--runs intact,mode1,mixed] ...
@@ -65,6 +66,10 @@ def _parser() -> argparse.ArgumentParser:
     pp.add_argument("--threads", type=int, default=None, help="Numba threads")
     i = sub.add_parser("info", help="summarise a run file")
     i.add_argument("run", help="HDF5 run file")
+    x = sub.add_parser("export", help="write the scene as a LAMMPS data file and deck (docs/lammps.md)")
+    x.add_argument("scene", help="scene TOML file (or a shipped scene name)")
+    x.add_argument("-o", "--output", required=True, help="folder for data.peri and in.pdnet")
+    x.add_argument("--force", action="store_true", help="overwrite data.peri and in.pdnet in the folder")
     return p
 
 
@@ -172,6 +177,37 @@ def _cmd_info(args) -> int:
     return 0
 
 
+def _cmd_export(args) -> int:
+    from .scene import load_scene, SceneError
+    from .io.lammps_deck import DeckError, lammps_differences, write_lammps_deck
+    try:
+        scene = load_scene(args.scene)
+        sim = scene.simulation()          # the dt, bonds and modes pdnet would use
+    except (SceneError, ValueError) as e:
+        return _fail(str(e))
+    steps = scene.solver.get("steps", int(round(scene.solver.get("t_end", 0.0) / sim.dt)))
+    notes = lammps_differences(sim.body, compat=sim.compat, contact=sim.contact,
+                               volume_correction=sim.volume_correction, setup_bonds=sim.setup_bonds)
+    drivers = [(bc.group, bc.velocity) for bc in scene.boundary if hasattr(bc, "velocity")]
+    if len(drivers) != len(scene.boundary):
+        notes.append("body forces are not exported")
+    try:
+        info = write_lammps_deck(args.output, sim.body, sim.material, drivers=drivers,
+                                 initial_velocity=scene.initial_velocity, dt=sim.dt, steps=steps,
+                                 setup_bonds=sim.setup_bonds, every=scene.output.get("every", 100),
+                                 fields_every=scene.output.get("fields_every", 0), notes=notes,
+                                 source=scene.source, overwrite=args.force)
+    except (DeckError, OSError) as e:
+        return _fail(f"{scene.source}: {e}")
+    print(f"wrote      {info['data']} ({sim.body.n} atoms, {info['types']} types), {info['deck']}")
+    print(f"bonds      {sim.bonds.n_directed // 2} ({info['removed']} removed by pre-cracks, "
+          f"{len(info['excluded'])} excluded type pairs); dt {sim.dt:.6g} s, {steps} steps")
+    print(f"run        cd {args.output} && mpirun -np 4 lmp -in in.pdnet")
+    for note in info["notes"]:
+        print(f"not exact  {note}")
+    return 0
+
+
 def _cmd_ensemble(args) -> int:
     from .ensembles import ensemble, parse_seeds, parse_vary
     from .scene import SceneError
@@ -250,6 +286,8 @@ def main(argv=None) -> int:
         return _cmd_info(args)
     if args.command == "ensemble":
         return _cmd_ensemble(args)
+    if args.command == "export":
+        return _cmd_export(args)
     if args.command == "paper":
         return _cmd_paper(args)
     p.print_help()
