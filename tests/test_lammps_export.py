@@ -110,25 +110,29 @@ def _mpi_lammps():
     return lmp, mpirun, env
 
 
-@pytest.mark.lammps
-def test_exported_plate_under_mpi_matches_lammps_mode(tmp_path):
+def _export_and_run(tmp_path, text):
+    """Export the scene ``text``, run it with mpirun -np 2: (pdnet Simulation, log, dump frames, fd)."""
     lmp, mpirun, env = _mpi_lammps()
-    scene_path = tmp_path / "plate.toml"
-    scene_path.write_text(SCENE)
+    scene_path = tmp_path / "scene.toml"
+    scene_path.write_text(text)
     deck = tmp_path / "deck"
     assert cli_main(["export", str(scene_path), "-o", str(deck)]) == 0
     proc = subprocess.run([str(mpirun), "-np", "2", str(lmp), "-in", "in.pdnet", "-log", "log.lammps",
                            "-screen", "none"], cwd=deck, env=env, capture_output=True, text=True, timeout=600)
     log = (deck / "log.lammps").read_text() if (deck / "log.lammps").exists() else ""
     assert proc.returncode == 0, f"LAMMPS failed: {proc.stderr[-2000:]}\n{log[-3000:]}"
-    assert "400 steps with 1600 atoms" in log and "on 2 procs" in log
-
+    assert "on 2 procs" in log
     sim = load_scene(scene_path).simulation()
-    assert sim.compat == "lammps" and sim.setup_bonds
     assert int(re.search(r"total # of bonds = (\d+)", log).group(1)) == sim.bonds.n_directed
-    frames = damage_dumps(deck / "out")
-    names, fd = read_fd(deck / "out_fd.dat")
-    assert sorted(frames) == list(range(0, 401, 10))
+    return sim, log, damage_dumps(deck / "out"), read_fd(deck / "out_fd.dat")
+
+
+def _compare(sim, frames, names, fd, damage_atol=0.0):
+    """Advance sim through the dump steps: (position error / max displacement, force error / peak).
+
+    The damage of every point is asserted equal (to ``damage_atol``: with unequal volumes the sums
+    of the partners' volumes are added in another order, a difference of 1e-16).
+    """
     col = {n: k for k, n in enumerate(names)}
     rows = {int(r[0]): r for r in fd}
     x0 = sim.body.positions / 1e-6
@@ -142,12 +146,64 @@ def test_exported_plate_under_mpi_matches_lammps_mode(tmp_path):
         max_u = max(max_u, np.abs(xl - x0).max())
         pos_err = max(pos_err, np.abs(sim.positions / 1e-6 - xl).max())
         if step > 0:
-            np.testing.assert_array_equal(sim.damage(), cols["c_dmg"], err_msg=f"damage differs at step {step}")
+            np.testing.assert_allclose(sim.damage(), cols["c_dmg"], rtol=0, atol=damage_atol,
+                                       err_msg=f"damage differs at step {step}")
             react = sim.reactions() / 1e-9          # nN, per driven group (bottom, top)
             for g, name in enumerate(("bottom", "top")):
                 for d, ax in enumerate("123"):
                     force_err = max(force_err, abs(react[g, d] - rows[step][col[f"c_r_{name}[{ax}]"]]) / peak)
-    print(f"exported plate, 2 MPI ranks: position error {pos_err / max_u:.3g}, force error {force_err:.3g}")
+    return pos_err / max_u, force_err
+
+
+@pytest.mark.lammps
+def test_exported_plate_under_mpi_matches_lammps_mode(tmp_path):
+    sim, log, frames, (names, fd) = _export_and_run(tmp_path, SCENE)
+    assert "400 steps with 1600 atoms" in log
+    assert sim.compat == "lammps" and sim.setup_bonds
+    assert sorted(frames) == list(range(0, 401, 10))
+    pos_err, force_err = _compare(sim, frames, names, fd)
+    print(f"exported plate, 2 MPI ranks: position error {pos_err:.3g}, force error {force_err:.3g}")
     assert sim.broken_bonds() > 200 and frames[400]["c_dmg"].max() > 0.5   # the crack ran
-    assert pos_err / max_u < 1e-9
+    assert pos_err < 1e-9
+    assert force_err < 1e-6
+
+
+NETWORK = """
+[body]
+kind = "random_network"
+size = ["200 um", "200 um", "5 um"]
+spacing = "5 um"
+fibres_per_pair = 6
+seed = 3
+
+[material]
+c = "0.6819 pg/(us^2 um^5)"
+horizon = "30 um"
+s00 = 0.00148
+density = "1250 kg/m^3"
+
+[loading]
+strip = "25 um"
+speed = "1 um/us"
+
+[solver]
+dt = "5e-3 us"
+steps = 60
+
+[output]
+every = 5
+fields_every = 5
+"""
+
+
+@pytest.mark.lammps
+def test_exported_network_matches_native_mode(tmp_path):
+    # a fibre network has no lattice constant: pdnet's native mode (no contact, no volume
+    # factor), which the deck reproduces with a vanishing lattice spacing
+    sim, log, frames, (names, fd) = _export_and_run(tmp_path, NETWORK)
+    assert sim.compat == "native" and not sim.contact and not sim.volume_correction
+    pos_err, force_err = _compare(sim, frames, names, fd, damage_atol=1e-12)
+    print(f"exported network, 2 MPI ranks: position error {pos_err:.3g}, force error {force_err:.3g}")
+    assert sim.broken_bonds() > 100                  # the mat fails in this window
+    assert pos_err < 1e-9
     assert force_err < 1e-6
