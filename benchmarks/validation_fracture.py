@@ -130,6 +130,47 @@ def mixed_windows(r) -> dict:
     return out
 
 
+def tip_figure(r, path, reach=60e-6, box=80e-6):
+    """The damaged points near tip 1 in the crack's frame, when both tips have grown by ``reach``."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    ext = r["extension"]
+    j = int(np.argmax(ext >= reach)) if np.any(ext >= reach) else len(ext) - 1
+    p0, p1 = np.asarray(r["crack"].p0), np.asarray(r["crack"].p1)
+    d = (p1 - p0) / np.linalg.norm(p1 - p0)
+    rel = r["positions"][:, :2] - p1
+    u = np.column_stack([rel @ d, rel @ np.array([-d[1], d[0]])]) * 1e6    # along, across [um]
+    dmg = r["snapshots"][j]
+    sel = (dmg > 0.4) & (np.abs(u[:, 0]) < box * 1e6) & (np.abs(u[:, 1]) < box * 1e6)
+    fig, ax = plt.subplots(figsize=(4.2, 4.2))
+    sc = ax.scatter(u[sel, 0], u[sel, 1], s=max(0.5, 30 * (r["dx"] / 5e-6) ** 2), c=dmg[sel], cmap="Reds",
+                    vmin=0.0, vmax=1.0)
+    ax.plot([-box * 1e6, 0], [0, 0], "k-", lw=2, label="pre-crack")
+    L = box * 1e6
+    th_mts = A.mts_angle_for_crack(60.0)
+    lines = ((th_mts, "g--", f"MTS {th_mts:.1f} deg"), (-30.0, "b:", "perpendicular to the load (-30 deg)"),
+             (r["theta0"], "m-", f"measured, 1-3 delta at 3 delta: {r['theta0']:.1f} deg"))
+    for ang, style, lab in lines:
+        t = np.radians(ang)
+        ax.plot([0, L * np.cos(t)], [0, L * np.sin(t)], style, lw=1.2, label=lab)
+    for k in (1, 3):
+        ax.add_patch(plt.Circle((0, 0), k * r["delta"] * 1e6, fill=False, ls="-", lw=0.5, color="0.5"))
+    ax.set_xlim(-0.25 * L, L)
+    ax.set_ylim(-0.9 * L, 0.35 * L)
+    ax.set_aspect("equal")
+    ax.set_xlabel("along the pre-crack from its tip [um]")
+    ax.set_ylabel("across the pre-crack [um]")
+    ax.set_title(f"delta {r['delta'] * 1e6:.3g} um (dx {r['dx'] * 1e6:.3g} um), t = {r['times'][j] * 1e6:.2f} us;\n"
+                 f"grey circles: 1 and 3 delta", fontsize=8)
+    ax.legend(fontsize=6, loc="lower left")
+    fig.colorbar(sc, ax=ax, shrink=0.6, label="damage")
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
 def mixed_table(cases, speeds, outdir):
     """The mixed-mode convergence table: one row per (dx, delta, speed), theta_0 in every window."""
     mts_inf = A.mts_angle_for_crack(60.0)
@@ -153,6 +194,8 @@ def mixed_table(cases, speeds, outdir):
                                        os.path.join(outdir, f"validation_mixed_dx{dx * 1e6:.3g}{tag}.png"),
                                        title=f"homogeneous plate, dx {dx * 1e6:.3g} um, "
                                              f"delta {delta * 1e6:.3g} um")
+                print(f"figure: {p}", flush=True)
+                p = tip_figure(r, os.path.join(outdir, f"validation_mixed_tip_dx{dx * 1e6:.3g}{tag}.png"))
                 print(f"figure: {p}", flush=True)
 
 
@@ -197,7 +240,7 @@ def main(argv=None):
                   f"{r['points']} | {r['bonds']} | {r['peak'] / 1e6:.4f} | {r['K']:.1f} | "
                   f"{r['K'] / r['K_lefm']:.3f} | {r['wall']:.0f} |", flush=True)
     print()
-    print(f"## Intact plate at {SPEED} m/s: E from the 10-50 % window vs the closed form {E_TARGET / 1e6:.0f} MPa")
+    print(f"## Intact plate at {SPEED} m/s: E (young_modulus, tangent window) vs the closed form {E_TARGET / 1e6:.0f} MPa")
     print()
     print("| dx [um] | delta [um] | volume factor | E [MPa] | E / closed form | r2 |")
     print("|---|---|---|---|---|---|")
