@@ -21,6 +21,7 @@ This module writes files and runs nothing.
 from __future__ import annotations
 
 import os
+import re
 
 import numpy as np
 
@@ -210,6 +211,8 @@ def write_lammps_deck(folder, body: Body, material, *, drivers, initial_velocity
         raise DeckError(f"initial_velocity must have shape ({n}, 3), got {v.shape}")
     groups = []
     for name, vel in drivers:
+        if not re.fullmatch(r"[A-Za-z0-9_]+", name):
+            raise DeckError(f"driven group {name!r}: LAMMPS ids take letters, digits and underscores only")
         idx = body.group(name)
         if idx.size == 0:
             raise DeckError(f"driven group {name!r} is empty")
