@@ -187,7 +187,7 @@ def write_lammps_deck(folder, body: Body, material, *, drivers, initial_velocity
     if not overwrite:
         for p in (deck_path, data_path):
             if os.path.exists(p):
-                raise DeckError(f"{p} exists (choose another folder or overwrite it explicitly)")
+                raise DeckError(f"{p} exists and is kept (pdnet export --force, or overwrite=True, replaces it)")
     if int(steps) != steps or steps < 0:
         raise DeckError(f"steps must be a non-negative integer, got {steps!r}")
     n = body.n
@@ -220,7 +220,7 @@ def write_lammps_deck(folder, body: Body, material, *, drivers, initial_velocity
             if vd is not None:
                 v[idx, d_] = vd
         groups.append((name, idx, vel))
-    vk = cv.velocity(v)
+    vk = cv.velocity(v) + 0.0                 # no "-0" in the file
     vol = cv.volume(body.volumes)
     rho = np.broadcast_to(cv.density(material.density), (n,))
     pad = horizon + lc
