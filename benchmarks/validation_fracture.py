@@ -17,9 +17,15 @@ The plate constants are chosen for E = 257 MPa, G0 = 0.0242 J/m^2 (the paper's P
 delta = 60 um, t = 5 um), with alpha = 0 (a constant critical stretch, which is what G0 assumes).
 
     .venv/bin/python benchmarks/validation_fracture.py            # about 5 minutes on 2 cores
+
+The mixed-mode plate alone, at chosen (dx, delta) pairs in um and strip speeds, with the angle
+measured in several windows (the convergence table of docs/validation.md):
+
+    NUMBA_NUM_THREADS=1 .venv/bin/python benchmarks/validation_fracture.py --mixed 1.25:5 docs/figures
 """
 from __future__ import annotations
 
+import argparse
 import math
 import os
 import sys
@@ -93,14 +99,125 @@ def mixed(dx, delta, speed=SPEED):
     theta = A.extension_angle(run.positions, run.snapshots[j], body.cracks[0], r_min=delta,
                               r_max=3.0 * delta, region=region)
     out = {"dx": dx, "delta": delta, "theta0": theta, "t": run.snapshot_times[j], "peak": c.stress[k],
-           "points": body.n, "bonds": run.n_bonds, "wall": time.perf_counter() - t0,
-           "positions": run.positions, "damage": run.snapshots[j], "crack": body.cracks[0]}
+           "points": body.n, "bonds": run.n_bonds, "wall": time.perf_counter() - t0, "steps": run.steps,
+           "positions": run.positions, "damage": run.snapshots[j], "crack": body.cracks[0],
+           "snapshots": run.snapshots, "times": run.snapshot_times, "extension": ext, "region": region}
     return out
 
 
+#: measurement windows of the convergence table: (label, r_min, r_max [m] given delta)
+WINDOWS = (("1-3 delta", lambda d: (d, 3 * d)),
+           ("1-2 delta", lambda d: (d, 2 * d)),
+           ("2-4 delta", lambda d: (2 * d, 4 * d)),
+           ("20-60 um", lambda d: (20e-6, 60e-6)))
+
+
+def mixed_windows(r) -> dict:
+    """theta_0 [deg] of a :func:`mixed` run in each of WINDOWS, at the snapshot where both tips have
+    grown by 3 horizons (label "3 delta") and where they have grown by 60 um (label "60 um")."""
+    ext = r["extension"]
+    out = {}
+    for when, reach in (("3 delta", 3.0 * r["delta"]), ("60 um", 60e-6)):
+        j = int(np.argmax(ext >= reach)) if np.any(ext >= reach) else len(ext) - 1
+        for label, win in WINDOWS:
+            lo, hi = win(r["delta"])
+            try:
+                th = A.extension_angle(r["positions"], r["snapshots"][j], r["crack"], r_min=lo, r_max=hi,
+                                       region=r["region"])
+            except ValueError:
+                th = float("nan")
+            out[(when, label)] = (th, float(r["times"][j]))
+    return out
+
+
+def tip_figure(r, path, reach=60e-6, box=80e-6):
+    """The damaged points near tip 1 in the crack's frame, when both tips have grown by ``reach``."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    ext = r["extension"]
+    j = int(np.argmax(ext >= reach)) if np.any(ext >= reach) else len(ext) - 1
+    p0, p1 = np.asarray(r["crack"].p0), np.asarray(r["crack"].p1)
+    d = (p1 - p0) / np.linalg.norm(p1 - p0)
+    rel = r["positions"][:, :2] - p1
+    u = np.column_stack([rel @ d, rel @ np.array([-d[1], d[0]])]) * 1e6    # along, across [um]
+    dmg = r["snapshots"][j]
+    sel = (dmg > 0.4) & (np.abs(u[:, 0]) < box * 1e6) & (np.abs(u[:, 1]) < box * 1e6)
+    fig, ax = plt.subplots(figsize=(4.2, 4.2))
+    sc = ax.scatter(u[sel, 0], u[sel, 1], s=max(0.5, 30 * (r["dx"] / 5e-6) ** 2), c=dmg[sel], cmap="Reds",
+                    vmin=0.0, vmax=1.0)
+    ax.plot([-box * 1e6, 0], [0, 0], "k-", lw=2, label="pre-crack")
+    L = box * 1e6
+    th_mts = A.mts_angle_for_crack(60.0)
+    lines = ((th_mts, "g--", f"MTS {th_mts:.1f} deg"), (-30.0, "b:", "perpendicular to the load (-30 deg)"),
+             (r["theta0"], "m-", f"measured, 1-3 delta at 3 delta: {r['theta0']:.1f} deg"))
+    for ang, style, lab in lines:
+        t = np.radians(ang)
+        ax.plot([0, L * np.cos(t)], [0, L * np.sin(t)], style, lw=1.2, label=lab)
+    for k in (1, 3):
+        ax.add_patch(plt.Circle((0, 0), k * r["delta"] * 1e6, fill=False, ls="-", lw=0.5, color="0.5"))
+    ax.set_xlim(-0.25 * L, L)
+    ax.set_ylim(-0.9 * L, 0.35 * L)
+    ax.set_aspect("equal")
+    ax.set_xlabel("along the pre-crack from its tip [um]")
+    ax.set_ylabel("across the pre-crack [um]")
+    ax.set_title(f"delta {r['delta'] * 1e6:.3g} um (dx {r['dx'] * 1e6:.3g} um), t = {r['times'][j] * 1e6:.2f} us;\n"
+                 f"grey circles: 1 and 3 delta", fontsize=8)
+    ax.legend(fontsize=6, loc="lower left")
+    fig.colorbar(sc, ax=ax, shrink=0.6, label="damage")
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def mixed_table(cases, speeds, outdir):
+    """The mixed-mode convergence table: one row per (dx, delta, speed), theta_0 in every window."""
+    mts_inf = A.mts_angle_for_crack(60.0)
+    print(f"## Mixed mode, beta = 60 deg: MTS theta_0 = {mts_inf:.1f} deg (infinite plate)")
+    print()
+    cols = [f"{lab} at {when}" for when in ("3 delta", "60 um") for lab, _ in WINDOWS]
+    print("| dx [um] | delta [um] | speed [m/s] | points | steps | " + " | ".join(cols) + " | wall [s] |")
+    print("|---" * (6 + len(cols)) + "|")
+    from pdnet.analysis.figures import crack_angle_figure
+    for dx, delta in cases:
+        for v in speeds:
+            r = mixed(dx, delta, speed=v)
+            w = mixed_windows(r)
+            cells = [f"{w[(when, lab)][0]:.1f} ({w[(when, lab)][1] * 1e6:.2f} us)"
+                     for when in ("3 delta", "60 um") for lab, _ in WINDOWS]
+            print(f"| {dx * 1e6:.3g} | {delta * 1e6:.3g} | {v:g} | {r['points']} | {r['steps']} | "
+                  + " | ".join(cells) + f" | {r['wall']:.0f} |", flush=True)
+            if outdir:
+                tag = "" if v == SPEED else f"_v{v:g}"
+                p = crack_angle_figure(r["positions"], r["damage"], r["crack"], r["theta0"], mts_inf,
+                                       os.path.join(outdir, f"validation_mixed_dx{dx * 1e6:.3g}{tag}.png"),
+                                       title=f"homogeneous plate, dx {dx * 1e6:.3g} um, "
+                                             f"delta {delta * 1e6:.3g} um")
+                print(f"figure: {p}", flush=True)
+                p = tip_figure(r, os.path.join(outdir, f"validation_mixed_tip_dx{dx * 1e6:.3g}{tag}.png"))
+                print(f"figure: {p}", flush=True)
+
+
+def _pairs(text):
+    try:
+        return [tuple(float(v) * 1e-6 for v in item.split(":")) for item in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected DX:DELTA[,DX:DELTA...] in um, got {text!r}") from None
+
+
 def main(argv=None):
-    outdir = (argv or sys.argv[1:] or ["docs/figures"])[0]
+    ap = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
+    ap.add_argument("outdir", nargs="?", default="docs/figures", help="folder for the figures")
+    ap.add_argument("--mixed", type=_pairs, metavar="DX:DELTA,...",
+                    help="only the mixed-mode convergence table for these (dx, delta) pairs in um")
+    ap.add_argument("--speeds", default=str(SPEED), help=f"strip speeds [m/s] of --mixed (default {SPEED})")
+    args = ap.parse_args(argv)
+    outdir = args.outdir
     os.makedirs(outdir, exist_ok=True)
+    if args.mixed:
+        mixed_table(args.mixed, [float(v) for v in args.speeds.split(",")], outdir)
+        return
     print("## Mode I: K_IC (Eq. 24 at the peak stress) vs sqrt(E G0) =", f"{A.lefm_toughness(E_TARGET, G_TARGET):.1f} Pa m^0.5")
     print()
     print("### Loading rate (dx = 10 um, delta = 40 um)")
@@ -123,7 +240,7 @@ def main(argv=None):
                   f"{r['points']} | {r['bonds']} | {r['peak'] / 1e6:.4f} | {r['K']:.1f} | "
                   f"{r['K'] / r['K_lefm']:.3f} | {r['wall']:.0f} |", flush=True)
     print()
-    print(f"## Intact plate at {SPEED} m/s: E from the 10-50 % window vs the closed form {E_TARGET / 1e6:.0f} MPa")
+    print(f"## Intact plate at {SPEED} m/s: E (young_modulus, tangent window) vs the closed form {E_TARGET / 1e6:.0f} MPa")
     print()
     print("| dx [um] | delta [um] | volume factor | E [MPa] | E / closed form | r2 |")
     print("|---|---|---|---|---|---|")
