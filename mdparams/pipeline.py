@@ -228,6 +228,7 @@ def analyze_run(
     except MDParamsError as exc:
         notes.append(f"G0 not defined: {exc.reason}")
 
+    peak = peak_stress(eps, series.force, stress, smooth)
     f_st, u_st = units.report("stress")
     f_len, u_len = units.report("length")
     f_g, u_g = units.report("energy_per_area")
@@ -242,6 +243,9 @@ def analyze_run(
         strain_initiation=Quantity(eps_i, "1", None if eps_i is None else _spread(crit["initiation"], eps_i)),
         strain_separation=Quantity(eps_s, "1", None if eps_s is None else max(
             _spread(crit["separation"], eps_s), _frame_spacing(frame_strain, eps_s))),
+        peak_stress=Quantity(None if peak is None else peak[0] * f_st, u_st,
+                             None if peak is None else peak[1] * f_st),
+        strain_at_peak=Quantity(None if peak is None else peak[2], "1", None if peak is None else 0.5 * smooth),
         units=style,
         details={
             "log": lg.path,
@@ -275,6 +279,32 @@ def analyze_run(
         },
     )
     return Analysis(params, series, geometry, frame_strain, r_rows, stress, W, U, D, elastic, poisson, fracture, crit, units)
+
+
+def peak_stress(eps, force, stress, smooth):
+    """(sigma_f, its standard error, strain at the peak) of a tensile run, or None if it never peaks.
+
+    The force and the stress are averaged over the rows within +-smooth/2 strain of each row; the
+    peak is that of the averaged force (after it the fibre necks, so the stress can keep rising
+    while the force falls), sigma_f the averaged stress there, its error the standard error of the
+    stress in that window.
+    """
+    eps = np.asarray(eps, dtype=float)
+    order = np.argsort(eps, kind="stable")
+    e, f, s = eps[order], np.asarray(force, float)[order], np.asarray(stress, float)[order]
+    ok = np.isfinite(f) & np.isfinite(s)
+    e, f, s = e[ok], f[ok], s[ok]
+    if e.size < 3:
+        return None
+    lo = np.searchsorted(e, e - 0.5 * smooth, side="left")
+    hi = np.searchsorted(e, e + 0.5 * smooth, side="right")
+    cf = np.concatenate([[0.0], np.cumsum(f)])
+    f_avg = (cf[hi] - cf[lo]) / (hi - lo)
+    k = int(np.argmax(f_avg))
+    if k == e.size - 1 or hi[k] >= e.size:
+        return None                      # still rising at the end of the run
+    w = s[lo[k]:hi[k]]
+    return float(w.mean()), float(w.std(ddof=1) / math.sqrt(w.size)) if w.size > 1 else 0.0, float(e[k])
 
 
 def _frame_spacing(frame_strain: np.ndarray, eps: float) -> float:

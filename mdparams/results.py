@@ -8,6 +8,7 @@ JSON contract (schema 1), consumed by the MD -> PD bridge::
       "E":  {"value": 35.7, "unit": "epsilon/sigma^3", "uncertainty": 4.3},
       "nu": {...}, "K": {...}, "G0": {...}, "R0": {...},
       "strain_initiation": {...}, "strain_separation": {...},
+      "peak_stress": {...}, "strain_at_peak": {...},   # optional (absent in files of older versions)
       "details": {...}                    # criteria, windows, alternatives, notes
     }
 
@@ -28,7 +29,10 @@ from .errors import MDParamsError
 __all__ = ["Quantity", "FibreParameters", "SCHEMA", "QUANTITY_KEYS"]
 
 SCHEMA = "mdparams.FibreParameters/1"
-QUANTITY_KEYS = ("E", "nu", "K", "G0", "R0", "strain_initiation", "strain_separation")
+QUANTITY_KEYS = ("E", "nu", "K", "G0", "R0", "strain_initiation", "strain_separation", "peak_stress",
+                 "strain_at_peak")
+#: keys a FibreParameters JSON may lack (written before they existed): they read as not defined
+OPTIONAL_KEYS = ("peak_stress", "strain_at_peak")
 
 
 @dataclass(frozen=True)
@@ -83,6 +87,10 @@ class FibreParameters:
         Effective radius at zero strain (intercept of the nu fit).
     strain_initiation, strain_separation : Quantity
         Strains of crack initiation and total separation (the latter None if none).
+    peak_stress, strain_at_peak : Quantity
+        The fibre's tensile strength sigma_f: the stress F / (pi R_eff^2) averaged over the strain
+        window of the smoothing width centred on the peak of the equally averaged force (the
+        thermal noise of one row is far larger), and the strain there.
     units : str
         LAMMPS unit style of the run.
     details : dict
@@ -96,6 +104,8 @@ class FibreParameters:
     R0: Quantity
     strain_initiation: Quantity
     strain_separation: Quantity
+    peak_stress: Quantity
+    strain_at_peak: Quantity
     units: str
     details: dict = field(default_factory=dict, compare=False)
 
@@ -115,9 +125,12 @@ class FibreParameters:
 
     @classmethod
     def from_dict(cls, d: dict, source: str | None = None) -> "FibreParameters":
-        missing = [k for k in (*QUANTITY_KEYS, "units") if k not in d]
+        missing = [k for k in (*QUANTITY_KEYS, "units") if k not in d and k not in OPTIONAL_KEYS]
         if missing:
             raise MDParamsError(f"FibreParameters JSON lacks {', '.join(missing)}", source)
+        d = dict(d)
+        for k in OPTIONAL_KEYS:
+            d.setdefault(k, {"value": None, "unit": "1", "uncertainty": None})
         try:
             q = {k: Quantity.from_dict(d[k], k) for k in QUANTITY_KEYS}
         except MDParamsError as exc:
@@ -153,6 +166,8 @@ class FibreParameters:
             "R0": "initial effective radius R0",
             "strain_initiation": "strain at crack initiation",
             "strain_separation": "strain at total separation",
+            "peak_stress": "tensile strength (peak stress)",
+            "strain_at_peak": "strain at the peak",
         }
         width = max(len(v) for v in names.values())
         lines = [f"{'units (LAMMPS)':<{width}}  {self.units}"]

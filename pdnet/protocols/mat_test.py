@@ -18,8 +18,11 @@ import numpy as np
 from ..analysis.mechanics import StressStrain, stress_strain
 from ..scenes.basic import linear_profile
 from ..solver import Simulation, Velocity
+from ..units import KERNEL_UNITS as KU
 
-__all__ = ["MatTest", "pull_mat"]
+KU_LENGTH = KU.length          # [m] per kernel length unit
+
+__all__ = ["MatTest", "pull_mat", "FibreBreak", "break_quasi_static"]
 
 
 @dataclass
@@ -140,3 +143,91 @@ def pull_mat(mat, *, strain_rate: float, max_strain: float, area: float | None =
                    extra={"gauge": gauge, "area": area, "speed": speed,
                           "broken_bond_energy": sim.broken_bond_energy(), "breaks": np.asarray(breaks)})
 
+
+
+@dataclass
+class FibreBreak:
+    """What :func:`break_quasi_static` returns (SI): grip ``strain`` (n,), ``force`` (n,) [N] at
+    equilibrium after each load step, ``broken`` (n,) physical bonds broken so far, the energy the
+    broken bonds held at their critical stretch ``broken_energy`` [J], ``converged``."""
+
+    strain: np.ndarray
+    force: np.ndarray
+    broken: np.ndarray
+    broken_energy: float
+    converged: bool
+
+    @property
+    def peak_force(self) -> float:
+        return float(self.force.max())
+
+
+def break_quasi_static(mat, *, max_strain: float, steps: int, start_strain: float = 0.0, tol: float = 1e-6,
+                       max_iter: int = 500_000) -> FibreBreak:
+    """Load ``mat`` (with grips) quasi-statically and break its bonds one event at a time.
+
+    The first load step takes the grips to ``start_strain`` (for a body that is linear up to its
+    first break, a strain just below it), each further step moves them apart by
+    ``(max_strain - start_strain) / steps`` of the gauge; after each the body relaxes to
+    equilibrium (adaptive dynamic relaxation, :func:`pdnet.quasistatic.relax`). Then, while some bond
+    is beyond its critical stretch, only the bonds with the largest ``s / s0`` (within 1e-9) break
+    and the body is relaxed again: the sequentially linear way of following an unstable brittle
+    fracture through equilibrium states, with no inertia to break anything the fracture itself does
+    not (an explicit run breaks the sections next to a fresh break by the ringing of the release).
+    """
+    from ..quasistatic import fictitious_density, relax
+    body = mat.body
+    y = body.positions[:, 1]
+    bot, top = body.group("bottom"), body.group("top")
+    gauge = float(y[top].min() - y[bot].max())
+    sim = Simulation(body, mat.material, [Velocity("bottom", (0, -1.0, 0)), Velocity("top", (0, 1.0, 0))],
+                     bonds=mat.bonds)
+    bonds = sim.bonds
+    rows = bonds.rows()
+    cols = bonds.indices.astype(np.int64)
+    r0 = np.linalg.norm(sim.x0[cols] - sim.x0[rows], axis=1)
+    lam = fictitious_density(sim)
+    fixed = sim.fixed == 1
+    if not (0 <= start_strain < max_strain):
+        raise ValueError(f"start_strain must be in [0, max_strain), got {start_strain!r}")
+    du = 0.5 * (max_strain - start_strain) / steps * gauge / KU_LENGTH
+    du0 = 0.5 * start_strain * gauge / KU_LENGTH
+    sign = np.where(np.isin(np.arange(body.n), top), 1.0, -1.0)
+    gauge_k = gauge / KU_LENGTH
+    y_mid = 0.5 * (sim.x0[top, 1].min() + sim.x0[bot, 1].max())
+    strain, force, broken = [], [], []
+    converged, peak = True, 0.0
+    f = np.zeros((body.n, 3))
+    travel = 0.0
+    for k in range(int(steps) + (1 if start_strain > 0 else 0)):
+        step = du0 if (k == 0 and start_strain > 0) else du
+        travel += step
+        # predictor: the increment as a uniform strain of the gauge (the grips move exactly), so that
+        # the relaxation starts near equilibrium (a jump of the grips alone overstretches their bonds)
+        sim.x[:, 1] += np.clip(2.0 * step / gauge_k * (sim.x0[:, 1] - y_mid), -step, step)
+        sim.x[fixed[:, 1], 1] = sim.x0[fixed[:, 1], 1] + travel * sign[fixed[:, 1]]
+        while True:
+            _, _, ok = relax(sim, tol=tol, max_iter=max_iter, lam=lam, grip_floor=1e-3 * peak)
+            converged &= ok
+            s = (np.linalg.norm(sim.x[cols] - sim.x[rows], axis=1) - r0) / r0
+            ratio = np.where(bonds.alive != 0, s / sim.stab[bonds.alive], 0.0)
+            top_ratio = float(ratio.max(initial=0.0))
+            if not math.isfinite(top_ratio):
+                raise FloatingPointError(f"break_quasi_static: the relaxation diverged at load step {k} after "
+                                         f"{sim.broken_bonds()} broken bonds (a point held by too few bonds)")
+            if top_ratio <= 1.0:
+                break
+            bonds.alive[ratio >= top_ratio * (1.0 - 1e-9)] = 0
+            lam = fictitious_density(sim)
+        f[:] = 0.0
+        sim.f[:] = 0.0
+        sim._forces()
+        F = float(np.abs(sim.reactions()[:, 1]).mean())
+        peak = max(peak, F)
+        strain.append(2 * travel * KU_LENGTH / gauge)
+        force.append(F)
+        broken.append(sim.broken_bonds())
+        if peak > 0 and F < 0.01 * peak and sim.broken_bonds() > 0:
+            break
+    return FibreBreak(np.asarray(strain), np.asarray(force), np.asarray(broken), sim.broken_bond_energy(),
+                      converged)

@@ -103,15 +103,22 @@ class FibreProperties:
 
     @classmethod
     def from_md(cls, params, density: float = 1250.0) -> "FibreProperties":
-        """From mdparams' FibreParameters (SI): E, sigma_f (peak stress) and G0 of the MD fibre."""
-        d = params.to_si() if hasattr(params, "to_si") else params
-        def get(name):
-            q = d[name] if isinstance(d, dict) else getattr(d, name)
-            v = q.get("value") if isinstance(q, dict) else getattr(q, "value", q)
-            if v is None or not math.isfinite(float(v)):
-                raise ValueError(f"the MD fibre has no {name} (it is required by the fibre model)")
-            return float(v)
-        return cls(E=get("E"), strength=get("peak_stress"), G0=get("G0"), density=density, source="MD")
+        """From mdparams' :class:`FibreParameters` (E, peak stress sigma_f and G0, converted to SI).
+
+        Refused with the quantity's name when the run does not define it (a run in LJ units without
+        scales, a fibre that never peaked or never separated).
+        """
+        from ..units import to_si
+        vals = {}
+        for key, name in (("E", "E"), ("peak_stress", "strength"), ("G0", "G0")):
+            q = getattr(params, key)
+            if q.value is None:
+                raise ValueError(f"the MD fibre has no {key} ({q}): the fibre model needs E, peak_stress and G0")
+            try:
+                vals[name] = to_si(q.value, q.unit)
+            except ValueError as exc:
+                raise ValueError(f"the MD fibre's {key} is in {q.unit!r} ({exc}); give LJ scales") from None
+        return cls(**vals, density=density, source=f"MD ({params.details.get('log', 'FibreParameters')})")
 
 
 def _station_bonds(rho: float, h: float):
@@ -250,15 +257,15 @@ class FibreLattice:
 
     def families(self, junction_stiffness: float = 1.0, junction_strength: float = 1.0,
                  strength_scatter: float = 0.0) -> Families:
-        """The bond families: tie (c x tie_stiffness), the unbreakable grip copies of fibre and tie
-        bonds, junction (c x junction_stiffness, s0 x junction_strength), and the fibre bonds along
+        """The bond families: tie (the diagonals, c x tie_stiffness), the unbreakable "held" copies of
+        fibre and tie bonds (bonds at the grips; every side of a station's triangle), junction (c x junction_stiffness, s0 x junction_strength), and the fibre bonds along
         the strands in ``STRENGTH_LEVELS`` levels of critical stretch ``s0 (1 + strength_scatter u)``,
         u evenly spaced in [-1, 1] (the weakest-link scatter of :func:`fibre_mat`)."""
         k = _positive("junction_stiffness", junction_stiffness)
         s = _positive("junction_strength", junction_strength)
         ct = self.tie_stiffness * self.c
-        fams = [BondFamily("tie", ct, self.s0), BondFamily("grip fibre", self.c, math.inf),
-                BondFamily("grip tie", ct, math.inf), BondFamily("junction", k * self.c, s * self.s0)]
+        fams = [BondFamily("tie", ct, self.s0), BondFamily("held fibre", self.c, math.inf),
+                BondFamily("held tie", ct, math.inf), BondFamily("junction", k * self.c, s * self.s0)]
         for lev, u in enumerate(np.linspace(-1.0, 1.0, STRENGTH_LEVELS)):
             fams.append(BondFamily(f"fibre {lev}", self.c, self.s0 * (1.0 + strength_scatter * u)))
         return Families(tuple(fams), density=self.fibre.density, wave_speed=self.fibre.wave_speed)
@@ -267,7 +274,7 @@ class FibreLattice:
 # bond codes (family row + 1, see pdnet.kernels); the fibre bonds take FIBRE + level
 TIE, GRIP_FIBRE, GRIP_TIE, JUNCTION, FIBRE = 1, 2, 3, 4, 5
 STRENGTH_LEVELS = 16
-_FAMILY_NAMES = {TIE: "tie", GRIP_FIBRE: "grip fibre", GRIP_TIE: "grip tie", JUNCTION: "junction", FIBRE: "fibre"}
+_FAMILY_NAMES = {TIE: "tie", GRIP_FIBRE: "held fibre", GRIP_TIE: "held tie", JUNCTION: "junction", FIBRE: "fibre"}
 
 
 @dataclass
@@ -539,7 +546,9 @@ def _discretise(P, Q, lattice, gen, weak_section=None):
         for dk, sa, sb in pattern:
             kk = k[: n - dk]
             pairs.append(np.column_stack([offset + _STRANDS * kk + sa, offset + _STRANDS * (kk + dk) + sb]))
-            kinds.append(np.full(kk.size, TIE, dtype=np.uint8) if not (dk == 1 and sa == sb)
+            # the sides of a station's triangle hold the section's shape and cross no section of
+            # the fibre: they never break (a fibre breaks by a crack across it)
+            kinds.append(np.full(kk.size, GRIP_TIE if dk == 0 else TIE, dtype=np.uint8) if not (dk == 1 and sa == sb)
                          else (FIBRE + level[kk]).astype(np.uint8))
         offset += p.shape[0]
     return (np.concatenate(pts), np.concatenate(fib), np.concatenate(sta), np.concatenate(pairs),
