@@ -40,13 +40,16 @@ def test_from_mdparams_result():
     from mdparams.results import FibreParameters, Quantity
     p = FibreParameters(E=Quantity(2.6, "GPa", 0.1), nu=Quantity(0.22, "1", 0.01), K=Quantity(1.5424, "GPa", 0.05),
                         G0=Quantity(365.0, "mJ/m^2", 10.0), R0=Quantity(2.7, "nm"), strain_initiation=Quantity(0.1, "1"),
-                        strain_separation=Quantity(1.0, "1"), units="real")
+                        strain_separation=Quantity(1.0, "1"), peak_stress=Quantity(60.0, "MPa"),
+                        strain_at_peak=Quantity(0.1, "1"), units="real")
     with pytest.warns(UserWarning, match="Poisson ratio"):
         m = bridge.pmb_from_md(p, horizon=60e-6, density=1250.0)
     assert round(from_si(m.c, "pg/(us^2 um^5)"), 4) == 0.6819
     reduced = FibreParameters(E=Quantity(35.0, "epsilon/sigma^3"), nu=Quantity(0.3, "1"), K=Quantity(30.0, "epsilon/sigma^3"),
                               G0=Quantity(19.0, "epsilon/sigma^2"), R0=Quantity(4.6, "sigma"),
-                              strain_initiation=Quantity(0.1, "1"), strain_separation=Quantity(1.0, "1"), units="lj")
+                              strain_initiation=Quantity(0.1, "1"), strain_separation=Quantity(1.0, "1"),
+                              peak_stress=Quantity(1.5, "epsilon/sigma^3"), strain_at_peak=Quantity(0.1, "1"),
+                              units="lj")
     with pytest.raises(ValueError, match="LJ scales"):
         bridge.pmb_from_md(reduced, horizon=60e-6, density=1250.0, warn=False)
 
