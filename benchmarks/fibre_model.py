@@ -129,7 +129,8 @@ def main(argv=None):
         out[arr] = (m, r, E, Eaff)
         print(f"{arr}: {m.info.summary()}")
         print(f"  {r.n_points} points, {r.n_bonds} bonds, {r.steps} steps, {wall:.3g} s: E {E / 1e6:.4g} MPa, "
-              f"E/(phi E_f) {E / (m.info.phi * f.E):.4f}, E_affine/(phi E_f) {Eaff / (m.info.phi * f.E):.4f}, "
+              f"E/(phi E_f) {E / (m.info.phi * f.E):.4f}, phi_fibres/phi {m.info.phi_fibres / m.info.phi:.4f}, "
+              f"E_affine/(phi_fibres E_f) {Eaff / (m.info.phi_fibres * f.E):.4f}, "
               f"E/E_affine {E / Eaff:.4f}, strength {r.peak[0] / 1e6:.4g} MPa = "
               f"{r.peak[0] / (m.info.phi * f.strength):.4f} phi sigma_f at strain {r.peak[1]:.4f}")
     al = out["aligned"]

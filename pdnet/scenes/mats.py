@@ -287,6 +287,7 @@ class MatInfo:
     n_fibres, n_points, n_bonds (physical bonds, by family in ``bonds_by_family``)
     phi_target, phi : the solid volume fraction asked for and realised (the union of the fibres:
         material at crossings counted once, estimated by ``phi_samples`` random points, +- ``phi_error``)
+    phi_fibres : ``A sum(lengths) / box volume``, the load-bearing fibre volume (the shared volume twice)
     overlap : the fraction of the fibres' volume that lies inside another fibre (where fibres of one
         layer cross); the points keep their full volume there, so the mass counts it twice.
         phi is the union: ``A sum(lengths) / box volume / (1 + overlap / (2 - overlap))``
@@ -307,6 +308,7 @@ class MatInfo:
     bonds_by_family: dict
     phi_target: float
     phi: float
+    phi_fibres: float
     phi_error: float
     phi_samples: int
     overlap: float
@@ -321,7 +323,8 @@ class MatInfo:
         return (f"{self.arrangement} fibre mat: {self.n_fibres} fibres of d = {self.diameter * 1e6:.3g} um "
                 f"(h = {self.spacing * 1e6:.3g} um), {self.n_points} points, {self.n_bonds} bonds "
                 f"({', '.join(f'{k} {v}' for k, v in self.bonds_by_family.items())}); "
-                f"phi = {self.phi:.3f} +- {self.phi_error:.3f} (target {self.phi_target:.3f}), overlap "
+                f"phi = {self.phi:.3f} +- {self.phi_error:.3f} (target {self.phi_target:.3f}; the fibres' own "
+                f"volume {self.phi_fibres:.3f}), overlap "
                 f"{100 * self.overlap:.1f} % of the fibre volume; {self.crossings_per_fibre:.2f} junctions per "
                 f"fibre, mean free segment {self.mean_free_segment * 1e6:.3g} um; a fibre break dissipates "
                 f"{self.G_break_over_G0:.3g} x G0 A")
@@ -344,7 +347,11 @@ class FibreMat:
     fibre_of_point: np.ndarray
 
     def affine_modulus(self, axis: int = 1, plane_stress: bool = True) -> float:
-        """E along ``axis`` of the affine (Cox) network of these fibres: phi E_f / (S_aaaa) [Pa].
+        """E along ``axis`` of the affine (Cox) network of these fibres: phi_fibres E_f / S_aaaa [Pa].
+
+        ``phi_fibres`` is the fibres' own volume fraction ``A sum(l) / V``: where two fibres of one
+        layer cross, both keep their whole section through the crossing, so the shared volume,
+        counted once in ``phi``, carries load twice.
 
         The affine stiffness ``C_ijkl = phi E_f <n_i n_j n_k n_l>`` (fibre directions weighted by
         length) is inverted under uniaxial stress (every other stress zero): ``phi E_f / 3`` for
@@ -352,7 +359,7 @@ class FibreMat:
         aligned ones. With ``plane_stress`` and (nearly) in-plane fibres the through-thickness
         components, which such fibres cannot carry, are left out.
         """
-        return affine_modulus(self.info.directions, self.info.lengths, self.info.phi * self.lattice.fibre.E,
+        return affine_modulus(self.info.directions, self.info.lengths, self.info.phi_fibres * self.lattice.fibre.E,
                               axis, plane_stress)
 
 
@@ -628,7 +635,8 @@ def _assemble(P, Q, lattice, *, box, arrangement, seed, phi_target, junction_tol
     info = MatInfo(arrangement=arrangement, seed=seed, box=tuple(float(b) for b in box), diameter=d,
                    spacing=lattice.spacing, n_fibres=int(P.shape[0]), n_points=int(body.n),
                    n_bonds=int(pairs.shape[0]), bonds_by_family=by_fam, phi_target=float(phi_target),
-                   phi=phi, phi_error=err, phi_samples=int(phi_samples), overlap=overlap,
+                   phi=phi, phi_fibres=float(lattice.area * L.sum() / np.prod(box)),
+                   phi_error=err, phi_samples=int(phi_samples), overlap=overlap,
                    crossings_per_fibre=2.0 * ci.size / max(P.shape[0], 1),
                    mean_free_segment=float(segs.mean()) if segs.size else float("nan"),
                    directions=(Q - P) / L[:, None], lengths=L,
