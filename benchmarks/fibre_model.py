@@ -78,7 +78,7 @@ def break_energy(f, d, h=None):
 
 def mat_modulus(f, d, arrangement, size, seed=1, **kw):
     m = fibre_mat(size, f, diameter=d, arrangement=arrangement, rng=seed, grip_width=5e-6, **kw)
-    rate = 2 * f.failure_strain / (20 * size[1] / f.wave_speed)
+    rate = 2 * f.failure_strain / (40 * size[1] / f.wave_speed)     # 40 transits: the rate study
     t0 = time.perf_counter()
     r = pull_mat(m, strain_rate=rate, max_strain=3 * f.failure_strain, every=20)
     wall = time.perf_counter() - t0
