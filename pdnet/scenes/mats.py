@@ -44,6 +44,7 @@ from scipy.spatial import cKDTree
 from ..body import Body
 from ..bonds import Bonds, csr_from_pairs
 from ..material import BondFamily, Families
+from .networks import _positive
 
 __all__ = ["FibreProperties", "FibreLattice", "FibreMat", "MatInfo", "fibre_mat", "single_fibre",
            "ARRANGEMENTS"]
@@ -53,16 +54,6 @@ ARRANGEMENTS = ("random3d", "random2d", "aligned")
 
 _STRANDS = 3
 _ANGLES = 2.0 * math.pi * np.arange(_STRANDS) / _STRANDS
-
-
-def _positive(name, value) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
-    return v
 
 
 @dataclass(frozen=True)
