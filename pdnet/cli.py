@@ -14,8 +14,8 @@ commands:
   run --resume RUN.h5        continue an interrupted run from its last checkpoint
   info RUN.h5                summarise a run file
   export SCENE.toml -o DIR   the scene as a LAMMPS data file and deck (pair peri/pmb, runs with MPI)
-  paper [-o REPORT] [--quick|--full] [--md-pristine DIR --md-doped DIR --lj-scales S E M]
-                             the paper's chain: MD fibre -> PD constants -> networks -> report
+  paper [-o REPORT] [--model fibres|paper] [--quick|--full] [--md-pristine DIR --md-doped DIR --lj-scales S E M]
+                             the paper's chain: MD fibre -> fibre-resolved (or point-cloud) mats -> report
   paper-table [-o DIR] [--fibres M] [--runs intact,mode1,mixed] ...
                              the four Table 2 cases with the paper's PMB constants, beside its values
   ensemble SCENE.toml --seeds 0:32 [--vary table.key=v1,v2] -o DIR
@@ -59,11 +59,17 @@ def _parser() -> argparse.ArgumentParser:
     pt = sub.add_parser("paper-table", add_help=False,
                         help="Table 2: E, strength, K_IC, K_IIC, theta_0 of the four network cases")
     pt.add_argument("args", nargs=argparse.REMAINDER, help="options of pdnet.paper.table (see --help)")
-    pp = sub.add_parser("paper", help="the paper's pipeline: fibre parameters -> PD constants -> networks -> report")
+    pp = sub.add_parser("paper", help="the paper's pipeline: fibre parameters -> mats -> Table 2 -> report")
     pp.add_argument("-o", "--output", default="paper_report", help="report folder (default paper_report)")
+    pp.add_argument("--model", choices=("fibres", "paper"), default="fibres",
+                    help="fibres: fibre-resolved mats of the fibre's E, strength and G0 (default); paper: the "
+                         "paper's point-cloud PMB networks")
     size = pp.add_mutually_exclusive_group()
-    size.add_argument("--quick", action="store_true", help="reduced networks that keep the geometry (default)")
-    size.add_argument("--full", action="store_true", help="the paper's network sizes (150 fibres per face pair)")
+    size.add_argument("--quick", action="store_true",
+                      help="small mats (default; fibres: the paper's mat scaled by 0.2 in-plane, d_f = 2.5 um; "
+                           "paper: 10 fibres per face pair)")
+    size.add_argument("--full", action="store_true",
+                      help="the paper's 500 x 500 x 5 um mats (fibres: d_f = 2 um; paper: 150 fibres per face pair)")
     pp.add_argument("--md-pristine", metavar="DIR", help="LAMMPS tensile run (log.lammps + dump) of the pristine fibre")
     pp.add_argument("--md-doped", metavar="DIR", help="LAMMPS tensile run of the doped fibre")
     pp.add_argument("--md-types", "--types", dest="md_types", default=None,
@@ -71,10 +77,12 @@ def _parser() -> argparse.ArgumentParser:
     pp.add_argument("--lj-scales", nargs=3, metavar=("SIGMA", "EPSILON", "MASS"),
                     help="the LJ units (LJ runs only), SI numbers or with units, e.g. '0.5 nm' '4e-21 J' '1.66e-25 kg' "
                          "(as mdparams analyze --lj-scales)")
-    pp.add_argument("--fibres", type=int, default=None, help="fibres per face pair (overrides --quick/--full)")
+    pp.add_argument("--fibres", type=int, default=None,
+                    help="--model paper: fibres per face pair (overrides --quick/--full)")
     pp.add_argument("--seed", type=int, default=1, help="random network seed (default 1)")
     pp.add_argument("--from", dest="from_stage", default=None,
-                    help="re-run from this stage on: parameters, calibration, networks, report")
+                    help="re-run from this stage on: parameters, fibres, networks, report (--model paper: "
+                         "parameters, calibration, networks, report)")
     pp.add_argument("--overwrite", action="store_true",
                     help="recompute stages whose inputs changed, replacing the earlier report in the folder")
     pp.add_argument("--threads", type=int, default=None, help="Numba threads")
@@ -294,16 +302,17 @@ def _cmd_paper(args) -> int:
     t0 = time.perf_counter()
     try:
         pipe = Pipeline(args.output, mode="full" if args.full else "quick", md=md, lj_scales=lj, md_types=types,
-                        seed=args.seed, fibres=args.fibres, log=lambda s: print(s, flush=True),
+                        seed=args.seed, fibres=args.fibres, model=args.model, log=lambda s: print(s, flush=True),
                         overwrite=args.overwrite)
         pipe.run(from_stage=args.from_stage)
     except PipelineError as e:
         raise UserError(str(e)) from None
-    cal = pipe.load("calibration")["result"]
-    for m, c in cal.items():
-        for n in c["notes"]:
-            if n.startswith("NOT CALIBRATED"):
-                print(f"warning: {m}: {n}", file=sys.stderr)
+    if args.model == "paper":
+        cal = pipe.load("calibration")["result"]
+        for m, c in cal.items():
+            for n in c["notes"]:
+                if n.startswith("NOT CALIBRATED"):
+                    print(f"warning: {m}: {n}", file=sys.stderr)
     print(f"report: {os.path.join(args.output, 'summary.md')} (and summary.html, results.json, figures/, runs/); "
           f"{time.perf_counter() - t0:.3g} s")
     return 0

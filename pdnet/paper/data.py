@@ -7,7 +7,8 @@ Every other module of :mod:`pdnet.paper` takes its numbers from here.
 from __future__ import annotations
 
 __all__ = ["TABLE1", "TABLE2_CONSTANTS", "TABLE2", "CASES", "TABLE2_MATERIAL", "DENSITY", "HORIZON", "FIBRE",
-           "SIZE", "CRACK_LENGTH", "BETA", "STRIP", "SPEED", "THETA0_NOTE"]
+           "SIZE", "CRACK_LENGTH", "BETA", "STRIP", "SPEED", "THETA0_NOTE", "EXPERIMENTS", "FIBRE_STRENGTH",
+           "FIBRE_STRENGTH_SOURCE"]
 
 #: PLA density [kg/m^3] (the LAMMPS decks' 1.25 pg/um^3)
 DENSITY = 1250.0
@@ -44,6 +45,26 @@ TABLE2 = {
     ("random", "untreated"): {"E": 411e6, "strength": 4.63e6, "K_IC": 0.0910e6, "K_IIC": 0.0570e6, "theta0": None},
     ("random", "doped"): {"E": 402e6, "strength": 4.57e6, "K_IC": 0.0898e6, "K_IIC": 0.0562e6, "theta0": None},
 }
+#: Table 2, rows 5-8: the experiments the paper compares with (SI; no toughness given)
+EXPERIMENTS = [
+    {"row": 5, "reference": "Magiera et al. 2017", "orientation": "random", "treatment": "blended with gelatine",
+     "E": 459e6, "strength": 4.1e6},
+    {"row": 6, "reference": "Lopresti et al. 2020", "orientation": "aligned", "treatment": "doped with HA microparticles",
+     "E": 400e6, "strength": 8e6},
+    {"row": 7, "reference": "Magiera et al. 2017", "orientation": "random", "treatment": "untreated",
+     "E": 686e6, "strength": 10.6e6},
+    {"row": 8, "reference": "Lopresti et al. 2020", "orientation": "aligned", "treatment": "untreated",
+     "E": 250e6, "strength": 7e6},
+]
+
+#: the fibre's tensile strength sigma_f [Pa]. Table 1 gives none (the paper calibrates its PD
+#: horizon on the MD force instead), so the fibre-resolved model takes it from the shipped MD runs
+#: (``shared/md/kg_pristine``, ``kg_doped``): mdparams' peak stress at the README's LJ scales
+#: (sigma = 0.5 nm, epsilon = 4e-21 J, mass = 1.66e-25 kg), +- 0.5 MPa (its standard error)
+FIBRE_STRENGTH = {"pristine": 53.96e6, "doped": 54.69e6}
+FIBRE_STRENGTH_SOURCE = ("not in Table 1: mdparams' peak stress of the shipped bead-spring MD fibre "
+                         "(shared/md/kg_{pristine,doped}) at the README's LJ scales (0.5 nm, 4e-21 J, 1.66e-25 kg)")
+
 THETA0_NOTE = "the paper gives |theta0| = 70 deg for the aligned network, without a sign"
 
 #: the networks: 500 x 500 x 5 um, a centre crack 2a = 200 um, mode I (90 deg to the load) or at

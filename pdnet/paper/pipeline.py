@@ -1,6 +1,10 @@
 """``pdnet paper``: the paper's whole chain, MD fibre -> PD constants -> networks -> report.
 
-Stages (each reads its inputs from and writes its outputs to files under
+Two mat models (``model``): ``"fibres"`` (the default), mats of fibre-resolved PD trusses with the
+fibre's own E_f, sigma_f and G0 (:mod:`pdnet.paper.fibres`), stages ``parameters -> fibres ->
+networks -> report``; ``"paper"``, the paper's method, 3D PMB point clouds, stages as below.
+
+Stages of ``model="paper"`` (each reads its inputs from and writes its outputs to files under
 ``OUT/stages/``, so each can be re-run alone with ``--from STAGE``; a stage
 whose inputs did not change since its last run is reused, not recomputed):
 
@@ -15,6 +19,12 @@ whose inputs did not change since its last run is reused, not recomputed):
    with a mode-I crack and with an inclined crack (12 runs; HDF5 run files).
 4. ``report``: ``summary.md`` / ``summary.html`` (the table with units), ``results.json``
    (every number), figures, and the time each stage took.
+
+Under ``model="fibres"`` the ``parameters`` stage also carries the fibre's strength sigma_f
+(mdparams' peak stress of an MD run; Table 1 has none, see :data:`pdnet.paper.data.FIBRE_STRENGTH`),
+the ``fibres`` stage derives each fibre's truss constants and the ``networks`` stage pulls the
+four Table-2 mats (aligned / random x pristine / doped) intact, with a mode-I and with an
+inclined crack.
 """
 from __future__ import annotations
 
@@ -33,6 +43,8 @@ from .data import DENSITY, FIBRE, HORIZON as PAPER_HORIZON, TABLE1
 from .report import _jsonable
 
 STAGES = ("parameters", "calibration", "networks", "report")
+#: the stages of each mat model
+MODEL_STAGES = {"paper": STAGES, "fibres": ("parameters", "fibres", "networks", "report")}
 MATERIALS = ("pristine", "doped")
 ORIENTATIONS = ("aligned", "random")
 RUNS = ("intact", "mode1", "mixed")
@@ -53,9 +65,19 @@ class Pipeline:
     """The staged pipeline writing into ``out`` (see the module docstring)."""
 
     def __init__(self, out, *, mode="quick", md=None, lj_scales=None, md_types=None, seed=1, fibres=None,
-                 model="paper", log=print, overwrite=False):
+                 model="fibres", log=print, overwrite=False, mat_scale=None, diameter=None):
+        from . import fibres as fibre_model
         if mode not in MODES:
             raise PipelineError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
+        if model not in MODEL_STAGES:
+            raise PipelineError(f"model must be one of {', '.join(MODEL_STAGES)}, got {model!r}")
+        if model == "fibres" and fibres is not None:
+            raise PipelineError("--fibres (fibres per face pair) belongs to --model paper; the fibre-resolved "
+                                "mats are set by their solid volume fraction and fibre diameter")
+        self.stages = MODEL_STAGES[model]
+        fm = fibre_model.MODES[mode]
+        self.mat_scale = float(mat_scale if mat_scale is not None else fm["scale"])
+        self.diameter = float(diameter if diameter is not None else fm["diameter"])
         self.out = Path(out)
         self.mode = mode
         self.md = md            # {"pristine": dir, "doped": dir} or None
@@ -95,10 +117,18 @@ class Pipeline:
                 for k, d in self.md.items():
                     files = sorted(str(p) for p in Path(d).iterdir() if p.is_file())
                     md[k] = {f: os.path.getmtime(f) for f in files}
-            return {"md": md, "lj": self.lj_scales, "types": self.md_types}
-        prev = STAGES[STAGES.index(stage) - 1]
+            inputs = {"md": md, "lj": self.lj_scales, "types": self.md_types}
+            if self.model != "paper":
+                inputs["model"] = self.model
+            return inputs
+        prev = self.stages[self.stages.index(stage) - 1]
         base = {"upstream": self.load(prev)["hash"]}
-        if stage == "networks":
+        if stage == "fibres":
+            base.update(diameter=self.diameter)
+        if stage == "networks" and self.model == "fibres":
+            from .fibres import PHI
+            base.update(seed=self.seed, scale=self.mat_scale, diameter=self.diameter, phi=PHI, model=self.model)
+        elif stage == "networks":
             base.update(fibres=self.fibres, seed=self.seed, t_end=self.t_end, model=self.model)
         return base
 
@@ -111,9 +141,10 @@ class Pipeline:
         Returns {stage: {"wall_time": s, "reused": bool}}.
         """
         for name, val in (("--from", from_stage), ("until", until)):
-            if val is not None and val not in STAGES:
-                raise PipelineError(f"{name} must be one of {', '.join(STAGES)}, got {val!r}")
-        last = STAGES.index(until) if until else len(STAGES) - 1
+            if val is not None and val not in self.stages:
+                raise PipelineError(f"{name} must be one of {', '.join(self.stages)} (model {self.model!r}), "
+                                    f"got {val!r}")
+        last = self.stages.index(until) if until else len(self.stages) - 1
         lock = self.out / "stages" / "lock"
         fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
         try:
@@ -132,7 +163,7 @@ class Pipeline:
         inputs) is in the folder. Stages whose inputs did not change are reused, stages that
         never finished are run, and ``--from STAGE`` asks for its stages to be recomputed."""
         first = None
-        for stage in STAGES[:last + 1]:
+        for stage in self.stages[:last + 1]:
             p = self._path(stage)
             if stage == from_stage or not p.exists() or \
                     json.loads(p.read_text()).get("inputs_hash") != _hash(self._inputs(stage)):
@@ -140,7 +171,7 @@ class Pipeline:
                 break
         if first is None or first == from_stage or self.overwrite:
             return
-        done = [s for s in STAGES[STAGES.index(first):last + 1] if self._path(s).exists()]
+        done = [s for s in self.stages[self.stages.index(first):last + 1] if self._path(s).exists()]
         if done:
             raise PipelineError(f"{self.out}: holds a report made from other inputs (its stage {first!r} "
                                 f"would be recomputed, replacing {', '.join(done)}); give --overwrite to "
@@ -149,7 +180,7 @@ class Pipeline:
     def _run(self, from_stage, last):
         forced = False
         times = {}
-        for stage in STAGES[:last + 1]:
+        for stage in self.stages[:last + 1]:
             forced = forced or stage == from_stage
             inputs = self._inputs(stage)
             h = _hash(inputs)
@@ -182,6 +213,10 @@ class Pipeline:
                 out[m] = {"source": "paper Table 1 (no MD curve)",
                           "E": parse_quantity(t["E"]), "nu": t["nu"], "K": parse_quantity(t["K"]),
                           "G0": parse_quantity(t["G0"]), "md_curve": None}
+                if self.model == "fibres":
+                    from .fibres import strength_of
+                    sf, sfu, src = strength_of(m, None)
+                    out[m].update(sigma_f=sf, sigma_f_uncertainty=sfu, sigma_f_source=src)
             return out
         import mdparams
         for m in MATERIALS:
@@ -226,6 +261,14 @@ class Pipeline:
                       "md_peak_force": float(f_s[k_pk]),
                       "md_peak_note": "at the peak of the force averaged over +-1 % strain",
                       "parameters_json": json.loads(p.to_json())}
+            if self.model == "fibres":
+                q = p.peak_stress
+                if q.value is None:
+                    raise PipelineError(f"--md-{m} {d}: the fibre's peak stress is not defined ({q}); the fibre "
+                                        "model needs it as the fibre's strength")
+                out[m].update(sigma_f=to_si(q.value, q.unit),
+                              sigma_f_uncertainty=to_si(q.uncertainty, q.unit) if q.uncertainty is not None else None,
+                              sigma_f_source=f"mdparams' peak stress of {log}")
         return out
 
     # ---- 2. bridge + calibration ------------------------------------------------------------
@@ -280,8 +323,25 @@ class Pipeline:
                     self.log(f"  {m}: {n}")
         return out
 
+    # ---- 2'. fibres (model "fibres"): each fibre's truss constants ---------------------------------
+    def _stage_fibres(self):
+        from .fibres import fibre_properties, lattice_constants
+        params = self.load("parameters")["result"]
+        out = {}
+        for m in MATERIALS:
+            f = fibre_properties(params[m])
+            out[m] = {"E": f.E, "sigma_f": f.strength, "G0": f.G0, "density": f.density, "source": f.source,
+                      **lattice_constants(f, self.diameter)}
+            c = out[m]
+            self.log(f"  {m}: E_f {f.E / 1e9:.4g} GPa, sigma_f {f.strength / 1e6:.4g} MPa, G0 {f.G0:.4g} J/m^2, "
+                     f"d_f {self.diameter * 1e6:.3g} um, h {c['spacing'] * 1e6:.3g} um, "
+                     f"a break dissipates {c['G_break_over_G0']:.3g} x G0 A")
+        return out
+
     # ---- 3. networks --------------------------------------------------------------------------
     def _stage_networks(self):
+        if self.model == "fibres":
+            return self._stage_fibre_networks()
         from .. import PMB
         from .table import run_case
         cal = self.load("calibration")["result"]
@@ -297,10 +357,31 @@ class Pipeline:
                     rows.append(row)
         return {"rows": rows, "fibres": self.fibres, "seed": self.seed, "model": self.model}
 
+    def _stage_fibre_networks(self):
+        from .fibres import PHI, Geometry, fibre_properties, run_case
+        params = self.load("parameters")["result"]
+        geo = Geometry(self.mat_scale)
+        rows = []
+        for o in ORIENTATIONS:
+            for m in MATERIALS:
+                f = fibre_properties(params[m])
+                for r in RUNS:
+                    rows.append(run_case(o, f, r, label=m, geometry=geo, diameter=self.diameter, phi=PHI,
+                                         seed=self.seed, out=str(self.out / "runs"), log=lambda s: self.log(s)))
+        return {"rows": rows, "seed": self.seed, "model": self.model, "scale": self.mat_scale,
+                "diameter": self.diameter, "phi": PHI, "size": list(geo.size), "crack_length": geo.crack_length,
+                "strip": geo.strip}
+
     # ---- 4. report ----------------------------------------------------------------------------
     def _stage_report(self):
+        from .fibre_report import build_fibres
         from .report import build
-        times = {st: {"wall_time": self.load(st)["wall_time"]} for st in STAGES[:-1]}
+        times = {st: {"wall_time": self.load(st)["wall_time"]} for st in self.stages[:-1]}
+        if self.model == "fibres":
+            res = build_fibres(self.out, params=self.load("parameters")["result"], fib=self.load("fibres")["result"],
+                               net=self.load("networks")["result"], mode=self.mode, seed=self.seed,
+                               stage_times=times, command=self.command())
+            return {"table": res["table"], "figures": res["figures"]}
         res = build(self.out, params=self.load("parameters")["result"], cal=self.load("calibration")["result"],
                     net=self.load("networks")["result"], mode=self.mode, seed=self.seed, fibres=self.fibres,
                     stage_times=times, command=self.command(), model=self.model)
@@ -309,7 +390,9 @@ class Pipeline:
     def command(self) -> str:
         """The command line that reproduces this report."""
         cmd = ["pdnet paper", "-o", str(self.out), f"--{self.mode}"]
-        if self.fibres != MODES[self.mode]["fibres"]:
+        if self.model != "fibres":
+            cmd += ["--model", self.model]
+        if self.model == "paper" and self.fibres != MODES[self.mode]["fibres"]:
             cmd += ["--fibres", str(self.fibres)]
         if self.seed != 1:
             cmd += ["--seed", str(self.seed)]

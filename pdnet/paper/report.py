@@ -21,7 +21,9 @@ from .table import GRIPS, RUN_LABEL, derive, mts_theta0
 __all__ = ["MODELS", "WHY", "build", "case_table", "to_html"]
 
 #: what each mat model is (the ``model`` field of every record)
-MODELS = {"paper": "the paper's model: 3D PMB bonds between the points of fibre point clouds (section 3.4)"}
+MODELS = {"paper": "the paper's model: 3D PMB bonds between the points of fibre point clouds (section 3.4)",
+          "fibres": "fibre-resolved mats: every fibre a PD truss with the fibre's own E_f, sigma_f and G0, fused "
+                    "where fibres cross (pdnet.scenes.mats, docs/pipeline.md)"}
 
 #: one line per quantity on why this chain's number differs from the paper's
 WHY = {
@@ -43,14 +45,16 @@ _SIGN = ("theta0 is measured from each pre-crack tip's outward direction to the 
          "the x axis, across the load, as MTS predicts; positive: towards the load (fibre) direction.")
 
 
-def case_table(rows: dict, model: str = "paper") -> list[dict]:
-    """One record per network case: the Table 2 quantities (SI), the paper's, ratios, withheld reasons."""
+def case_table(rows: dict, model: str = "paper", **geometry) -> list[dict]:
+    """One record per network case: the Table 2 quantities (SI), the paper's, ratios, withheld reasons.
+
+    ``geometry``: ``crack_length`` and ``width`` for :func:`pdnet.paper.table.derive` (default the paper's)."""
     table = []
     for o in ("aligned", "random"):
         for m in TABLE2_MATERIAL:
             if not any((o, m, r) in rows for r in RUN_LABEL):
                 continue
-            d = derive(rows, o, m)
+            d = derive(rows, o, m, **geometry)
             paper = TABLE2[(o, TABLE2_MATERIAL[m])]
             rec = {"case": f"{o} {m}", "model": model, "orientation": o, "material": m,
                    "E": d.get("E"), "strength": d.get("strength"), "K_IC": d.get("K_IC"),
@@ -71,7 +75,9 @@ def case_table(rows: dict, model: str = "paper") -> list[dict]:
 
 def _run_provenance(row):
     keys = ("model", "points", "bonds", "dt", "dt_bound", "steps", "seed", "fibres", "wall_time", "stopped",
-            "c", "horizon", "s00", "alpha", "density", "run_file", "crack_grew", "tip_extension")
+            "c", "horizon", "s00", "alpha", "density", "run_file", "crack_grew", "tip_extension",
+            "n_fibres", "phi", "crossings_per_fibre", "mean_free_segment", "strain_rate", "build_time",
+            "peak_stress", "strain_at_peak")
     return {k: row.get(k) for k in keys if k in row}
 
 

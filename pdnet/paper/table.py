@@ -58,7 +58,8 @@ def build_case(orientation: str, run: str, *, fibres: int = 150, seed: int = 1, 
     return body, info
 
 
-def crack_growth(positions, snapshots, times, crack, *, angle: bool) -> dict:
+def crack_growth(positions, snapshots, times, crack, *, angle: bool, horizon: float = HORIZON, size=SIZE,
+                 strip: float = STRIP, threshold: float = 0.4) -> dict:
     """How far the pre-crack grew from its tips, and (``angle``) theta_0 of a mixed-mode run.
 
     The tips are tracked (``track_tips``, damage > 0.4) inside the mat minus one horizon at the free
@@ -68,15 +69,18 @@ def crack_growth(positions, snapshots, times, crack, *, angle: bool) -> dict:
     0-9 um, the aligned mats' 70-120 um). theta_0 is ``extension_angle`` there, with r_min = delta / 2
     and r_max = 1.5 delta, signed (counter-clockwise from each tip's outward direction), or None
     with the reason when the crack did not grow.
+
+    ``horizon`` (the length scale of all the above), ``size``, ``strip`` and the damage
+    ``threshold`` default to the paper's networks; the fibre-resolved mats give their own.
     """
     from ..analysis import extension_angle, track_tips
-    region = ((HORIZON, STRIP + HORIZON), (SIZE[0] - HORIZON, SIZE[1] - STRIP - HORIZON))
-    track = track_tips(positions, snapshots, times, crack, region=region)
+    region = ((horizon, strip + horizon), (size[0] - horizon, size[1] - strip - horizon))
+    track = track_tips(positions, snapshots, times, crack, threshold=threshold, region=region)
     ext = track.extension().min(axis=1)
-    grown = np.flatnonzero(ext >= 1.5 * HORIZON)
+    grown = np.flatnonzero(ext >= 1.5 * horizon)
     j = int(grown[0]) if grown.size else len(times) - 1
-    grew = bool(ext[j] >= 0.5 * HORIZON)
-    out = {"crack_grew": grew, "growth_criterion": f"both tips moved >= {0.5 * HORIZON * 1e6:.0f} um",
+    grew = bool(ext[j] >= 0.5 * horizon)
+    out = {"crack_grew": grew, "growth_criterion": f"both tips moved >= {0.5 * horizon * 1e6:.3g} um",
            "growth_time": float(times[j]), "tips": track.tips[j].tolist(),
            "tip_extension": track.extension()[j].tolist()}
     if not angle:
@@ -88,8 +92,8 @@ def crack_growth(positions, snapshots, times, crack, *, angle: bool) -> dict:
                                f"{', '.join(f'{e * 1e6:.0f}' for e in out['tip_extension'])} um by the end of the run)")
         return out
     try:
-        out["theta0"] = extension_angle(positions, snapshots[j], crack, r_min=0.5 * HORIZON,
-                                        r_max=1.5 * HORIZON, region=region)
+        out["theta0"] = extension_angle(positions, snapshots[j], crack, threshold=threshold, r_min=0.5 * horizon,
+                                        r_max=1.5 * horizon, region=region)
     except ValueError as e:
         out["theta0"] = None
         out["theta0_error"] = str(e)
@@ -156,20 +160,27 @@ def _not_grown(row, name, intact):
         return None
     ext = ", ".join(f"{e * 1e6:.0f}" for e in row.get("tip_extension", []))
     why = f"the {name} pre-crack did not grow from its tips (tip growth {ext} um; needs {row['growth_criterion']})"
-    if intact:
+    if row.get("shattered"):
+        why += f": the mat shattered, {row['breaks_per_broken_fibre']:.1f} breaks per broken fibre"
+    if intact and row.get("unbreakable_grips"):
+        why += (f"; its peak stress is {row['peak_stress'] / intact['peak_stress']:.3f} x the intact mat's: the "
+                "peak is that of the mat failing around the crack, not of a crack growing from its tips")
+    elif intact:
         why += (f"; its peak stress is {row['peak_stress'] / intact['peak_stress']:.3f} x the intact mat's, so the "
                 "peak measures where the mat fails (at the grips), not the crack's toughness")
     return why
 
 
-def derive(rows: dict, orientation: str, material: str) -> dict:
+def derive(rows: dict, orientation: str, material: str, *, crack_length: float = CRACK_LENGTH,
+           width: float = SIZE[0]) -> dict:
     """E, strength, K_IC, K_IIC (paper F and Tada closed forms) and theta_0 of one case from its runs.
 
     A toughness is withheld (None, with ``<name>_withheld`` giving the reason) when its pre-crack
-    did not grow from its tips: the run's peak then does not belong to the crack.
+    did not grow from its tips: the run's peak then does not belong to the crack. ``crack_length``
+    2a and ``width`` 2W [m] default to the paper's (a / W = 0.4 either way in :mod:`pdnet.paper`).
     """
     from ..analysis import k_i_centre_crack, k_iic_elliptical, mixed_mode_factors, PAPER_FACTORS
-    a, W = 0.5 * CRACK_LENGTH, 0.5 * SIZE[0]
+    a, W = 0.5 * crack_length, 0.5 * width
     r = {k: rows.get((orientation, material, k)) for k in ("intact", "mode1", "mixed")}
     d = {}
     if r["intact"]:

@@ -67,12 +67,12 @@ def test_pipeline_end_to_end_with_reuse(tmp_path):
     import numba
     numba.set_num_threads(1)        # tiny scenes: one thread is faster
     try:
-        pipe = Pipeline(tmp_path / "rep", fibres=3, log=lambda s: None)
+        pipe = Pipeline(tmp_path / "rep", fibres=3, model="paper", log=lambda s: None)
         times = pipe.run()
         assert all(not t["reused"] for t in times.values())
-        again = Pipeline(tmp_path / "rep", fibres=3, log=lambda s: None).run()
+        again = Pipeline(tmp_path / "rep", fibres=3, model="paper", log=lambda s: None).run()
         assert all(t["reused"] for t in again.values())
-        part = Pipeline(tmp_path / "rep", fibres=3, log=lambda s: None).run(from_stage="report")
+        part = Pipeline(tmp_path / "rep", fibres=3, model="paper", log=lambda s: None).run(from_stage="report")
         assert [s for s, t in part.items() if not t["reused"]] == ["report"]
     finally:
         numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
@@ -100,20 +100,20 @@ def test_pipeline_end_to_end_with_reuse(tmp_path):
     assert "| aligned pristine | paper |" in md and "Time per stage" in md and "counter-clockwise" in md
     _check_html((rep / "summary.html").read_text(), n_images=len(res["figures"]))
     with pytest.raises(PipelineError, match="--from must be one of"):
-        Pipeline(rep, fibres=3).run(from_stage="nonsense")
+        Pipeline(rep, fibres=3, model="paper").run(from_stage="nonsense")
 
 
 @pytest.mark.slow
 def test_md_path_needs_lj_scales_and_reports_the_calibration(tmp_path):
     md = {"pristine": str(shared_path("md", "kg_pristine")), "doped": str(shared_path("md", "kg_doped"))}
     with pytest.raises(PipelineError, match="LJ units; give --lj-scales"):
-        Pipeline(tmp_path / "a", md=md, md_types=[1], log=lambda s: None).run(until="parameters")
+        Pipeline(tmp_path / "a", md=md, md_types=[1], model="paper", log=lambda s: None).run(until="parameters")
     import numba
     numba.set_num_threads(1)
     try:
         logged = []
         pipe = Pipeline(tmp_path / "b", md=md, md_types=[1], lj_scales=(0.5e-9, 4.0e-21, 1.66e-25),
-                        log=logged.append)
+                        model="paper", log=logged.append)
         pipe.run(until="calibration")
     finally:
         numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)

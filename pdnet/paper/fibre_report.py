@@ -1,0 +1,327 @@
+"""The report of ``pdnet paper --model fibres``: ``summary.md``, ``summary.html``, ``results.json``.
+
+The same layout as :mod:`pdnet.paper.report` (whose HTML writer and case table it uses), with the
+inputs of the fibre-resolved model (the fibre's E_f, sigma_f, G0 and their source, d_f, phi, h,
+G_break / G0, junctions, seed), the comparison with the paper's Table 2 and its four experimental
+rows, and the paper's qualitative findings, each checked with its number.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .data import BETA, EXPERIMENTS, TABLE2, TABLE2_MATERIAL
+from .fibres import DAMAGE_THRESHOLD, MODES, Geometry
+from .report import MODELS, _SIGN, _f, _jsonable, case_table, to_html
+from .table import RUN_LABEL, mts_theta0
+
+__all__ = ["build_fibres", "findings", "WHY_FIBRES"]
+
+#: one line per quantity on why the fibre model's number differs from the paper's
+WHY_FIBRES = {
+    "E": "an aligned mat of fibres in parallel has E = phi E_f (phi = 0.2 here; the paper gives no porosity), "
+         "a random one at most its affine (Cox) modulus E_affine (the mats' table), a fraction of phi E_f; the "
+         "paper's E comes from 3D PMB point clouds whose points overlap, and its aligned and random values are "
+         "within 7 %.",
+    "strength": "the intact mat's peak: about phi sigma_f for the aligned mat (sigma_f = the MD fibre's peak "
+                "stress), less for the random one, whose fibres most aligned with the load break first; the "
+                "paper's strength column is its pre-cracked peak (its Eq. 24 gives its K_IC column from it).",
+    "K_IC": "Eq. 24 (Tada) at the mode-I run's peak, withheld when the pre-crack did not grow from its tips; "
+            "in a mat of a few fibres across the crack the peak is a count of the uncut fibres, and at the "
+            "quick mats' size (a = 20 um) K scales with sqrt(a) only where LEFM holds.",
+    "K_IIC": "Eq. 25 with the paper's F_I = 0.8456, F_II = 0.4497 at the inclined run's peak, from our K_IC "
+             "(withheld with it).",
+    "theta0": "signed; the aligned mat's crack runs along its fibres' breaks across the load, the paper gives "
+              "|theta0| = 70 deg without a sign.",
+}
+
+_QUANTITIES = (("E", "E [MPa]", 1e6, 0), ("strength", "strength [MPa]", 1e6, 2),
+               ("K_IC", "K_IC [MPa m^0.5]", 1e6, 4), ("K_IIC", "K_IIC [MPa m^0.5]", 1e6, 4))
+
+
+def _curve(runs: Path, row):
+    from .runfile import read_tensile_run
+    return read_tensile_run(runs / row["run_file"])
+
+
+def findings(rows: dict, runs: Path, geometry: Geometry, table: list[dict]) -> list[dict]:
+    """The paper's qualitative findings, each with the numbers that decide it (reproduced or not)."""
+    from ..analysis import path_deviation
+    from ..body import SegmentCrack
+    out = []
+    by_case = {(d["orientation"], d["material"]): d for d in table}
+    m_all = list(TABLE2_MATERIAL)
+
+    def both(key):
+        return all(k in rows for k in key)
+
+    # 1. aligned stiffer than random
+    vals = {m: rows[("aligned", m, "intact")]["E"] / rows[("random", m, "intact")]["E"] for m in m_all
+            if both([("aligned", m, "intact"), ("random", m, "intact")])
+            and rows[("aligned", m, "intact")].get("E") and rows[("random", m, "intact")].get("E")}
+    if vals:
+        out.append({"finding": "aligned stiffer than random (E aligned / random > 1)", "values": vals,
+                    "reproduced": all(v > 1 for v in vals.values())})
+    # 2. aligned fails earlier: strain at the intact peak, aligned / random < 1
+    vals = {m: rows[("aligned", m, "intact")]["strain_at_peak"] / rows[("random", m, "intact")]["strain_at_peak"]
+            for m in m_all if both([("aligned", m, "intact"), ("random", m, "intact")])}
+    if vals:
+        out.append({"finding": "aligned fails earlier (strain at the intact peak, aligned / random < 1)",
+                    "values": vals, "reproduced": all(v < 1 for v in vals.values())})
+    # 3. random tougher after initiation: work of fracture after the mode-I peak, random / aligned > 1
+    post = {}
+    for (o, m, r), row in rows.items():
+        if r == "mode1" and row.get("run_file"):
+            d = _curve(runs, row)
+            k = int(np.argmax(d["stress"]))
+            post[(o, m)] = float(np.trapezoid(d["stress"][k:], d["strain"][k:]))
+    vals = {m: post[("random", m)] / post[("aligned", m)] for m in m_all
+            if ("random", m) in post and ("aligned", m) in post and post[("aligned", m)] > 0}
+    if vals:
+        out.append({"finding": "random tougher after initiation (work after the mode-I peak, random / aligned > 1)",
+                    "values": vals, "reproduced": all(v > 1 for v in vals.values()),
+                    "post_peak_work_J_per_m3": {f"{o} {m}": v for (o, m), v in post.items()}})
+    # 4. random crack path deviates: RMS distance of the mode-I damage beyond the tips from the crack line
+    dev = {}
+    g = geometry
+    region = ((g.length_scale, g.strip + g.length_scale), (g.size[0] - g.length_scale, g.size[1] - g.strip - g.length_scale))
+    for (o, m, r), row in rows.items():
+        if r == "mode1" and row.get("run_file"):
+            d = _curve(runs, row)
+            c = d["crack"]
+            j = int(np.argmin(np.abs(d["snapshot_times"] - row.get("growth_time", d["snapshot_times"][-1]))))
+            dev[(o, m)] = path_deviation(d["positions"], d["snapshots"][j], SegmentCrack((c[0], c[1]), (c[2], c[3])),
+                                         threshold=DAMAGE_THRESHOLD, region=region)
+    vals = {m: dev[("random", m)] / dev[("aligned", m)] if dev[("aligned", m)] > 0 else float("inf")
+            for m in m_all if ("random", m) in dev and ("aligned", m) in dev}
+    if vals:
+        grew = all(rows[(o, m, "mode1")].get("crack_grew") for (o, m) in dev)
+        out.append({"finding": "random crack path deviates (RMS path deviation, random / aligned > 1)",
+                    "values": vals, "reproduced": all(v > 1 for v in vals.values()) if grew else None,
+                    "note": None if grew else "undecided: not every mode-I pre-crack grew from its tips, so "
+                                               "the damage is not a crack path",
+                    "deviation_m": {f"{o} {m}": v for (o, m), v in dev.items()}})
+    # 5. doped slightly less stiff, and tougher (K_IC, else the post-peak work)
+    vals = {o: rows[(o, "doped", "intact")]["E"] / rows[(o, "pristine", "intact")]["E"] for o in ("aligned", "random")
+            if both([(o, "doped", "intact"), (o, "pristine", "intact")])
+            and rows[(o, "doped", "intact")].get("E") and rows[(o, "pristine", "intact")].get("E")}
+    if vals:
+        out.append({"finding": "doped slightly less stiff (E doped / pristine < 1)", "values": vals,
+                    "reproduced": all(v < 1 for v in vals.values())})
+    tough = {}
+    for o in ("aligned", "random"):
+        a, b = by_case.get((o, "doped")), by_case.get((o, "pristine"))
+        if a and b and a.get("K_IC") and b.get("K_IC"):
+            tough[f"{o}, K_IC"] = a["K_IC"] / b["K_IC"]
+        elif (o, "doped") in post and (o, "pristine") in post and post[(o, "pristine")] > 0:
+            tough[f"{o}, post-peak work (K_IC withheld)"] = post[(o, "doped")] / post[(o, "pristine")]
+    if tough:
+        out.append({"finding": "doped tougher (doped / pristine > 1)", "values": tough,
+                    "reproduced": all(v > 1 for v in tough.values())})
+    return out
+
+
+def _markdown(r, figures: dict) -> str:
+    net, fib = r["networks"], r["fibres"]
+    geo = net["size"]
+    quick = r["mode"] == "quick"
+    lines = ["# pdnet paper: from the MD nanofibre to fibre-resolved mats", "",
+             f"Reproduce: `{r['command']}`", "",
+             f"Mat model `fibres`: {MODELS['fibres']}. Every number below is made by this model "
+             "(the paper's point-cloud model: `--model paper`).", "",
+             f"Mode `{r['mode']}`: mats of {geo[0] * 1e6:.0f} x {geo[1] * 1e6:.0f} x {geo[2] * 1e6:.0f} um, "
+             f"pre-crack 2a = {net['crack_length'] * 1e6:.0f} um (a / W = 0.4), grips {net['strip'] * 1e6:.0f} um, "
+             f"fibre diameter d_f = {net['diameter'] * 1e6:.3g} um, phi = {net['phi']:.2f}, seed {r['seed']}, "
+             f"pdnet {r['version']}."]
+    if quick:
+        f = MODES["full"]
+        lines += ["", f"Quick mode: the paper's mat scaled in-plane by {net['scale']:.2g} (its thickness kept) with "
+                  f"d_f = {net['diameter'] * 1e6:.3g} um instead of {f['diameter'] * 1e6:.3g} um (`--full`: the paper's "
+                  "500 x 500 x 5 um mat, d_f = 2 um). Few fibres cross the quick mats (see the mats below): their "
+                  "numbers show the model runs end to end, not the mats' converged properties."]
+    lines += ["", "## Fibre (inputs)", "",
+              "| fibre | E_f [GPa] | sigma_f [MPa] | G0 [J/m^2] | failure strain | source |", "|---|---|---|---|---|---|"]
+    for m, p in r["parameters"].items():
+        lines.append(f"| {m} | {_f(p['E'], 1e9)} | {_f(p['sigma_f'], 1e6, 2)} | {_f(p['G0'], 1, 4)} | "
+                     f"{p['sigma_f'] / p['E']:.4f} | E, G0: {p['source']}; sigma_f: {p['sigma_f_source']} |")
+    lj = next((p.get("lj_scales") for p in r["parameters"].values() if p.get("lj_scales")), None)
+    if lj:
+        lines += ["", f"LJ scales used: sigma = {lj[0]:.4g} m, epsilon = {lj[1]:.4g} J, mass = {lj[2]:.4g} kg. "
+                  "**Every number below depends on these scales.**"]
+    lines += ["", "The mat's fibre diameter is ours, not the MD fibre's (a few nm): taking the MD fibre's E_f, "
+              "sigma_f and G0 at d_f assumes they do not change with the diameter (no size effect).", "",
+              "## Fibre truss (derived, docs/pipeline.md)", "",
+              "| fibre | d_f [um] | h [um] | c [N/m^6] | s0 | EA / E_f A | EI / E_f I | G_break / G0 | derived h [um] | E_f G0 / sigma_f^2 [um] |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
+    for m, c in fib.items():
+        dh = c.get("derived_spacing")
+        lines.append(f"| {m} | {_f(c['diameter'], 1e-6, 3)} | {_f(c['spacing'], 1e-6, 3)} | {c['c']:.4g} | "
+                     f"{c['s0']:.5f} | {c['EA'] / c['EA_target']:.4f} | {c['EI'] / c['EI_target']:.3f} | "
+                     f"{c['G_break_over_G0']:.3g} | {'none' if dh is None else f'{dh * 1e6:.3g}'} | "
+                     f"{c['E_G0_over_sigma2'] * 1e6:.3g} |")
+    lines += ["", "h is the station spacing along a fibre (its horizon). A fibre break dissipates G_break, not G0, "
+              "where h is larger than the derived one (or none exists at this d_f).", "",
+              "## Mats", "",
+              "| case | arrangement | fibres | phi (target) | junctions / fibre | mean free segment [um] | E_affine [MPa] |",
+              "|---|---|---|---|---|---|---|"]
+    for d in r["table"]:
+        row = r["_rows"].get((d["orientation"], d["material"], "intact"))
+        if row:
+            seg = row["mean_free_segment"]
+            lines.append(f"| {d['case']} | {row['arrangement']} | {row['n_fibres']} | {row['phi']:.3f} +- "
+                         f"{row['phi_error']:.3f} ({row['phi_target']:.2f}) | {row['crossings_per_fibre']:.2f} | "
+                         f"{'-' if seg is None else _f(seg, 1e-6, 3)} | {_f(row['E_affine'], 1e6, 0)} |")
+    lines += ["", "Junctions fused (stiffness and strength the fibre's own), bonds in and next to the grips "
+              "unbreakable, the paper's `random` is the face-pair rule (`random3d`; `random2d` would be fibres "
+              "lying in layers, as electrospun mats are), `aligned` a grid along the load whose fibres never touch "
+              "(no junctions: a bundle of independent fibres, so a pre-crack's peak is that of the fibres it does "
+              "not cut). E_affine: the affine (Cox) modulus of the mat's own fibre directions.", "",
+              "## Table 2 (the paper's rows 1-4)", "",
+              "Each cell: ours (the paper's; ours / paper). The paper gives theta0 as a magnitude (+-).", "",
+              "| case | model | " + " | ".join(lab for _, lab, _, _ in _QUANTITIES) + " | theta0 [deg] |",
+              "|---|---|" + "---|" * (len(_QUANTITIES) + 1)]
+    for d in r["table"]:
+        cells = []
+        for k, _, scale, dig in _QUANTITIES:
+            p = d["paper"].get(k)
+            if d[k] is None:
+                cells.append(f"withheld ({_f(p, scale, dig)})" if k in d["withheld"] else f"- ({_f(p, scale, dig)})")
+            else:
+                cells.append(f"{_f(d[k], scale, dig)} ({_f(p, scale, dig)}; {d['ratio'][k]:.2f}x)")
+        th, pth = d["theta0"], d["paper"].get("theta0")
+        paper_th = "-" if pth is None else f"+-{pth:.0f}"
+        cells.append(("withheld" if "theta0" in d["withheld"] else "-") + f" ({paper_th})" if th is None
+                     else f"{th:+.1f} ({paper_th})")
+        lines.append(f"| {d['case']} | {d['model']} | " + " | ".join(cells) + " |")
+    lines += ["", f"Signs: {_SIGN} MTS for a homogeneous isotropic plate at beta = {BETA:.0f} deg: "
+              f"{r['mts_theta0']:+.1f} deg.", "", "Why ours differ from the paper's:", ""]
+    lines += [f"- {k}: {v}" for k, v in WHY_FIBRES.items()]
+    withheld = [(d["case"], k, v) for d in r["table"] for k, v in d["withheld"].items()]
+    if withheld:
+        lines += ["", "Withheld:", ""] + [f"- {c}, {k}: {v}" for c, k, v in withheld]
+    lines += ["", "## The experiments of the paper's Table 2 (rows 5-8)", "",
+              "Ours: the pristine mat of the same orientation (no gelatine or HA in our fibres).", "",
+              "| row | reference | orientation | treatment | E [MPa] | strength [MPa] | ours E (ratio) | ours strength (ratio) |",
+              "|---|---|---|---|---|---|---|---|"]
+    for e in r["experiments"]:
+        lines.append(f"| {e['row']} | {e['reference']} | {e['orientation']} | {e['treatment']} | {_f(e['E'], 1e6, 0)} | "
+                     f"{_f(e['strength'], 1e6, 1)} | {_f(e.get('ours_E'), 1e6, 0)} ({_f(e.get('ratio_E'), 1, 2)}x) | "
+                     f"{_f(e.get('ours_strength'), 1e6, 2)} ({_f(e.get('ratio_strength'), 1, 2)}x) |")
+    lines += ["", "Why: the experiments' mats differ in porosity, fibre diameter and bonding, none of which the "
+              "paper reports; phi = 0.2 and fused junctions are our choices (docs/pipeline.md).", "",
+              "## The paper's qualitative findings, checked", "",
+              "| finding | numbers | reproduced |", "|---|---|---|"]
+    for q in r["findings"]:
+        nums = ", ".join(f"{k}: {'inf' if v is None else f'{v:.4g}'}" for k, v in q["values"].items())
+        verdict = q.get("note") if q["reproduced"] is None else "yes" if q["reproduced"] else "**no**"
+        lines.append(f"| {q['finding']} | {nums} | {verdict} |")
+    lines += ["", "Post-peak work: the area under the mode-I stress-strain curve after its peak. Path deviation: "
+              "the RMS distance from the pre-crack's line of the damaged points (lost >= "
+              f"{DAMAGE_THRESHOLD:.2f} of their bonds) beyond the tips, at the snapshot where the crack's growth "
+              "was measured.", "", "## Runs (provenance of every number above)", "",
+              "| case | run | model | points | bonds | fibres | dt [s] | steps | seed | stopped at | crack grew | wall [s] | run file |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for d in r["table"]:
+        for run, p in d["runs"].items():
+            grew = p.get("crack_grew")
+            lines.append(f"| {d['case']} | {RUN_LABEL[run]} | {p.get('model')} | {p.get('points')} | {p.get('bonds')} | "
+                         f"{p.get('n_fibres')} | {p['dt']:.4g} | {p.get('steps')} | {p.get('seed')} | {p.get('stopped')} | "
+                         f"{'-' if grew is None else ('yes' if grew else 'no')} | {p['wall_time']:.3g} | {p.get('run_file')} |")
+    rate = next(iter(r["_rows"].values()))["strain_rate"]
+    lines += ["", f"Loading: grips moved apart at a strain rate of {rate:.4g} 1/s (20 wave transits of the mat to "
+              "twice the fibre's failure strain), to complete failure or three times the failure strain. Run "
+              "files are pdnet run files: `pdnet info runs/FILE.h5` summarises one; ParaView opens its `.xdmf`.",
+              "", "## Figures", ""]
+    for path, caption in figures.items():
+        lines += [f"![{caption}]({path})", "", f"*{caption}*", ""]
+    lines += ["## Time per stage", "", "| stage | wall time [s] | reused |", "|---|---|---|"]
+    lines += [f"| {s} | {t['wall_time']:.3g} | {'yes' if t.get('reused') else 'no'} |"
+              for s, t in r["stage_wall_time"].items()]
+    return "\n".join(lines) + "\n"
+
+
+def _figures(out: Path, rows, geometry: Geometry) -> dict:
+    from ..analysis.figures import crack_angle_figure, damage_stages_figure, stress_strain_figure
+    from ..body import SegmentCrack
+    figdir, runs = out / "figures", out / "runs"
+    figs = {}
+    curves = {}
+    for o in ("aligned", "random"):
+        for m in TABLE2_MATERIAL:
+            if (o, m, "intact") in rows:
+                d = _curve(runs, rows[(o, m, "intact")])
+                curves[f"{o} {m}"] = (d["strain"], d["stress"])
+    if curves:
+        p = stress_strain_figure(curves, str(figdir / "stress_strain.png"),
+                                 title="intact fibre mats, stress-strain (paper Fig. 13)")
+        figs[p] = "Stress-strain curves of the intact fibre-resolved mats (paper Fig. 13)."
+    for o in ("aligned", "random"):
+        row = rows.get((o, "pristine", "mixed"))
+        if row is None:
+            continue
+        d = _curve(runs, row)
+        e, s, snaps, st, x, t = d["strain"], d["stress"], d["snapshots"], d["snapshot_times"], d["positions"], d["time"]
+        c = d["crack"]
+        crack = SegmentCrack((c[0], c[1]), (c[2], c[3]))
+        k = int(np.argmax(s))
+        picks = [int(np.flatnonzero(s[:k + 1] >= 0.5 * s[k])[0]), k]
+        after = np.flatnonzero(s[k:] <= 0.5 * s[k])
+        picks += [k + int(after[0]) if after.size else len(s) - 1, len(s) - 1]
+        idx = [int(np.argmin(np.abs(st - t[q]))) for q in picks]
+        labels = [f"{lab}, t = {st[i] * 1e6:.3f} us" for lab, i in
+                  zip(("a) linear", "b) peak", "c) propagation", "d) severe damage"), idx)]
+        p = damage_stages_figure(x, [snaps[i] for i in idx], labels, str(figdir / f"damage_{o}_mixed.png"),
+                                 curve=(e, s), marks=[(e[q], s[q]) for q in picks], crack=crack, grips=geometry.grips,
+                                 title=f"{o} pristine fibre mat, crack at {BETA:.0f} deg to the load: damage at the "
+                                       "stages marked on the curve (paper Figs. 14-16)")
+        figs[p] = (f"Damage of the {o} pristine fibre mat with the inclined pre-crack (black) at four stages; grey "
+                   "bands: the grips.")
+        th = row.get("theta0")
+        j = int(np.argmin(np.abs(st - row.get("theta0_time", st[idx[2]]))))
+        p = crack_angle_figure(x, snaps[j], crack, th, mts_theta0(), str(figdir / f"crack_angle_{o}.png"),
+                               threshold=DAMAGE_THRESHOLD, grips=geometry.grips,
+                               title=f"{o} pristine fibre mat, t = {st[j] * 1e6:.3f} us (paper Fig. 17)")
+        figs[p] = (f"Crack extension angle, {o} pristine: " + (f"measured {th:+.1f} deg" if th is not None else
+                   "not measured (" + row.get("theta0_error", "no crack growth") + ")")
+                   + f"; MTS {mts_theta0():+.1f} deg.")
+    return {str(Path(f).relative_to(out)): c for f, c in figs.items()}
+
+
+def build_fibres(out: Path, *, params, fib, net, mode, seed, stage_times, command) -> dict:
+    """Write results.json, summary.md, summary.html and figures/ of the fibre model into ``out``."""
+    from .. import __version__
+    out = Path(out)
+    rows = {(r["orientation"], r["material"], r["run"]): r for r in net["rows"]}
+    geo = Geometry(net["scale"])
+    table = case_table(rows, model="fibres", crack_length=net["crack_length"], width=net["size"][0])
+    for d in table:
+        for run, prov in d["runs"].items():
+            prov["fibre"] = {k: rows[(d["orientation"], d["material"], run)][k]
+                             for k in ("fibre_E", "fibre_strength", "fibre_G0", "diameter", "spacing", "phi",
+                                       "G_break_over_G0", "junction_stiffness", "junction_strength")}
+    experiments = []
+    for e in EXPERIMENTS:
+        ours = next((d for d in table if d["orientation"] == e["orientation"] and d["material"] == "pristine"), None)
+        rec = dict(e)
+        if ours:
+            for k in ("E", "strength"):
+                rec[f"ours_{k}"] = ours[k]
+                rec[f"ratio_{k}"] = ours[k] / e[k] if ours[k] else None
+        experiments.append(rec)
+    figures = _figures(out, rows, geo)
+    results = {"model": "fibres", "mode": mode, "seed": seed, "version": __version__, "command": command,
+               "parameters": params, "fibres": fib,
+               "networks": {k: v for k, v in net.items() if k != "rows"}, "table": table,
+               "experiments": experiments, "findings": findings(rows, out / "runs", geo, table),
+               "theta0_sign_convention": _SIGN, "mts_theta0": mts_theta0(), "why_different": WHY_FIBRES,
+               "paper_table2": {f"{o} {m}": v for (o, m), v in TABLE2.items()},
+               "stage_wall_time": stage_times, "figures": list(figures),
+               "runs": [f"runs/{r['run_file']}" for r in net["rows"]]}
+    results = _jsonable(results)
+    (out / "results.json").write_text(json.dumps(results, indent=1))
+    md = _markdown({**results, "networks": net, "_rows": rows}, figures)
+    (out / "summary.md").write_text(md)
+    (out / "summary.html").write_text(to_html(md, out))
+    return results

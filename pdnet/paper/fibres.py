@@ -1,0 +1,202 @@
+"""The paper's Table-2 cases with fibre-resolved mats (``pdnet paper --model fibres``).
+
+Each mat is made of straight fibres of diameter d_f (:func:`pdnet.scenes.mats.fibre_mat`), every
+fibre a PD truss with the fibre's own E_f, strength sigma_f and fracture energy G0, joined where
+fibres cross (fused junctions: the fibre's own bonds). The paper's "aligned" network is the
+``aligned`` grid (fibres along the load), its "random" network the ``random3d`` arrangement (the
+paper's face-pair rule). Each case is pulled between its grips (:func:`pdnet.protocols.pull_mat`)
+intact, with a mode-I centre crack and with the crack at beta = 60 deg from the load.
+
+Loading: a uniform strain rate with 20 wave transits of the mat to twice the fibre's failure
+strain (``rate = 2 eps_f / (20 L / c_f)``, the rate of ``benchmarks/fibre_model.py``), to at most
+three times the failure strain; a run stops at complete failure.
+
+Sizes (:data:`MODES`): ``full`` is the paper's 500 x 500 x 5 um mat, 2a = 200 um, 50 um grips, with
+d_f = 2 um; ``quick`` scales the mat's in-plane lengths (width, length, crack, grips) by 0.2
+(100 x 100 x 5 um, 2a = 40 um, so a / W = 0.4 as the paper's) and uses d_f = 2.5 um fibres
+(the points of a mat grow as d_f^-3 and its steps as 1 / d_f).
+"""
+from __future__ import annotations
+
+import math
+import os
+import time
+from dataclasses import dataclass
+from types import SimpleNamespace
+
+import numpy as np
+
+from .data import BETA, CRACK_LENGTH, DENSITY, FIBRE_STRENGTH, FIBRE_STRENGTH_SOURCE, SIZE, STRIP
+
+__all__ = ["MODES", "PHI", "ARRANGEMENT", "DAMAGE_THRESHOLD", "Geometry", "fibre_properties", "lattice_constants",
+           "build_mat", "run_case"]
+
+#: mat sizes: the in-plane scale of the paper's mat and the fibre diameter d_f [m]
+MODES = {"quick": {"scale": 0.2, "diameter": 2.5e-6}, "full": {"scale": 1.0, "diameter": 2e-6}}
+#: solid volume fraction (electrospun mats are 70-90 % porous)
+PHI = 0.2
+#: the paper's orientation -> the fibre_mat arrangement
+ARRANGEMENT = {"aligned": "aligned", "random": "random3d"}
+#: a point belongs to the crack when it has lost this fraction of its bonds: a point next to a
+#: broken fibre section loses 3 of its 8 truss bonds (3 of 11 with a junction), so the point-cloud
+#: networks' 0.4 would never see a fibre break
+DAMAGE_THRESHOLD = 0.25
+#: rate: wave transits of the mat to twice the failure strain; the end of a run: x failure strain
+TRANSITS, MAX_STRAIN = 20.0, 3.0
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """The paper's mat scaled in-plane by ``scale`` (the thickness stays 5 um): SI lengths."""
+
+    scale: float = 1.0
+
+    @property
+    def size(self) -> tuple:
+        return (SIZE[0] * self.scale, SIZE[1] * self.scale, SIZE[2])
+
+    @property
+    def crack_length(self) -> float:
+        return CRACK_LENGTH * self.scale
+
+    @property
+    def strip(self) -> float:
+        return STRIP * self.scale
+
+    @property
+    def length_scale(self) -> float:
+        """The crack-analysis length (the paper's networks use their horizon, 60 um = 0.6 a):
+        0.6 a here, so a crack counts as grown when both tips moved by 0.3 a, as at the paper's size."""
+        return 0.3 * self.crack_length      # 0.6 a
+
+    @property
+    def grips(self) -> list:
+        return [(0.0, self.strip), (self.size[1] - self.strip, self.size[1])]
+
+
+def fibre_properties(p: dict):
+    """The :class:`FibreProperties` of one fibre of the ``parameters`` stage (E, sigma_f, G0, SI)."""
+    from ..scenes.mats import FibreProperties
+    return FibreProperties(E=p["E"], strength=p["sigma_f"], G0=p["G0"], density=DENSITY,
+                           source=f"E, G0: {p['source']}; sigma_f: {p['sigma_f_source']}")
+
+
+def strength_of(material: str, md: dict | None) -> tuple[float, float | None, str]:
+    """(sigma_f [Pa], its uncertainty or None, source) of the fibre: mdparams' peak stress of the
+    MD run when one is given (``md``: the parameters stage's record), else :data:`FIBRE_STRENGTH`."""
+    if md is not None:
+        return md["peak_stress"], md.get("peak_stress_uncertainty"), "mdparams' peak stress of the MD run"
+    return FIBRE_STRENGTH[material], 0.5e6, FIBRE_STRENGTH_SOURCE
+
+
+def lattice_constants(fibre, diameter: float) -> dict:
+    """The fibre truss' derived constants (:class:`pdnet.scenes.mats.FibreLattice` at h = d_f / 2)."""
+    from ..scenes.mats import FibreLattice
+    lat = FibreLattice(fibre, diameter, 0.5 * diameter)
+    derived = FibreLattice.derived_spacing_for(fibre, diameter)
+    return {"diameter": diameter, "spacing": lat.spacing, "strand_radius": lat.rho, "c": lat.c, "s0": lat.s0,
+            "EA": lat.EA, "EA_target": fibre.E * lat.area, "EI": lat.EI, "EI_target": fibre.E * lat.I,
+            "G_break": lat.G_break, "G_break_over_G0": lat.G_break / fibre.G0,
+            "derived_spacing": None if math.isnan(derived) else derived,
+            "E_G0_over_sigma2": fibre.E * fibre.G0 / fibre.strength**2,
+            "failure_strain": fibre.failure_strain, "wave_speed": fibre.wave_speed}
+
+
+#: a pre-crack counts as grown only where the damage is a crack: at most this many separate breaks
+#: per broken fibre (a mat that shatters breaks each fibre in many places at once)
+MAX_BREAKS_PER_FIBRE = 1.5
+
+
+def breaks_per_fibre(mat, damage) -> float:
+    """Mean number of separate damaged stretches (points with ``damage >= DAMAGE_THRESHOLD``, gaps
+    of more than two stations between them) per fibre that has any: 1 for a crack that crosses each
+    fibre once, many for a mat that shatters. 0 when no fibre is damaged."""
+    x = mat.body.positions
+    hit = np.asarray(damage) >= DAMAGE_THRESHOLD
+    counts = []
+    for f in np.unique(mat.fibre_of_point[hit]):
+        pts = np.flatnonzero(hit & (mat.fibre_of_point == f))
+        s = np.sort(x[pts] @ mat.info.directions[f])
+        counts.append(1 + int(np.count_nonzero(np.diff(s) > 2.0 * mat.info.spacing)))
+    return float(np.mean(counts)) if counts else 0.0
+
+
+def build_mat(orientation: str, run: str, fibre, *, geometry: Geometry, diameter: float, phi: float = PHI,
+              seed: int = 1):
+    """The FibreMat of one run ("intact", "mode1", "mixed") of one case (grips held unbreakable)."""
+    from ..scenes import centre_crack
+    from ..scenes.mats import fibre_mat
+    if orientation not in ARRANGEMENT:
+        raise ValueError(f"orientation must be one of {sorted(ARRANGEMENT)}, got {orientation!r}")
+    cracks = {"intact": [], "mode1": [centre_crack(geometry.size, geometry.crack_length, 90.0)],
+              "mixed": [centre_crack(geometry.size, geometry.crack_length, BETA)]}
+    if run not in cracks:
+        raise ValueError(f"run must be 'intact', 'mode1' or 'mixed', got {run!r}")
+    return fibre_mat(geometry.size, fibre, diameter=diameter, arrangement=ARRANGEMENT[orientation], phi=phi,
+                     rng=seed, grip_width=geometry.strip, cracks=cracks[run], unbreakable_grips=True,
+                     junction_stiffness=1.0, junction_strength=1.0)
+
+
+def run_case(orientation: str, fibre, run: str, *, label: str, geometry: Geometry, diameter: float,
+             phi: float = PHI, seed: int = 1, out=None, snapshots: int = 16, log=print) -> dict:
+    """Pull one mat to failure; returns its record (SI), written with the run file into ``out``."""
+    from ..analysis.mechanics import young_modulus
+    from ..protocols import pull_mat
+    from .runfile import write_tensile_run
+    from .table import RUN_LABEL, crack_growth
+    t0 = time.perf_counter()
+    mat = build_mat(orientation, run, fibre, geometry=geometry, diameter=diameter, phi=phi, seed=seed)
+    build_time = time.perf_counter() - t0
+    eps_f = fibre.failure_strain
+    rate = 2.0 * eps_f / (TRANSITS * geometry.size[1] / fibre.wave_speed)
+    t0 = time.perf_counter()
+    res = pull_mat(mat, strain_rate=rate, max_strain=MAX_STRAIN * eps_f, every=20, snapshots=snapshots)
+    wall = time.perf_counter() - t0
+    peak, strain_pk = res.peak
+    info = mat.info
+    row = {"model": "fibres", "orientation": orientation, "arrangement": ARRANGEMENT[orientation],
+           "material": label, "run": run, "points": res.n_points, "bonds": res.n_bonds, "dt": res.dt,
+           "steps": res.steps, "wall_time": wall, "build_time": build_time, "stopped": res.stopped,
+           "strain_rate": rate, "max_strain": MAX_STRAIN * eps_f, "peak_stress": peak, "strain_at_peak": strain_pk,
+           "seed": seed, "diameter": diameter, "spacing": info.spacing, "phi_target": phi, "phi": info.phi,
+           "phi_error": info.phi_error, "n_fibres": info.n_fibres, "crossings_per_fibre": info.crossings_per_fibre,
+           "mean_free_segment": info.mean_free_segment, "G_break_over_G0": info.G_break_over_G0,
+           "junction_stiffness": 1.0, "junction_strength": 1.0, "unbreakable_grips": True,
+           "fibre_E": fibre.E, "fibre_strength": fibre.strength, "fibre_G0": fibre.G0, "density": fibre.density,
+           "size": list(geometry.size), "crack_length": geometry.crack_length, "strip": geometry.strip,
+           "network": info.summary(), "broken_bond_energy": res.extra["broken_bond_energy"]}
+    try:
+        fit = young_modulus(res.curve, strain_window=(0.05 * eps_f, max(0.5 * strain_pk, 0.1 * eps_f)))
+        row.update(E=fit.E, E_r2=fit.r2, E_window=list(fit.strain_range), E_points=fit.n_points)
+    except ValueError as e:
+        row.update(E=None, E_error=str(e))
+    row["E_affine"] = mat.affine_modulus()
+    if run in ("mode1", "mixed"):
+        row.update(crack_growth(mat.body.positions, res.snapshots, res.snapshot_times, mat.body.cracks[0],
+                                angle=run == "mixed", horizon=geometry.length_scale, size=geometry.size,
+                                strip=geometry.strip, threshold=DAMAGE_THRESHOLD))
+        j = int(np.argmin(np.abs(res.snapshot_times - row["growth_time"])))
+        row["breaks_per_broken_fibre"] = b = breaks_per_fibre(mat, res.snapshots[j])
+        row["growth_criterion"] += f" and the damage a crack (<= {MAX_BREAKS_PER_FIBRE:g} breaks per broken fibre)"
+        if row["crack_grew"] and b > MAX_BREAKS_PER_FIBRE:
+            row["crack_grew"] = False
+            row["shattered"] = True
+            why = (f"the mat shattered instead of a crack growing from the tips ({b:.1f} breaks per broken fibre "
+                   f"at t = {row['growth_time'] * 1e6:.3f} us)")
+            if run == "mixed":
+                row["theta0"], row["theta0_error"] = None, why
+    if out:
+        path = os.path.join(out, f"{orientation}_{label}_{run}.h5")
+        # the run file's layout is that of the point-cloud runs (pdnet.paper.runfile)
+        rec = SimpleNamespace(wall_time=res.wall_time, setup_time=build_time, dt=res.dt, dt_bound=float("nan"),
+                              n_directed=2 * res.n_bonds, n_bonds=res.n_bonds, series=res.series,
+                              snapshot_times=res.snapshot_times, snapshots=res.snapshots, curve=res.curve,
+                              stopped=res.stopped)
+        write_tensile_run(path, mat.body, mat.material, rec, row, seed=seed)
+        row["run_file"] = os.path.basename(path)
+    e_txt = "-" if row["E"] is None else f"{row['E'] / 1e6:.0f}"
+    log(f"  {orientation:7s} {label:9s} {RUN_LABEL[run]:28s}: {res.n_points} points, {res.n_bonds} bonds, "
+        f"{info.n_fibres} fibres, dt {res.dt:.3g} s, {res.steps} steps, {wall:.3g} s wall "
+        f"({build_time:.2g} s build), peak {peak / 1e6:.3f} MPa at strain {strain_pk:.4f}, E {e_txt} MPa, "
+        f"stopped at {res.stopped}")
+    return row

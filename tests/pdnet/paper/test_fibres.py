@@ -1,0 +1,168 @@
+"""`pdnet paper --model fibres`: the fibre-resolved mats through the pipeline, the table, withholding."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pdnet.io.hdf5 import read_run
+from pdnet.paper import data
+from pdnet.paper.fibres import Geometry
+from pdnet.paper.pipeline import MODEL_STAGES, Pipeline, PipelineError
+from pdnet.paper.table import derive
+
+from tests.conftest import shared_path
+
+REPO = Path(__file__).resolve().parents[3]
+
+
+@pytest.fixture(scope="module")
+def tiny_report(tmp_path_factory):
+    """The fibre model's pipeline on tiny mats: the paper's mat scaled by 0.1 in-plane, d_f = 4 um."""
+    import numba
+    numba.set_num_threads(1)
+    rep = tmp_path_factory.mktemp("fib") / "rep"
+    try:
+        times = Pipeline(rep, mat_scale=0.1, diameter=4e-6, log=lambda s: None).run()
+    finally:
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    return rep, times
+
+
+def test_default_model_is_fibres_with_its_stages(tmp_path):
+    pipe = Pipeline(tmp_path / "r", log=lambda s: None)
+    assert pipe.model == "fibres" and pipe.stages == MODEL_STAGES["fibres"] == ("parameters", "fibres",
+                                                                                 "networks", "report")
+    with pytest.raises(PipelineError, match="--from must be one of parameters, fibres, networks, report"):
+        pipe.run(from_stage="calibration")
+    with pytest.raises(PipelineError, match="--fibres .* belongs to --model paper"):
+        Pipeline(tmp_path / "s", fibres=3)
+    with pytest.raises(PipelineError, match="model must be one of"):
+        Pipeline(tmp_path / "t", model="beads")
+
+
+def test_parameters_carry_the_fibre_strength_and_its_source(tmp_path):
+    pipe = Pipeline(tmp_path / "r", log=lambda s: None)
+    pipe.run(until="fibres")
+    par = pipe.load("parameters")["result"]
+    fib = pipe.load("fibres")["result"]
+    for m in ("pristine", "doped"):
+        assert par[m]["sigma_f"] == data.FIBRE_STRENGTH[m] and "not in Table 1" in par[m]["sigma_f_source"]
+        # Table 1's E and G0 (the paper), sigma_f of the shipped MD fibre
+        assert par[m]["E"] == {"pristine": 2.6e9, "doped": 2.8e9}[m]
+        # the truss' axial and bending stiffness are the fibre's closed forms (FibreLattice derives them)
+        assert fib[m]["EA"] == pytest.approx(fib[m]["EA_target"], rel=1e-6)
+        assert fib[m]["EI"] == pytest.approx(fib[m]["EI_target"], rel=1e-3)
+        assert fib[m]["s0"] == pytest.approx(data.FIBRE_STRENGTH[m] / par[m]["E"], rel=1e-12)
+    # the paper's model keeps its own stages and its parameters as they were (no sigma_f)
+    old = Pipeline(tmp_path / "p", model="paper", log=lambda s: None)
+    assert old.stages == ("parameters", "calibration", "networks", "report")
+    old.run(until="parameters")
+    assert "sigma_f" not in old.load("parameters")["result"]["pristine"]
+
+
+@pytest.mark.slow
+def test_fibre_strength_is_mdparams_peak_stress_of_the_shipped_runs():
+    """data.FIBRE_STRENGTH is mdparams' peak stress of shared/md at the README's LJ scales."""
+    import mdparams
+    from pdnet.units import to_si
+    for m in ("pristine", "doped"):
+        d = shared_path("md", f"kg_{m}")
+        p = mdparams.analyze(d / "log.lammps", d / "dump.fibre.lammpstrj", types=[1],
+                             lj_scales=(0.5e-9, 4.0e-21, 1.66e-25))
+        q = p.peak_stress
+        assert to_si(q.value, q.unit) == pytest.approx(data.FIBRE_STRENGTH[m], abs=0.01e6)
+
+
+@pytest.mark.slow
+def test_fibre_pipeline_end_to_end(tiny_report):
+    rep, times = tiny_report
+    assert list(times) == ["parameters", "fibres", "networks", "report"]
+    res = json.loads((rep / "results.json").read_text())
+    assert res["model"] == "fibres" and len(res["table"]) == 4 and len(res["runs"]) == 12
+    assert all((rep / r).exists() for r in res["runs"])
+    for row in res["table"]:
+        assert {"case", "model", "E", "strength", "K_IC", "K_IIC", "theta0"} <= set(row)
+        assert row["model"] == "fibres"
+        # SI: a mat of phi = 0.2 of a 2.6-2.8 GPa fibre has E below phi E_f and above 1 MPa (in Pa)
+        assert 1e6 < row["E"] < 0.2 * 2.8e9 * 1.05 and 1e4 < row["strength"] < 0.25 * 60e6
+        for k in ("K_IC", "K_IIC"):
+            assert (row[k] is None) == (k in row["withheld"])
+        for run in row["runs"].values():
+            assert run["model"] == "fibres" and run["seed"] == 1 and run["points"] > 0 and run["steps"] > 0
+            assert read_run(rep / "runs" / run["run_file"])["attrs"]["status"] == "complete"
+    # an aligned mat pulled along its fibres: E = phi E_f (fibres in parallel, within 5 %)
+    al = next(r for r in res["table"] if r["case"] == "aligned pristine")
+    phi = al["runs"]["intact"]["phi"]
+    assert al["E"] == pytest.approx(phi * 2.6e9, rel=0.05)
+    md = (rep / "summary.md").read_text()
+    assert "| aligned pristine | fibres |" in md and "qualitative findings" in md and "Magiera" in md
+    assert "sigma_f: not in Table 1" in md
+    assert {f["finding"].split(" (")[0] for f in res["findings"]} >= {"aligned stiffer than random",
+                                                                    "aligned fails earlier"}
+    # reused on a second run with the same inputs
+    again = Pipeline(rep, mat_scale=0.1, diameter=4e-6, log=lambda s: None).run()
+    assert all(t["reused"] for t in again.values())
+
+
+def test_withholding_of_a_crack_that_did_not_grow():
+    """derive() at the fibre mats' geometry: K_IC and K_IIC withheld with the reason, E and strength kept."""
+    geo = Geometry(0.2)
+    intact = {"E": 5e8, "peak_stress": 10e6}
+    mode1 = {"peak_stress": 9.9e6, "crack_grew": False, "tip_extension": [1e-6, 0.0],
+             "growth_criterion": "both tips moved >= 6 um"}
+    mixed = dict(mode1, theta0=None, theta0_error="the pre-crack did not grow from its tips")
+    rows = {("random", "pristine", "intact"): intact, ("random", "pristine", "mode1"): mode1,
+            ("random", "pristine", "mixed"): mixed}
+    d = derive(rows, "random", "pristine", crack_length=geo.crack_length, width=geo.size[0])
+    assert d["E"] == 5e8 and d["strength"] == 10e6
+    assert d["K_IC"] is None and "did not grow from its tips" in d["K_IC_withheld"] and "0.990 x" in d["K_IC_withheld"]
+    assert d["K_IIC_paper_F"] is None and d["theta0"] is None
+    # grown: Tada's K_IC at the scaled crack (a / W = 0.4 as the paper's), sigma sqrt(pi a) F(0.4)
+    mode1.update(crack_grew=True)
+    mixed.update(crack_grew=True)
+    from pdnet.analysis import k_i_centre_crack
+    d = derive(rows, "random", "pristine", crack_length=geo.crack_length, width=geo.size[0])
+    assert d["K_IC"] == pytest.approx(k_i_centre_crack(9.9e6, 20e-6, 50e-6))
+    assert geo.crack_length / geo.size[0] == pytest.approx(data.CRACK_LENGTH / data.SIZE[0])
+
+
+def test_cli_paper_model_flag():
+    env = {"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"}
+    out = subprocess.run([sys.executable, "-m", "pdnet.cli", "paper", "--help"], capture_output=True, text=True, env=env)
+    assert out.returncode == 0 and "--model {fibres,paper}" in out.stdout
+    out = subprocess.run([sys.executable, "-m", "pdnet.cli", "paper", "--model", "beads"], capture_output=True,
+                         text=True, env=env)
+    assert out.returncode == 2 and "invalid choice: 'beads'" in out.stderr
+
+
+@pytest.mark.slow
+def test_md_inputs_give_the_fibre_its_md_strength(tmp_path):
+    md = {"pristine": str(shared_path("md", "kg_pristine")), "doped": str(shared_path("md", "kg_doped"))}
+    pipe = Pipeline(tmp_path / "r", md=md, md_types=[1], lj_scales=(0.5e-9, 4.0e-21, 1.66e-25), log=lambda s: None)
+    pipe.run(until="fibres")
+    par, fib = pipe.load("parameters")["result"], pipe.load("fibres")["result"]
+    for m in ("pristine", "doped"):
+        assert par[m]["sigma_f"] == pytest.approx(data.FIBRE_STRENGTH[m], abs=0.01e6)
+        assert "mdparams' peak stress of" in par[m]["sigma_f_source"] and par[m]["sigma_f_uncertainty"] > 0
+        # E_f and G0 are the MD fibre's (LJ E ~ 31-36 eps/sigma^3 -> ~1 GPa at these scales), not Table 1's
+        assert 0.5e9 < fib[m]["E"] < 2e9 and fib[m]["G0"] == par[m]["G0"] != data.TABLE1[m]["G0"]
+
+
+def test_breaks_per_fibre_tells_a_crack_from_a_shattered_mat():
+    from pdnet.paper.fibres import DAMAGE_THRESHOLD, breaks_per_fibre
+    from pdnet.scenes.mats import FibreProperties, single_fibre
+    m = single_fibre(40e-6, FibreProperties(E=2.6e9, strength=54e6, G0=0.365), diameter=2e-6)
+    y = m.body.positions[:, 1]
+    h = m.info.spacing
+    dmg = np.zeros(m.body.n)
+    assert breaks_per_fibre(m, dmg) == 0.0
+    dmg[np.abs(y - 20e-6) < h] = DAMAGE_THRESHOLD + 0.1        # one break: the stations on both sides
+    assert breaks_per_fibre(m, dmg) == 1.0
+    dmg[np.abs(y - 8e-6) < h] = 0.375                            # a second, 12 um away
+    dmg[np.abs(y - 32e-6) < h] = 0.2                             # below the threshold: no break
+    assert breaks_per_fibre(m, dmg) == 2.0
