@@ -16,6 +16,7 @@ from pdnet.paper.pipeline import MODEL_STAGES, Pipeline, PipelineError
 from pdnet.paper.table import derive
 
 from tests.conftest import shared_path
+from tests.pdnet.paper.test_pipeline import _check_html
 
 REPO = Path(__file__).resolve().parents[3]
 
@@ -102,6 +103,7 @@ def test_fibre_pipeline_end_to_end(tiny_report):
     md = (rep / "summary.md").read_text()
     assert "| aligned pristine | fibres |" in md and "qualitative findings" in md and "Magiera" in md
     assert "sigma_f: not in Table 1" in md
+    _check_html((rep / "summary.html").read_text(), n_images=len(res["figures"]))
     assert {f["finding"].split(" (")[0] for f in res["findings"]} >= {"aligned stiffer than random",
                                                                     "aligned fails earlier"}
     # reused on a second run with the same inputs
