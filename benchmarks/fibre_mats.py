@@ -4,6 +4,7 @@
     python benchmarks/fibre_mats.py phi           # E / E_affine vs phi, log-log slope of E against phi
     python benchmarks/fibre_mats.py horizon       # strength and toughness as the fibre horizon h shrinks
     python benchmarks/fibre_mats.py rate          # E and strength against the loading rate
+    python benchmarks/fibre_mats.py grips         # bonds at the grips unbreakable (default) or not
     python benchmarks/fibre_mats.py paper         # the paper-size mat (500 x 500 x 5 um, d = 2 um) to failure
     python benchmarks/fibre_mats.py paper1um      # d = 1 um: points, bonds, the measured step rate
 
@@ -45,7 +46,12 @@ def run(f, size, *, arrangement="random2d", transits=20, seed=1, **kw):
     c = r.curve
     work = float(np.trapezoid(c.stress, c.strain)) if hasattr(np, "trapezoid") else float(np.trapz(c.stress, c.strain))
     area = size[0] * size[2]
-    return {"arrangement": arrangement, "phi": m.info.phi, "n_fibres": m.info.n_fibres, "points": r.n_points,
+    # where it broke: the share of the damaged points (damage > 0.05) within 10 um of a grip
+    y = m.body.positions[:, 1]
+    dmg = r.snapshots[-1] > 0.05
+    near = (y < 15e-6) | (y > size[1] - 15e-6)
+    at_grips = float((dmg & near).sum() / max(dmg.sum(), 1))
+    return {"damage_share_at_grips": at_grips, "arrangement": arrangement, "phi": m.info.phi, "n_fibres": m.info.n_fibres, "points": r.n_points,
             "bonds": r.n_bonds, "steps": r.steps, "dt": r.dt, "build_s": build, "wall_s": r.wall_time,
             "E": E, "E_affine": Eaff, "E_over_affine": E / Eaff, "strength": pk, "strain_at_peak": epk,
             "work_of_fracture": work, "broken_bond_energy_per_area": r.extra["broken_bond_energy"] / area,
@@ -70,7 +76,7 @@ def show(rows, keys):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("mode", choices=["junctions", "phi", "horizon", "rate", "paper", "paper1um"])
+    ap.add_argument("mode", choices=["junctions", "phi", "horizon", "rate", "grips", "paper", "paper1um"])
     ap.add_argument("--size", type=float, default=100.0, help="mat side [um]")
     ap.add_argument("--arrangement", default="random2d")
     a = ap.parse_args(argv)
@@ -103,6 +109,13 @@ def main(argv=None):
         for transits in (10, 20, 40, 80):
             rows.append({"transits": transits, **run(f, size, arrangement=a.arrangement, transits=transits)})
         show(rows, ["transits", "strain_rate", "steps", "E", "strength", "strain_at_peak", "wall_s"])
+    elif a.mode == "grips":
+        for held in (True, False):
+            r = run(f, size, arrangement=a.arrangement, unbreakable_grips=held)
+            # where the mat broke: the mean y of the broken fibre bonds, over the length
+            rows.append({"unbreakable_grips": str(held), **r})
+        show(rows, ["unbreakable_grips", "E", "strength", "strain_at_peak", "work_of_fracture",
+                    "damage_share_at_grips"])
     elif a.mode == "paper":
         rows.append(run(f, (500e-6, 500e-6, 5e-6), arrangement=a.arrangement, grip_width=25e-6))
         show(rows, ["arrangement", "points", "bonds", "steps", "build_s", "wall_s", "E", "strength", "stopped"])
@@ -128,7 +141,7 @@ def main(argv=None):
                      "dt": sim.dt, "estimated_s_to_failure": est if est is not None else float("nan"),
                      "phi": m.info.phi, "n_fibres": m.info.n_fibres})
         show(rows, ["points", "bonds", "build_s", "s_per_step", "dt", "estimated_s_to_failure"])
-    save(a.mode if a.mode not in ("junctions", "phi", "horizon", "rate") or a.arrangement == "random2d"
+    save(a.mode if a.mode not in ("junctions", "phi", "horizon", "rate", "grips") or a.arrangement == "random2d"
          else f"{a.mode}_{a.arrangement}", rows, extra)
     print(f"load average after: {os.getloadavg()}")
 
