@@ -5,10 +5,11 @@
 The scene of benchmarks/throughput.py (10 000-point plate, 3.9 M directed bonds). The kernel of
 git revision ``--rev`` (one scalar c, a 0/1 alive byte) is loaded from git into a temporary module
 and timed against today's (each bond's byte indexes small tables of c and s0) on the same arrays,
-alternating calls, 1 and 2 threads: the variable-s0 kernel (LAMMPS' law, alpha = 0.25), today's
-kernel with three families on random bonds, and the constant-s0 loop. Prints the median time per
-call and, as its last line, ``families cost: 1 thread X %, 2 threads Y %`` (today's single-family
-kernel against the old one; positive = slower).
+alternating calls, 1 and 2 threads: the variable-s0 loop (LAMMPS' law, alpha = 0.25: the default
+path of a PMB body, which takes the table's single c) and the constant-s0 loop with three families
+on random bonds (the path of a body with families: c and s0 from the tables). Prints the median
+time per call and, as its last line, ``families cost: 1 thread X %, 2 threads Y %`` (today's
+variable-s0 loop against the old kernel; positive = slower).
 """
 from __future__ import annotations
 
@@ -72,18 +73,13 @@ def main():
         K.bond_forces(x, x0, vol, b.indptr, b.indices, b.alive.copy(), sim.ctab, sim.stab, s0, np.empty(n), f,
                       sim.horizon, sim.half_lc, sim.s00, sim.alpha, bad, cand, track_min=True)
 
-    def f_fam():
-        f = np.zeros((n, 3))
-        K.bond_forces(x, x0, vol, b.indptr, b.indices, fam.copy(), ctab3, stab3, s0, np.empty(n), f,
-                      sim.horizon, sim.half_lc, sim.s00, sim.alpha, bad, cand, track_min=True)
-
     def f_const():
         f = np.zeros((n, 3))
         K.bond_forces(x, x0, vol, b.indptr, b.indices, fam.copy(), ctab3, stab3, s0, np.empty(n), f,
                       sim.horizon, sim.half_lc, np.inf, 0.0, bad, cand, track_min=False)
 
-    cases = {"old kernel (scalar c)": f_old, "families kernel, 1 family": f_new,
-             "families kernel, 3 families": f_fam, "constant-s0 loop, 3 families": f_const}
+    cases = {"old kernel (scalar c)": f_old, "variable-s0 loop (PMB)": f_new,
+             "constant-s0 loop, 3 families": f_const}
     cost = {}
     for threads in (1, 2):
         if threads > numba.config.NUMBA_NUM_THREADS:
@@ -101,7 +97,7 @@ def main():
         for k, v in med.items():
             print(f"{threads} thread(s) {k:30s} {v * 1e3:7.2f} ms/call  {b.n_directed / v:.3g} bond updates/s  "
                   f"{100 * (v / med['old kernel (scalar c)'] - 1):+.1f} %")
-        cost[threads] = 100 * (med["families kernel, 1 family"] / med["old kernel (scalar c)"] - 1)
+        cost[threads] = 100 * (med["variable-s0 loop (PMB)"] / med["old kernel (scalar c)"] - 1)
     print(f"bond arrays: {b.nbytes / b.n_directed:.2f} bytes per directed bond (the family is the state byte)")
     print(f"load average after: {os.getloadavg()}")
     print(f"families cost: 1 thread {cost[1]:+.1f} %, 2 threads {cost.get(2, float('nan')):+.1f} %")

@@ -129,9 +129,13 @@ def _nu_line(horizon, half_lc):
 
 
 @njit(fastmath={"reassoc", "nsz"}, error_model="numpy", cache=True)
-def _row_forces(k0, k1, xi, yi, zi, x0i, y0i, z0i, x, x0, vol, indices, code, ctab, stab, s0i, s0,
+def _row_forces(k0, k1, xi, yi, zi, x0i, y0i, z0i, x, x0, vol, indices, code, c, s0i, s0,
                 horizon, half_lc, nu_slope, nu_offset):
-    """One row, variable critical stretch: (fx, fy, fz, order key of the min stretch, break candidates)."""
+    """One row, variable critical stretch: (fx, fy, fz, order key of the min stretch, break candidates).
+
+    The variable critical stretch belongs to a single-material body (PMB, LAMMPS' law): one
+    micromodulus c for every intact bond and no family s0, so this loop gathers no table.
+    """
     fx = 0.0
     fy = 0.0
     fz = 0.0
@@ -145,15 +149,13 @@ def _row_forces(k0, k1, xi, yi, zi, x0i, y0i, z0i, x, x0, vol, indices, code, ct
         dely = yi - x[j, 1]
         delz = zi - x[j, 2]
         r, stretch, rk = _pmb_bond(delx, dely, delz, x0i - x0[j, 0], y0i - x0[j, 1], z0i - x0[j, 2],
-                                   ctab[b] * vol[j], horizon, half_lc, nu_slope, nu_offset)
+                                   c * vol[j], horizon, half_lc, nu_slope, nu_offset)
         fbond = -(rk / r) if (intact and r > 0.0) else 0.0
         fx += delx * fbond
         fy += dely * fbond
         fz += delz * fbond
         s0j = s0[j]
         lim = s0i if s0i < s0j else s0j
-        sb = stab[b]
-        lim = sb if sb < lim else lim
         ncand += 1 if (intact and stretch > lim - _BREAK_MARGIN) else 0
         key = order_key(stretch) if intact else _KEY_NONE
         kmin = key if key < kmin else kmin
@@ -243,7 +245,7 @@ def _forces_pass(x, x0, vol, indptr, indices, code, ctab, stab, s0, s0_new, f, h
         if track_min:
             fx, fy, fz, kmin, ncand = _row_forces(indptr[i], indptr[i + 1], x[i, 0], x[i, 1], x[i, 2],
                                                   x0[i, 0], x0[i, 1], x0[i, 2], x, x0, vol, indices, code,
-                                                  ctab, stab, s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
+                                                  ctab[1], s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
             s0_new[i] = np.inf if kmin == _KEY_NONE else s00 - alpha * from_order_key(kmin)
         else:
             fx, fy, fz, nalive, ncand = _row_forces_const(indptr[i], indptr[i + 1], x[i, 0], x[i, 1], x[i, 2],
@@ -281,7 +283,11 @@ def bond_forces(x, x0, vol, indptr, indices, code, ctab, stab, s0, s0_new, f, ho
     family, ``inf``: none); row 0 is the broken bond (c = 0). ``half_lc`` = 0
     switches the volume factor off. ``bad[i]`` is set when the force on i is not
     finite. ``track_min`` False (default: ``alpha == 0``) is the constant-s0
-    loop; compacted rows pass ``slot`` and the full ``code_all``.
+    loop; compacted rows pass ``slot`` and the full ``code_all``. The
+    variable-s0 loop (``track_min``) is that of a single-material body: it
+    takes ``ctab[1]`` for every intact bond and no family s0 (a body with
+    several families runs the constant-s0 loop; :class:`pdnet.Simulation`
+    sees to it).
     """
     n = x.shape[0]
     if cand is None:
