@@ -78,8 +78,8 @@ def pull_mat(mat, *, strain_rate: float, max_strain: float, area: float | None =
              stop_fraction: float = 0.02, progress=None) -> MatTest:
     """Pull ``mat`` (a :class:`pdnet.scenes.mats.FibreMat` with grips) at ``strain_rate`` [1/s].
 
-    Stops at complete failure (after the peak, the mean stress of the last ``5 * every`` steps is
-    below ``stop_fraction`` of the peak) or at ``max_strain``.
+    Stops at complete failure (bonds have broken and, after the peak, the mean stress of the last
+    ``5 * every`` steps is below ``stop_fraction`` of the peak) or at ``max_strain``.
     """
     body = mat.body
     if "bottom" not in body.groups or "top" not in body.groups:
@@ -123,7 +123,10 @@ def pull_mat(mat, *, strain_rate: float, max_strain: float, area: float | None =
             progress(sim, cur)
         n_last = res.series["time"].shape[0] - 1
         last = cur.stress[-n_last:]
-        if peak > 0 and np.argmax(cur.stress) < cur.stress.size - n_last and last.mean() < stop_fraction * peak:
+        # failed: past the peak, the stress near zero, and bonds broken (the ringing of an intact mat
+        # can dip the stress to zero early on)
+        if peak > 0 and nb > 0 and np.argmax(cur.stress) < cur.stress.size - n_last \
+                and last.mean() < stop_fraction * peak:
             stopped = "failure"
             break
     if stimes[-1] != sim.time:
