@@ -152,7 +152,8 @@ class Simulation:
     Parameters
     ----------
     body : Body
-    material : PMB
+    material : PMB, or Families (each bond's constants from its family's row: give ``bonds`` with
+        each bond's code, e.g. a fibre mat's; native mode, float64, no contact or volume factor)
     boundary : sequence of Velocity / BodyForce
     initial_velocity : (N, 3) [m/s] or None
         E.g. :func:`pdnet.scenes.linear_profile`; prescribed groups take their
