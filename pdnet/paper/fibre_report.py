@@ -14,7 +14,7 @@ import numpy as np
 
 from .data import BETA, EXPERIMENTS, TABLE2, TABLE2_MATERIAL
 from .fibres import DAMAGE_THRESHOLD, MODES, Geometry
-from .report import MODELS, _SIGN, _f, _jsonable, case_table, to_html
+from .report import MODELS, _SIGN, _f, _jsonable, case_table, table2_lines, to_html
 from .table import RUN_LABEL, mts_theta0
 
 __all__ = ["build_fibres", "findings", "WHY_FIBRES"]
@@ -37,8 +37,6 @@ WHY_FIBRES = {
               "|theta0| = 70 deg without a sign.",
 }
 
-_QUANTITIES = (("E", "E [MPa]", 1e6, 0), ("strength", "strength [MPa]", 1e6, 2),
-               ("K_IC", "K_IC [MPa m^0.5]", 1e6, 4), ("K_IIC", "K_IIC [MPa m^0.5]", 1e6, 4))
 
 
 def _curve(runs: Path, row):
@@ -179,28 +177,8 @@ def _markdown(r, figures: dict) -> str:
               "(no junctions: a bundle of independent fibres, so a pre-crack's peak is that of the fibres it does "
               "not cut). E_affine: the affine (Cox) modulus of the mat's own fibre directions.", "",
               "## Table 2 (the paper's rows 1-4)", "",
-              "Each cell: ours (the paper's; ours / paper). The paper gives theta0 as a magnitude (+-).", "",
-              "| case | model | " + " | ".join(lab for _, lab, _, _ in _QUANTITIES) + " | theta0 [deg] |",
-              "|---|---|" + "---|" * (len(_QUANTITIES) + 1)]
-    for d in r["table"]:
-        cells = []
-        for k, _, scale, dig in _QUANTITIES:
-            p = d["paper"].get(k)
-            if d[k] is None:
-                cells.append(f"withheld ({_f(p, scale, dig)})" if k in d["withheld"] else f"- ({_f(p, scale, dig)})")
-            else:
-                cells.append(f"{_f(d[k], scale, dig)} ({_f(p, scale, dig)}; {d['ratio'][k]:.2f}x)")
-        th, pth = d["theta0"], d["paper"].get("theta0")
-        paper_th = "-" if pth is None else f"+-{pth:.0f}"
-        cells.append(("withheld" if "theta0" in d["withheld"] else "-") + f" ({paper_th})" if th is None
-                     else f"{th:+.1f} ({paper_th})")
-        lines.append(f"| {d['case']} | {d['model']} | " + " | ".join(cells) + " |")
-    lines += ["", f"Signs: {_SIGN} MTS for a homogeneous isotropic plate at beta = {BETA:.0f} deg: "
-              f"{r['mts_theta0']:+.1f} deg.", "", "Why ours differ from the paper's:", ""]
-    lines += [f"- {k}: {v}" for k, v in WHY_FIBRES.items()]
-    withheld = [(d["case"], k, v) for d in r["table"] for k, v in d["withheld"].items()]
-    if withheld:
-        lines += ["", "Withheld:", ""] + [f"- {c}, {k}: {v}" for c, k, v in withheld]
+              "Each cell: ours (the paper's; ours / paper). The paper gives theta0 as a magnitude (+-).", ""]
+    lines += table2_lines(r, WHY_FIBRES)
     lines += ["", "## The experiments of the paper's Table 2 (rows 5-8)", "",
               "Ours: the pristine mat of the same orientation (no gelatine or HA in our fibres).", "",
               "| row | reference | orientation | treatment | E [MPa] | strength [MPa] | ours E (ratio) | ours strength (ratio) |",

@@ -85,6 +85,33 @@ def _f(v, scale=1.0, d=3):
     return "-" if v is None else f"{v / scale:.{d}f}"
 
 
+def table2_lines(r, why: dict) -> list[str]:
+    """The Markdown of the Table-2 comparison: its table, the sign convention, why ours differ, what is withheld."""
+    lines = ["| case | model | " + " | ".join(lab for _, lab, _, _ in _QUANTITIES) + " | theta0 [deg] |",
+             "|---|---|" + "---|" * (len(_QUANTITIES) + 1)]
+    for d in r["table"]:
+        cells = []
+        for k, _, scale, dig in _QUANTITIES:
+            p = d["paper"].get(k)
+            if d[k] is None:
+                cells.append(f"withheld ({_f(p, scale, dig)})" if k in d["withheld"] else f"- ({_f(p, scale, dig)})")
+            else:
+                cells.append(f"{_f(d[k], scale, dig)} ({_f(p, scale, dig)}; {d['ratio'][k]:.2f}x)")
+        th, pth = d["theta0"], d["paper"].get("theta0")
+        paper_th = "-" if pth is None else f"+-{pth:.0f}"
+        cells.append(("withheld" if "theta0" in d["withheld"] else "-") + f" ({paper_th})" if th is None
+                     else f"{th:+.1f} ({paper_th})")
+        lines.append(f"| {d['case']} | {d['model']} | " + " | ".join(cells) + " |")
+    lines += ["", f"Signs: {_SIGN} MTS for a homogeneous isotropic plate at beta = {BETA:.0f} deg: "
+              f"{r['mts_theta0']:+.1f} deg.", "", "Why ours differ from the paper's:", ""]
+    lines += [f"- {k}: {v}" for k, v in why.items()]
+    withheld = [(d["case"], k, v) for d in r["table"] for k, v in d["withheld"].items()]
+    if withheld:
+        lines += ["", "Withheld:", ""] + [f"- {c}, {k}: {v}" for c, k, v in withheld]
+    return lines
+
+
+
 def _markdown(r, figures: dict) -> str:
     lines = ["# pdnet paper: from the MD nanofibre to fibrous networks", "",
              f"Reproduce: `{r['command']}`", "",
@@ -114,28 +141,8 @@ def _markdown(r, figures: dict) -> str:
         for n in c["notes"]:
             lines.append(f"- {m}: {n}")
     lines += ["", "## Networks (paper Table 2)", "",
-              "Each cell: ours (the paper's; ours / paper). `withheld`: see the reasons below the table. The paper gives theta0 as a magnitude (+-).", "",
-              "| case | model | " + " | ".join(lab for _, lab, _, _ in _QUANTITIES) + " | theta0 [deg] |",
-              "|---|---|" + "---|" * (len(_QUANTITIES) + 1)]
-    for d in r["table"]:
-        cells = []
-        for k, _, scale, dig in _QUANTITIES:
-            p = d["paper"].get(k)
-            if d[k] is None:
-                cells.append(f"withheld ({_f(p, scale, dig)})" if k in d["withheld"] else f"- ({_f(p, scale, dig)})")
-            else:
-                cells.append(f"{_f(d[k], scale, dig)} ({_f(p, scale, dig)}; {d['ratio'][k]:.2f}x)")
-        th, pth = d["theta0"], d["paper"].get("theta0")
-        paper_th = "-" if pth is None else f"+-{pth:.0f}"
-        cells.append(("withheld" if "theta0" in d["withheld"] else "-") + f" ({paper_th})" if th is None
-                     else f"{th:+.1f} ({paper_th})")
-        lines.append(f"| {d['case']} | {d['model']} | " + " | ".join(cells) + " |")
-    lines += ["", f"Signs: {_SIGN} MTS for a homogeneous isotropic plate at beta = {BETA:.0f} deg: "
-              f"{r['mts_theta0']:+.1f} deg.", "", "Why ours differ from the paper's:", ""]
-    lines += [f"- {k}: {v}" for k, v in WHY.items()]
-    withheld = [(d["case"], k, v) for d in r["table"] for k, v in d["withheld"].items()]
-    if withheld:
-        lines += ["", "Withheld:", ""] + [f"- {c}, {k}: {v}" for c, k, v in withheld]
+              "Each cell: ours (the paper's; ours / paper). `withheld`: see the reasons below the table. The paper gives theta0 as a magnitude (+-).", ""]
+    lines += table2_lines(r, WHY)
     lines += ["", "## Runs (provenance of every number above)", "",
               "| case | run | model | points | bonds | dt [s] | dt / bound | steps | seed | stopped at | wall [s] | run file |",
               "|---|---|---|---|---|---|---|---|---|---|---|---|"]
