@@ -196,6 +196,13 @@ def _row_forces_const(k0, k1, xi, yi, zi, x0i, y0i, z0i, x, x0, vol, indices, co
 
 
 @njit(inline="always")
+def break_limit(s0i, s0j, sb):
+    """The breaking rule's limit: min(s0_i, s0_j, s0 of the bond's family)."""
+    lim = s0i if s0i < s0j else s0j
+    return sb if sb < lim else lim
+
+
+@njit(inline="always")
 def bond_stretch(i, j, x, x0):
     """The stretch of bond i-j with LAMMPS' exact operations (bitwise equal from both ends)."""
     return _pmb_bond(x[i, 0] - x[j, 0], x[i, 1] - x[j, 1], x[i, 2] - x[j, 2],
@@ -223,10 +230,7 @@ def _exact_break(x, x0, indptr, indices, code, stab, s0, cand, slot, code_all):
             if b == 0:
                 continue
             j = indices[k]
-            s0j = s0[j]
-            lim = s0i if s0i < s0j else s0j
-            sb = stab[b]
-            lim = sb if sb < lim else lim
+            lim = break_limit(s0i, s0[j], stab[b])
             if bond_stretch(i, j, x, x0) > lim:
                 code[k] = 0
                 if mapped:
@@ -663,10 +667,7 @@ def _row_forces32(i, k0, k1, u, x0, vol, indices, code, ctab, stab, s0i, s0, hor
         fx += dx * fbond
         fy += dy * fbond
         fz += dz * fbond
-        s0j = s0[j]
-        lim = s0i if s0i < s0j else s0j
-        sb = stab[b]
-        lim = sb if sb < lim else lim
+        lim = break_limit(s0i, s0[j], stab[b])
         ncand += 1 if (intact and s > lim - _BREAK_MARGIN32) else 0
         key = _order_key32(s) if intact else _KEY32_NONE
         kmin = key if key < kmin else kmin
@@ -715,10 +716,7 @@ def bond_forces32(u, x0, vol, indptr, indices, code, slot, code_all, ctab32, sta
             if b == 0:
                 continue
             j = indices[k]
-            s0j = s0[j]
-            lim = s0i if s0i < s0j else s0j
-            sb = stab[b]
-            lim = sb if sb < lim else lim
+            lim = break_limit(s0i, s0[j], stab[b])
             s = _stretch32(i, j, u, x0)[0]
             if np.float64(s) > lim:
                 code[k] = 0
