@@ -69,7 +69,9 @@ def bending(f, d, h, slender=20):
 def break_energy(f, d, h=None):
     """Quasi-static break of a fibre with a weakest middle section: broken-bond energy / (G0 A)."""
     lat = FibreLattice(f, d, h)
-    m = single_fibre(30 * lat.spacing, f, diameter=d, spacing=lat.spacing, grip_width=2 * lat.spacing)
+    # 16 stations: the energy of one break does not depend on the length (the stored elastic energy is
+    # released, not dissipated); halves much longer than ~10 stations relax too slowly after the break
+    m = single_fibre(16 * lat.spacing, f, diameter=d, spacing=lat.spacing, grip_width=2 * lat.spacing)
     # linear up to the first break: one step to 99 % of the failure strain, then 0.05 % steps
     r = break_quasi_static(m, start_strain=0.99 * f.failure_strain, max_strain=1.1 * f.failure_strain, steps=220,
                            tol=1e-5)

@@ -166,17 +166,25 @@ class FibreBreak:
 
 
 def break_quasi_static(mat, *, max_strain: float, steps: int, start_strain: float = 0.0, tol: float = 1e-6,
-                       max_iter: int = 500_000) -> FibreBreak:
+                       max_iter: int = 500_000, event_window: float | None = None) -> FibreBreak:
     """Load ``mat`` (with grips) quasi-statically and break its bonds one event at a time.
 
     The first load step takes the grips to ``start_strain`` (for a body that is linear up to its
     first break, a strain just below it), each further step moves them apart by
     ``(max_strain - start_strain) / steps`` of the gauge; after each the body relaxes to
     equilibrium (adaptive dynamic relaxation, :func:`pdnet.quasistatic.relax`). Then, while some bond
-    is beyond its critical stretch, only the bonds with the largest ``s / s0`` (within 1e-9) break
+    is beyond its critical stretch, only the bonds with the largest ``s / s0`` break (one *event*)
     and the body is relaxed again: the sequentially linear way of following an unstable brittle
     fracture through equilibrium states, with no inertia to break anything the fracture itself does
     not (an explicit run breaks the sections next to a fresh break by the ringing of the release).
+
+    An event is every bond whose ``s / s0`` is within ``event_window`` (relative) of the largest;
+    the default ``10 tol`` is the accuracy of the relaxed stretches, so bonds that equilibrium cannot
+    tell apart (the three strands of a fibre's weakest section) break together, as the section of a
+    continuous fibre does. A window far below ``tol`` lets the relaxation's residual pick one strand
+    first: the section then opens on one side, bends, and breaks diagonals of the neighbouring gaps
+    too (+12 % energy at the derived horizon, ``docs/fibre_model.md``). The window must stay below the
+    spacing of the mat's strength levels (``strength_scatter``) or distinct sections break as one.
     """
     from ..quasistatic import fictitious_density, relax
     body = mat.body
@@ -193,6 +201,9 @@ def break_quasi_static(mat, *, max_strain: float, steps: int, start_strain: floa
     fixed = sim.fixed == 1
     if not (0 <= start_strain < max_strain):
         raise ValueError(f"start_strain must be in [0, max_strain), got {start_strain!r}")
+    window = 10.0 * tol if event_window is None else float(event_window)
+    if not (0.0 <= window < 1.0):
+        raise ValueError(f"event_window must be in [0, 1), got {event_window!r}")
     du = 0.5 * (max_strain - start_strain) / steps * gauge / KU_LENGTH
     du0 = 0.5 * start_strain * gauge / KU_LENGTH
     sign = np.where(np.isin(np.arange(body.n), top), 1.0, -1.0)
@@ -220,7 +231,7 @@ def break_quasi_static(mat, *, max_strain: float, steps: int, start_strain: floa
                                          f"{sim.broken_bonds()} broken bonds (a point held by too few bonds)")
             if top_ratio <= 1.0:
                 break
-            bonds.alive[ratio >= top_ratio * (1.0 - 1e-9)] = 0
+            bonds.alive[ratio >= top_ratio * (1.0 - window)] = 0
             lam = fictitious_density(sim)
         f[:] = 0.0
         sim.f[:] = 0.0

@@ -13,7 +13,7 @@ import pytest
 
 import pdnet
 from pdnet.analysis.mechanics import young_modulus
-from pdnet.protocols import pull_mat
+from pdnet.protocols import break_quasi_static, pull_mat
 from pdnet.quasistatic import relax
 from pdnet.scenes.mats import FibreLattice, FibreProperties, affine_modulus, fibre_mat, single_fibre
 
@@ -71,6 +71,20 @@ def test_free_fibre_bending_stiffness_cantilever():
     delta = sim.displacements[tip, 0].mean()
     EI = F * arm**3 / (3 * delta)
     assert EI == pytest.approx(FIBRE.E * math.pi * D**4 / 64, rel=0.10)
+
+
+def test_fibre_break_at_the_derived_horizon_dissipates_G0():
+    """A quasi-static break of a d = 0.2 um fibre at its derived horizon: the energy of the bonds that
+    broke is G0 A within 5 % (G0 A: the fibre's fracture energy times its section), and the fibre
+    separates (the grip force falls to zero)."""
+    d = 0.2e-6
+    lat = FibreLattice(FIBRE, d)
+    m = single_fibre(14 * lat.spacing, FIBRE, diameter=d, spacing=lat.spacing, grip_width=2 * lat.spacing)
+    s0 = FIBRE.failure_strain
+    r = break_quasi_static(m, start_strain=0.99 * s0, max_strain=1.1 * s0, steps=220, tol=1e-5)
+    assert r.converged
+    assert r.force[-1] < 1e-3 * r.peak_force
+    assert r.broken_energy == pytest.approx(FIBRE.G0 * lat.area, rel=0.05)
 
 
 def test_aligned_mat_is_fibres_in_parallel():
