@@ -30,7 +30,7 @@ _LAZY = {
     "write_lammps_data": ("pdnet.io.lammps_data", "write_lammps_data"),
     "load_scene": ("pdnet.scene", "load_scene"),
     "ensemble": ("pdnet.ensembles", "ensemble"),
-    "resume": ("pdnet.io.hdf5", "resume"),
+    "resume": ("pdnet.protocols.resume", "resume"),
 }
 
 __all__ = sorted(_LAZY) + ["scenes", "units", "__version__"]

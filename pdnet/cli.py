@@ -104,7 +104,7 @@ def _cmd_resume(args) -> int:
     import numba
     if args.threads:
         numba.set_num_threads(args.threads)
-    from .io.hdf5 import resume
+    from .protocols.resume import resume
     from .solver import BlowUpError
     try:
         sim, res = resume(args.resume, progress=None if not args.quiet else False, refine=args.refine_dt)

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 import pdnet
-from pdnet.io.hdf5 import last_checkpoint, resume
+from pdnet.io.hdf5 import last_checkpoint
+from pdnet.protocols import resume
 
 REPO = Path(__file__).resolve().parents[2]
 

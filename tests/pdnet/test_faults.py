@@ -19,6 +19,7 @@ import pdnet
 from pdnet import cli
 from pdnet.errors import UserError
 from pdnet.io import hdf5
+from pdnet.protocols import resume
 from pdnet.units import LAMMPS_STYLES, parse_quantity
 
 REPO = Path(__file__).resolve().parents[2]
@@ -229,7 +230,7 @@ def test_sigint_marks_interrupted_writes_a_checkpoint_and_resumes_bitwise(tmp_pa
     assert attrs["status"] == "interrupted" and "SIGINT" in attrs["message"]
     state, _ = hdf5.last_checkpoint(out)
     assert 0 < state["step"] < 40000 and state["step"] % 100 == 0     # written on the way out
-    sim, _ = hdf5.resume(out, progress=False)
+    sim, _ = resume(out, progress=False)
     assert pdnet.read_run(out)["attrs"]["status"] == "complete"
     for a, b in zip(_final_state(sim), _final_state(ref_sim)):
         assert np.array_equal(a, b)
@@ -243,7 +244,7 @@ def test_resume_of_a_failed_run_is_refused(tmp_path):
         f.attrs["status"] = "failed"
         f.attrs["message"] = "blow-up at step 350"
     with pytest.raises(UserError, match="the run failed"):
-        hdf5.resume(out)
+        resume(out)
 
 
 def test_corrupted_checkpoint_is_refused(tmp_path):
@@ -260,7 +261,7 @@ def test_corrupted_checkpoint_is_refused(tmp_path):
         fh.seek(offset + 17)
         fh.write(bytes([b[0] ^ 0xFF]))
     with pytest.raises(UserError, match="corrupted"):
-        hdf5.resume(out)
+        resume(out)
 
 
 def test_ensemble_tasks_keyed_by_their_input():
@@ -300,7 +301,7 @@ def test_truncated_run_file_fails_at_once(run_file, tmp_path, cut):
     with pytest.raises(UserError, match="truncated"):
         pdnet.read_run(p)
     with pytest.raises(UserError, match="truncated"):
-        hdf5.resume(p)
+        resume(p)
 
 
 def test_flipped_bytes_never_hang(run_file, tmp_path):
@@ -533,9 +534,9 @@ def test_failed_run_continues_only_with_a_finer_dt_recorded(tmp_path):
         build(1.0001 * crit).run(steps=3000, every=10, output=str(out), checkpoint_every=10)
     assert pdnet.read_run(out)["attrs"]["status"] == "failed"
     with pytest.raises(UserError, match="the run failed"):
-        hdf5.resume(out, build(1.0001 * crit))
+        resume(out, build(1.0001 * crit))
     t_ckpt = hdf5.last_checkpoint(out)[0]["step"] * 1.0001 * crit
-    sim, _ = hdf5.resume(out, build(1.0001 * crit / 4), refine=4)
+    sim, _ = resume(out, build(1.0001 * crit / 4), refine=4)
     run = pdnet.read_run(out)
     assert run["attrs"]["status"] == "complete"
     assert run["attrs"]["provenance.dt"] == pytest.approx(1.0001 * crit / 4)

@@ -8,6 +8,7 @@ import pytest
 import pdnet
 from pdnet import scenes
 from pdnet.io import hdf5
+from pdnet.protocols import resume
 
 
 def _read_xdmf(path):
@@ -77,6 +78,6 @@ def test_run_file_in_hdf5_newest_format_resumes(tmp_path, monkeypatch):
                          checkpoint_every=10)
     with h5py.File(out, "r+") as f:         # as if it had stopped at step 10
         f.attrs["status"] = np.bytes_(b"interrupted")
-    hdf5.resume(out, _plate_sim())
+    resume(out, _plate_sim())
     run = pdnet.read_run(out)
     assert run["attrs"]["status"] == "complete" and run["fields"]["time"].size == 3
