@@ -38,6 +38,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 import pdnet  # noqa: E402
 from pdnet import scenes  # noqa: E402
 from pdnet import analysis as A  # noqa: E402
+from pdnet.protocols import tensile_test  # noqa: E402
 
 E_TARGET = 257e6       # [Pa]
 G_TARGET = 0.0242      # [J/m^2]
@@ -61,7 +62,7 @@ def plate_run(dx: float, delta: float, beta: float | None, t_end: float = 1.2e-6
     if beta is not None:
         body.cracks.append(scenes.centre_crack((L, L, dx), 2 * A_HALF, beta))
     mat = slab_material(delta, dx)
-    run = A.tensile_test(body, mat, speed=speed, strip=STRIP, area=L * dx, t_end=t_end / speed, safety=safety,
+    run = tensile_test(body, mat, speed=speed, strip=STRIP, area=L * dx, t_end=t_end / speed, safety=safety,
                          every=max(1, int(round(2 / speed))), snapshot_every=5)
     return body, mat, run
 
@@ -78,7 +79,7 @@ def mode_one(dx, delta, speed=SPEED):
 
 def intact_modulus(dx, delta, speed=SPEED, volume_correction=None):
     body = scenes.plate(L, L, dx, dx)
-    run = A.tensile_test(body, slab_material(delta, dx), speed=speed, strip=STRIP, area=L * dx,
+    run = tensile_test(body, slab_material(delta, dx), speed=speed, strip=STRIP, area=L * dx,
                          t_end=0.25e-6 / speed, safety=0.5, every=max(1, int(round(2 / speed))),
                          snapshot_every=5, volume_correction=volume_correction)
     fit = A.young_modulus(run.curve)

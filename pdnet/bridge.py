@@ -3,8 +3,8 @@
 * :func:`pmb_constants` turns (K or E + nu, G0) and a horizon into ``PMB(c, s00)``
   (``c = 18 K/(pi delta^4)``, ``s00 = sqrt(5 G0/(9 K delta))``), from numbers,
   ``"<number> <unit>"`` strings or mdparams' ``FibreParameters``.
-* :func:`fibre_test` pulls the paper's single PD fibre to failure and reports its
-  peak force, strength and strain at the peak.
+* :func:`fibre_test` (defined in :mod:`pdnet.protocols.fibre`, which drives the run) pulls the
+  paper's single PD fibre to failure and reports its peak force, strength and strain at the peak.
 * :func:`calibrate_horizon` finds the horizon whose PD fibre strength matches the
   MD fibre's, c and s0 recomputed from K and G0 at every trial (Brent's method on
   a bracket), and reports every trial.
@@ -18,9 +18,9 @@ import time
 import warnings
 from dataclasses import dataclass, field
 
-import numpy as np
 
 from .material import PMB
+from .protocols.fibre import fibre_test
 from .units import parse_quantity, to_si
 
 __all__ = ["pmb_constants", "pmb_from_md", "fibre_test", "calibrate_horizon", "Calibration",
@@ -85,54 +85,6 @@ def pmb_from_md(params, horizon, density, alpha: float = 0.25, warn: bool = True
     """:func:`pmb_constants` from mdparams' ``FibreParameters`` (K, nu, E and G0 with their units)."""
     return pmb_constants(K=params.K, E=params.E, nu=params.nu, G0=params.G0, horizon=horizon,
                          density=density, alpha=alpha, warn=warn)
-
-
-def fibre_test(material: PMB, *, length, spacing, strip, speed, dt=None, every=10, t_end=None) -> dict:
-    """Pull a single PD fibre (a line of points, SI: length, spacing, strip [m], speed [m/s]) to failure.
-
-    The paper's fibre is ``pdnet.paper.data.FIBRE``. The fibre runs along x; its
-    strips move at -/+speed with the linear initial profile. dt defaults to min(0.8 x the Silling-Askari bound, 1e-4 us): the
-    fibre fails after ~0.25 us, and the peak force is converged to 1e-5 at
-    dt = 1e-4 us (PERI_SEMANTICS.md: 1e-5 reproduces 1e-6 to six digits).
-
-    Returns ``peak_force`` [N], ``strength`` = peak force / dx^2 [Pa],
-    ``strain_at_peak`` (grip separation / gauge length), ``elongation`` [m] and
-    ``force`` [N] curves, ``steps``, ``dt`` [s], ``wall_time`` [s].
-    """
-    from . import scenes
-    from .solver import Simulation, Velocity
-    body = scenes.fibre(length, spacing)
-    scenes.add_strips(body, 0, strip)
-    v0 = scenes.linear_profile(body, 0, speed, strip)
-    bcs = [Velocity("bottom", (-speed, 0.0, 0.0)), Velocity("top", (speed, 0.0, 0.0))]
-    probe = Simulation(body, material, bcs, initial_velocity=v0)
-    if dt is None:
-        dt = min(probe.dt, 1e-10)
-    sim = Simulation(body, material, bcs, initial_velocity=v0, dt=dt)
-    gauge = length - 2 * strip
-    if t_end is None:
-        # well past failure: 3 x the time to reach the uniform-tension failure strain s00/(1+alpha)
-        t_end = 3.0 * material.s00 / (1 + material.alpha) * gauge / (2 * speed)
-    total = int(round(t_end / dt))
-    chunk = max(every, (total // 20) // every * every)
-    t0 = time.perf_counter()
-    times, forces = [], []
-    while sim.step < total:
-        res = sim.run(steps=min(chunk, total - sim.step), every=every)
-        first = 0 if not times else 1          # each run records its first step again
-        times.extend(res.series["time"][first:])
-        forces.extend(res.series["reaction"][first:, 1, 0])
-        peak = max(forces)
-        # stop once the fibre has failed: the force fell to 2 % of a peak reached before
-        if peak > 0 and forces[-1] < 0.02 * peak and sim.broken_bonds() > 0:
-            break
-    f = np.asarray(forces)
-    elong = 2 * speed * np.asarray(times)
-    k = int(np.argmax(f))
-    return {"peak_force": float(f[k]), "strength": float(f[k]) / spacing**2,
-            "strain_at_peak": float(elong[k] / gauge), "elongation": elong, "force": f,
-            "strain": elong / gauge, "steps": sim.step, "dt": dt, "wall_time": time.perf_counter() - t0,
-            "horizon": material.horizon, "c": material.c, "s00": material.s00}
 
 
 class BracketError(ValueError):

@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import bridge
+from ..protocols import fibre_test
 from .data import DENSITY, FIBRE, HORIZON as PAPER_HORIZON, TABLE1
 from .report import _jsonable
 
@@ -306,7 +307,7 @@ class Pipeline:
             else:
                 notes.append("no MD curve (the paper's Table 1 values): the paper's calibrated horizon 60 um is used")
             mat = bridge.pmb_constants(K=p["K"], G0=p["G0"], horizon=horizon, density=DENSITY, warn=False)
-            fib = bridge.fibre_test(mat, **FIBRE)
+            fib = fibre_test(mat, **FIBRE)
             np.savez(self.out / "stages" / f"pd_fibre_{m}.npz", strain=fib["strain"], force=fib["force"],
                      area=FIBRE["spacing"] ** 2)
             row = {"horizon": horizon, "calibrated": calibrated, "c": mat.c, "s00": mat.s00, "alpha": mat.alpha, "density": DENSITY,

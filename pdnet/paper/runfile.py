@@ -1,6 +1,6 @@
 """The paper's tensile runs as pdnet run files (schema ``pdnet-run``, readable by ``pdnet info``).
 
-:func:`write_tensile_run` writes what :func:`pdnet.analysis.tensile_test` returns into the
+:func:`write_tensile_run` writes what :func:`pdnet.protocols.tensile_test` returns into the
 layout of :mod:`pdnet.io.hdf5` (static data, series, damage snapshots as fields) with its XDMF
 sidecar, plus a ``/tensile`` group (strain, stress [Pa], the pre-crack, the case's record).
 As in :mod:`pdnet.io.hdf5`: text as fixed-length strings, Fletcher-32 checksums, and the file

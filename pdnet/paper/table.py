@@ -110,7 +110,8 @@ def run_case(orientation, material, run, *, fibres=150, seed=1, safety=0.5, t_en
     (a pdnet run file, ``pdnet info`` reads it; ParaView opens its ``.xdmf``).
     """
     from .. import PMB
-    from ..analysis import tensile_test, young_modulus, tensile_strength
+    from ..analysis import young_modulus, tensile_strength
+    from ..protocols import tensile_test
     from .runfile import write_tensile_run
     body, info = build_case(orientation, run, fibres=fibres, seed=seed)
     if isinstance(material, PMB):

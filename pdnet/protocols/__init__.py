@@ -1,6 +1,15 @@
-"""Protocols: what drives runs to an end (a tensile test to failure of a fibre-resolved mat or fibre;
-a run file continued from its last checkpoint)."""
-from .mat_test import FibreBreak, MatTest, break_quasi_static, pull_mat
-from .resume import resume
+"""Protocols: what drives runs to an end.
 
-__all__ = ["FibreBreak", "MatTest", "break_quasi_static", "pull_mat", "resume"]
+One runner (:func:`pull`: chunks until a stop rule, the series joined) serves every pull to failure:
+the paper's single PD fibre (:func:`fibre_test`), the strip-loaded tensile test of networks and
+plates (:func:`tensile_test`) and the fibre-resolved mats (:func:`pull_mat`). :func:`resume`
+continues a run file from its last checkpoint.
+"""
+from .fibre import fibre_test
+from .mat_test import FibreBreak, MatTest, break_quasi_static, pull_mat
+from .pull import ForceDrop, StressDrop, pull
+from .resume import resume
+from .tensile import TensileRun, tensile_test
+
+__all__ = ["FibreBreak", "ForceDrop", "MatTest", "StressDrop", "TensileRun", "break_quasi_static",
+           "fibre_test", "pull", "pull_mat", "resume", "tensile_test"]

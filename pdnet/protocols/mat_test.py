@@ -19,6 +19,7 @@ from ..analysis.mechanics import StressStrain, stress_strain
 from ..scenes.basic import linear_profile
 from ..solver import Simulation, Velocity
 from ..units import KERNEL_UNITS as KU
+from .pull import StressDrop, pull
 
 KU_LENGTH = KU.length          # [m] per kernel length unit
 
@@ -104,31 +105,23 @@ def pull_mat(mat, *, strain_rate: float, max_strain: float, area: float | None =
     n_steps = int(math.ceil(t_end / sim.dt))
     chunk = 5 * every
     snap_every = max(chunk, int(n_steps / max(snapshots, 1)))
-    series, work = None, []
     snaps, stimes = [sim.damage().astype(np.float32)], [0.0]
-    peak, stopped = 0.0, "max_strain"
     breaks = [(0.0, 0, 0.0)]                 # (time [s], broken bonds, their energy [J]) per chunk
-    while sim.step < n_steps:
-        res = sim.run(steps=min(chunk, n_steps - sim.step), every=every, progress=False)
-        part = {k: v[1:] if series is not None else v for k, v in res.series.items()}
-        series = part if series is None else {k: np.concatenate([series[k], part[k]]) for k in series}
+    # failed: past the peak, the stress near zero, and bonds broken (the ringing of an intact mat
+    # can dip the stress to zero early on)
+    rule = StressDrop(area, gauge, speed, fraction=stop_fraction, need_breaks=True)
+
+    def on_chunk(sim, series, n_new):
         if sim.step % snap_every < chunk:
             snaps.append(sim.damage().astype(np.float32))
             stimes.append(sim.time)
         nb = int(series["broken_bonds"][-1])
         breaks.append((sim.time, nb, sim.broken_bond_energy() if nb != breaks[-1][1] else breaks[-1][2]))
-        cur = stress_strain(series, area=area, gauge_length=gauge, speed=speed)
-        peak = max(peak, float(cur.stress.max()))
         if progress:
-            progress(sim, cur)
-        n_last = res.series["time"].shape[0] - 1
-        last = cur.stress[-n_last:]
-        # failed: past the peak, the stress near zero, and bonds broken (the ringing of an intact mat
-        # can dip the stress to zero early on)
-        if peak > 0 and nb > 0 and np.argmax(cur.stress) < cur.stress.size - n_last \
-                and last.mean() < stop_fraction * peak:
-            stopped = "failure"
-            break
+            progress(sim, rule.curve(series))
+
+    series, failed = pull(sim, end_step=n_steps, chunk=chunk, every=every, stop=rule, on_chunk=on_chunk)
+    stopped = "failure" if failed else "max_strain"
     if stimes[-1] != sim.time:
         snaps.append(sim.damage().astype(np.float32))
         stimes.append(sim.time)
@@ -178,7 +171,7 @@ def break_quasi_static(mat, *, max_strain: float, steps: int, start_strain: floa
     fracture through equilibrium states, with no inertia to break anything the fracture itself does
     not (an explicit run breaks the sections next to a fresh break by the ringing of the release).
     """
-    from ..quasistatic import fictitious_density, relax
+    from ..quasistatic import fictitious_density, relax     # imports Numba
     body = mat.body
     y = body.positions[:, 1]
     bot, top = body.group("bottom"), body.group("top")

@@ -11,6 +11,7 @@ import pytest
 import pdnet
 from pdnet import scenes
 from pdnet import analysis as A
+from pdnet.protocols import tensile_test
 
 E_T, G_T, RHO = 257e6, 0.0242, 1250.0
 
@@ -40,7 +41,7 @@ def test_slab_constants_match_the_layer_energy_and_ha_bobaru():
 def test_intact_plate_modulus_matches_the_closed_form():
     dx, delta = 5e-6, 20e-6
     body = scenes.plate(250e-6, 250e-6, dx, dx)
-    run = A.tensile_test(body, slab(delta, dx), speed=0.05, strip=25e-6, area=250e-6 * dx,
+    run = tensile_test(body, slab(delta, dx), speed=0.05, strip=25e-6, area=250e-6 * dx,
                          t_end=1.5e-6, safety=0.5, every=10, snapshot_every=100, volume_correction=False)
     fit = A.young_modulus(run.curve)
     # measured: -8.7 % here (a short ramp, a small plate: start-up and free-edge surface effect);
@@ -56,7 +57,7 @@ def test_mode_one_toughness_is_close_to_lefm():
     dx, delta, a = 5e-6, 20e-6, 50e-6
     body = scenes.plate(250e-6, 250e-6, dx, dx)
     body.cracks.append(scenes.centre_crack((250e-6, 250e-6, dx), 2 * a, 90.0))
-    run = A.tensile_test(body, slab(delta, dx), speed=0.025, strip=25e-6, area=250e-6 * dx,
+    run = tensile_test(body, slab(delta, dx), speed=0.025, strip=25e-6, area=250e-6 * dx,
                          t_end=40e-6, safety=0.5, every=10, snapshot_every=20)
     assert run.stopped == "failure"                   # the crack ran: the peak is the failure load
     peak, _ = A.tensile_strength(run.curve)
@@ -75,7 +76,7 @@ def test_aligned_network_is_stiffer_than_random():
     rnd, info = scenes.random_network(box, 12, 5e-6, rng=11)
     aln, _ = scenes.aligned_network(box, n_points=info.n_points)
     for name, body in (("random", rnd), ("aligned", aln)):
-        run = A.tensile_test(body, mat, speed=1.0, strip=25e-6, area=box[0] * box[2], t_end=1.0e-6,
+        run = tensile_test(body, mat, speed=1.0, strip=25e-6, area=box[0] * box[2], t_end=1.0e-6,
                              safety=0.5, every=1, snapshot_every=50)
         E[name] = A.young_modulus(run.curve).E
     assert E["aligned"] > 1.1 * E["random"], E

@@ -1,4 +1,4 @@
-"""A strip-loaded tensile test run to complete failure, with damage snapshots kept in memory."""
+"""A strip-loaded tensile test of a network or plate run to complete failure, damage snapshots kept in memory."""
 from __future__ import annotations
 
 import math
@@ -7,7 +7,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .mechanics import StressStrain, stress_strain
+from ..analysis.mechanics import StressStrain, stress_strain
+from ..scenes.basic import add_strips, linear_profile
+from ..solver import Simulation, Velocity
+from .pull import StressDrop, pull
 
 __all__ = ["TensileRun", "tensile_test"]
 
@@ -67,9 +70,6 @@ def tensile_test(body, material, *, speed: float = 1.0, strip: float = 50e-6, ar
     dt : time step [s] (None: ``safety`` x the Silling-Askari stable bound)
     safety : fraction of the bound when dt is None (default 0.8, the engine's)
     """
-    from .. import Simulation, Velocity
-    from ..scenes import add_strips, linear_profile
-
     if not (math.isfinite(t_end) and t_end > 0):
         raise ValueError(f"t_end must be > 0 s, got {t_end!r}")
     if "bottom" not in body.groups or "top" not in body.groups:
@@ -88,29 +88,18 @@ def tensile_test(body, material, *, speed: float = 1.0, strip: float = 50e-6, ar
                      volume_correction=volume_correction)
     setup = _time.perf_counter() - t0
     n_steps = int(round(t_end / sim.dt))
-    series = None
     snaps, stimes = [sim.damage().astype(np.float32)], [sim.time]
-    chunk = every * snapshot_every
-    peak, below_since, stopped = 0.0, None, "t_end"
-    while sim.step < n_steps:
-        res = sim.run(steps=min(chunk, n_steps - sim.step), every=every, progress=False)
-        part = {k: v[1:] if series is not None else v for k, v in res.series.items()}
-        series = part if series is None else {k: np.concatenate([series[k], part[k]]) for k in series}
+    rule = StressDrop(area, gauge, speed, fraction=stop_fraction, hold=stop_after_peak)
+
+    def on_chunk(sim, series, n_new):
         snaps.append(sim.damage().astype(np.float32))
         stimes.append(sim.time)
-        cur = stress_strain(series, area=area, gauge_length=gauge, speed=speed)
-        peak = max(peak, float(cur.stress.max()))
         if progress:
-            progress(sim, cur)
-        n_chunk = res.series["time"].shape[0] - 1
-        last = cur.stress[-n_chunk:] if n_chunk > 0 else cur.stress[-1:]
-        if peak > 0 and np.argmax(cur.stress) < cur.stress.size - n_chunk and last.mean() < stop_fraction * peak:
-            below_since = sim.time if below_since is None else below_since
-            if sim.time - below_since >= stop_after_peak * sim.time:
-                stopped = "failure"
-                break
-        else:
-            below_since = None
+            progress(sim, rule.curve(series))
+
+    series, failed = pull(sim, end_step=n_steps, chunk=every * snapshot_every, every=every, stop=rule,
+                          on_chunk=on_chunk)
+    stopped = "failure" if failed else "t_end"
     curve = stress_strain(series, area=area, gauge_length=gauge, speed=speed)
     return TensileRun(curve=curve, series=series, snapshot_times=np.asarray(stimes),
                       snapshots=np.asarray(snaps), positions=body.positions.copy(),
