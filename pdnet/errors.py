@@ -48,7 +48,7 @@ def run_cli(prog: str, command, debug: bool = False) -> int:
     """Run ``command()`` (returns an exit status) as a command line does.
 
     User errors (:class:`UserError`, a missing or unwritable file) print
-    ``<prog>: error: <message>`` and return 2; Ctrl-C returns 130; anything else prints one
+    ``<prog>: error: <message>`` (one such line per problem) and return 2; Ctrl-C returns 130; anything else prints one
     line and a pointer to ``--debug`` and returns 1. With ``debug`` every error is re-raised
     (the traceback is shown).
     """
@@ -57,7 +57,8 @@ def run_cli(prog: str, command, debug: bool = False) -> int:
     except UserError as exc:
         if debug:
             raise
-        print(f"{prog}: error: {exc}", file=sys.stderr)
+        for line in str(exc).splitlines() or [""]:      # several problems (a scene): a line each
+            print(f"{prog}: error: {line}", file=sys.stderr)
         return 2
     except BrokenPipeError:              # output piped into `head`: stop quietly
         try:

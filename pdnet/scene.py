@@ -1,52 +1,375 @@
 """Scenes described in TOML: body + material + cracks + loading + solver + output.
 
-Every value is SI or a string ``"<number> <unit>"`` (see :mod:`pdnet.units`).
-An unknown table or key is an error that names it, so a typo never goes unseen.
-See ``pdnet/data/fibre.toml`` for a complete, commented example.
+Every value is SI or a string ``"<number> <unit>"`` (see :mod:`pdnet.units`). Each table is a
+small frozen dataclass below, its fields typed and their units given; ``[body]`` has one
+dataclass per kind (:data:`BODY_KINDS`), ``[[crack]]`` one per crack kind (:data:`CRACK_KINDS`).
+The whole file is checked when it is loaded, before anything is built (as Peridynamics.jl checks a
+``Job``): an unknown table or key, a missing key, a value of the wrong type or unit, a rule between
+keys (``c`` or ``K``; ``t_end`` or ``steps``), each is reported, one line each, naming the file,
+the table and the key. See ``pdnet/data/fibre.toml`` for a complete, commented example.
 """
 from __future__ import annotations
 
+import dataclasses
 import os
 import tomllib
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
+from . import scenes
+from .body import BandCrack, Body, SegmentCrack
 from .errors import UserError
+from .io.lammps_data import read_lammps_data
+from .material import PMB
+from .scenes import networks
+from .solver import Simulation, Velocity
 from .units import parse_quantity
 
-__all__ = ["Scene", "SceneError", "load_scene", "parse_scene", "builtin_scene_path"]
+__all__ = ["Scene", "SceneError", "load_scene", "parse_scene", "builtin_scene_path", "BODY_KINDS",
+           "CRACK_KINDS", "TABLES"]
 
 
 class SceneError(UserError):
-    """A scene file that cannot be used; the message names the file and the key."""
+    """A scene file that cannot be used; the message names the file, the table and the key
+    (one line per problem found)."""
 
 
-_SCHEMA = {
-    "body": {"kind", "length", "spacing", "points_across", "width", "height", "thickness", "size",
-             "path", "units", "lattice_constant", "seed", "fibres_per_pair", "cross_section",
-             "merge_tolerance", "n_points", "fibres"},
-    "material": {"c", "K", "G0", "horizon", "s00", "alpha", "density"},
-    "crack": {"kind", "p0", "p1", "center", "half_length", "axis"},
-    "loading": {"axis", "strip", "speed", "profile"},
-    "solver": {"compat", "dt", "safety", "t_end", "steps", "contact", "volume_correction", "setup_bonds",
-               "seed", "threads"},
-    "output": {"every", "fields_every", "fields", "checkpoint_every", "checkpoint_minutes"},
-}
 _AXES = {"x": 0, "y": 1, "z": 2}
 
-#: the dimension of every dimensional key (a unit string of another dimension is refused)
-_DIMENSION = {
-    "body": {"length": "length", "spacing": "length", "width": "length", "height": "length",
-             "thickness": "length", "size": "length", "lattice_constant": "length", "merge_tolerance": "length",
-             "cross_section": "area"},
-    "material": {"c": "micromodulus", "K": "pressure", "G0": "energy per area", "horizon": "length",
-                 "s00": "dimensionless", "alpha": "dimensionless", "density": "density"},
-    "crack": {"p0": "length", "p1": "length", "center": "length", "half_length": "length"},
-    "loading": {"strip": "length", "speed": "speed"},
-    "solver": {"dt": "time", "t_end": "time", "safety": "dimensionless"},
-}
 
+# ---------------------------------------------------------------- value readers
+# Each takes the TOML value and the key's name ("[table] key") and returns the value in SI, or
+# raises ValueError with a message that starts with the name.
+
+def _quantity(dimension):
+    def read(value, name):
+        if isinstance(value, bool):
+            raise ValueError(f"{name}: expected a number or '<number> <unit>', got {value!r}")
+        return parse_quantity(value, name=name, dimension=dimension)
+    return read
+
+
+def _quantities(dimension, n):
+    def read(value, name):
+        if not isinstance(value, list) or len(value) != n:
+            raise ValueError(f"{name} must be a list of {n} values ({dimension}), got {value!r}")
+        return tuple(_quantity(dimension)(v, f"{name}[{i}]") for i, v in enumerate(value))
+    return read
+
+
+def _integer(minimum=0):
+    def read(value, name):
+        if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
+            what = "a non-negative integer" if minimum == 0 else f"an integer >= {minimum}"
+            raise ValueError(f"{name} must be {what}, got {value!r}")
+        return value
+    return read
+
+
+def _integers(n, minimum=1):
+    def read(value, name):
+        if not isinstance(value, list) or len(value) != n:
+            raise ValueError(f"{name} must be a list of {n} integers, got {value!r}")
+        return tuple(_integer(minimum)(v, f"{name}[{i}]") for i, v in enumerate(value))
+    return read
+
+
+def _boolean(value, name):
+    if not isinstance(value, bool):
+        raise ValueError(f"{name} must be true or false, got {value!r}")
+    return value
+
+
+def _text(value, name):
+    if not isinstance(value, str):
+        raise ValueError(f"{name} must be a string, got {value!r}")
+    return value
+
+
+def _choice(*options):
+    def read(value, name):
+        if value not in options:
+            said = ", ".join(repr(o) for o in options[:-1]) + f" or {options[-1]!r}"
+            raise ValueError(f"{name} must be {said}, got {value!r}")
+        return value
+    return read
+
+
+def _positive_number(value, name):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+        raise ValueError(f"{name} must be > 0, got {value!r}")
+    return value
+
+
+def _names(*allowed):
+    def read(value, name):
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            raise ValueError(f"{name} must be a list of names, got {value!r}")
+        bad = [v for v in value if v not in allowed]
+        if bad:
+            raise ValueError(f"{name}: unknown {', '.join(map(repr, bad))}; known: {', '.join(allowed)}")
+        return tuple(value)
+    return read
+
+
+def key(read, default=None, *, required=False):
+    """A table key: ``read`` converts and checks the TOML value; ``default`` when it is not given
+    (None: not given, the library's default applies)."""
+    return field(default=default, metadata={"read": read, "required": required})
+
+
+def _read_table(cls, data, table: str, errors: list, given: set | None = None, kinded: bool = False):
+    """``cls`` (a table dataclass) from the TOML table ``data``, every problem appended to
+    ``errors``; None when there was one. ``kinded``: ``data["kind"]`` chose ``cls``. ``given``
+    receives the keys the file gave."""
+    if not isinstance(data, dict):
+        errors.append(f"{table} must be a table")
+        return None
+    keys = {f.name: f for f in dataclasses.fields(cls) if "read" in f.metadata}
+    n_errors = len(errors)
+    where = table + (f" (kind = {data['kind']!r})" if kinded and "kind" in data else "")
+    for k in data:
+        if k not in keys and not (kinded and k == "kind"):
+            errors.append(f"unknown key {k!r} in {where}; known keys: {', '.join(sorted(keys))}")
+    values = {}
+    for name, f in keys.items():
+        if name in data:
+            try:
+                values[name] = f.metadata["read"](data[name], f"{table} {name}")
+            except ValueError as e:
+                errors.append(str(e))
+        elif f.metadata["required"]:
+            errors.append(f"{where} needs {name!r}")
+    if given is not None:
+        given.update(k for k in data if k in keys)
+    if len(errors) > n_errors:
+        return None
+    obj = cls(**values)
+    errors.extend(f"{table} {msg}" for msg in obj.problems())
+    return obj if len(errors) == n_errors else None
+
+
+class _Table:
+    def problems(self) -> list[str]:
+        """Rules between keys, each broken one a message starting with the key (the table's name
+        is put in front)."""
+        return []
+
+
+# ---------------------------------------------------------------- [body]: one dataclass per kind
+
+@dataclass(frozen=True, kw_only=True)
+class FibreBody(_Table):
+    """``kind = "fibre"``: a straight line of points along x (or a thin rod), cell-centred."""
+
+    length: float = key(_quantity("length"), required=True)              #: [m]
+    spacing: float = key(_quantity("length"), required=True)             #: [m]
+    points_across: int = key(_integer(1), 1)                             #: 1 = a line
+    load_axis: ClassVar[str] = "x"
+
+    def build(self, base: str) -> Body:
+        return scenes.fibre(self.length, self.spacing, n=self.points_across)
+
+
+@dataclass(frozen=True, kw_only=True)
+class PlateBody(_Table):
+    """``kind = "plate"``: a W x H plate of one or more layers on a cubic lattice."""
+
+    width: float = key(_quantity("length"), required=True)               #: [m]
+    height: float = key(_quantity("length"), required=True)              #: [m]
+    spacing: float = key(_quantity("length"), required=True)             #: [m]
+    thickness: float | None = key(_quantity("length"))                   #: [m], default one spacing
+    load_axis: ClassVar[str] = "y"
+
+    def build(self, base: str) -> Body:
+        thickness = self.spacing if self.thickness is None else self.thickness
+        return scenes.plate(self.width, self.height, thickness, self.spacing)
+
+
+@dataclass(frozen=True, kw_only=True)
+class BlockBody(_Table):
+    """``kind = "block"``: a box on a cubic lattice."""
+
+    size: tuple = key(_quantities("length", 3), required=True)           #: (x, y, z) [m]
+    spacing: float = key(_quantity("length"), required=True)             #: [m]
+    load_axis: ClassVar[str] = "y"
+
+    def build(self, base: str) -> Body:
+        return scenes.block(list(self.size), self.spacing)
+
+
+@dataclass(frozen=True, kw_only=True)
+class RandomNetworkBody(_Table):
+    """``kind = "random_network"``: the paper's random fibre network (seeded)."""
+
+    size: tuple = key(_quantities("length", 3), tuple(networks.PAPER_NETWORK["size"]))       #: (2W, 2L, t) [m]
+    spacing: float = key(_quantity("length"), networks.PAPER_NETWORK["spacing"])     #: along a fibre [m]
+    fibres_per_pair: int = key(_integer(1), networks.PAPER_NETWORK["fibres_per_pair"])
+    seed: int = key(_integer(0), 0)
+    cross_section: float | None = key(_quantity("area"))                 #: [m^2], default spacing^2
+    merge_tolerance: float | None = key(_quantity("length"))             #: [m]
+    load_axis: ClassVar[str] = "y"
+
+    def build(self, base: str) -> Body:
+        body, _info = networks.random_network(list(self.size), self.fibres_per_pair, self.spacing, rng=self.seed,
+                                              cross_section=self.cross_section,
+                                              merge_tolerance=self.merge_tolerance)
+        return body
+
+
+@dataclass(frozen=True, kw_only=True)
+class AlignedNetworkBody(_Table):
+    """``kind = "aligned_network"``: fibres parallel to y on a regular x-z grid."""
+
+    size: tuple = key(_quantities("length", 3), tuple(networks.PAPER_NETWORK["size"]))       #: (2W, 2L, t) [m]
+    spacing: float = key(_quantity("length"), networks.PAPER_NETWORK["spacing"])     #: along a fibre [m]
+    n_points: int | None = key(_integer(1))                              #: target number of points
+    fibres: tuple | None = key(_integers(2))                             #: (nx, nz), instead of n_points
+    cross_section: float | None = key(_quantity("area"))                 #: [m^2], default spacing^2
+    load_axis: ClassVar[str] = "y"
+
+    def build(self, base: str) -> Body:
+        body, _info = networks.aligned_network(list(self.size), self.n_points, self.spacing,
+                                               cross_section=self.cross_section, fibres=self.fibres)
+        return body
+
+
+@dataclass(frozen=True, kw_only=True)
+class LammpsDataBody(_Table):
+    """``kind = "lammps_data"``: the points of a LAMMPS data file (atom_style peri)."""
+
+    path: str = key(_text, required=True)                                #: relative to the scene file
+    units: str = key(_text, "micro")                                     #: the file's LAMMPS unit style
+    lattice_constant: float | None = key(_quantity("length"))            #: [m]
+    load_axis: ClassVar[str] = "y"
+
+    def build(self, base: str) -> Body:
+        body, _info = read_lammps_data(os.path.join(base, self.path), units=self.units,
+                                       lattice_constant=self.lattice_constant)
+        return body
+
+
+#: ``[body] kind`` -> its table
+BODY_KINDS = {"fibre": FibreBody, "plate": PlateBody, "block": BlockBody, "random_network": RandomNetworkBody,
+              "aligned_network": AlignedNetworkBody, "lammps_data": LammpsDataBody}
+
+
+# ---------------------------------------------------------------- [material]
+
+@dataclass(frozen=True, kw_only=True)
+class MaterialTable(_Table):
+    """``[material]``: the PMB constants, from ``c`` and ``s00`` or from ``K`` and ``G0``."""
+
+    horizon: float = key(_quantity("length"), required=True)             #: [m]
+    density: float = key(_quantity("density"), required=True)            #: [kg/m^3]
+    c: float | None = key(_quantity("micromodulus"))                     #: [N/m^6]
+    s00: float | None = key(_quantity("dimensionless"))                  #: critical stretch
+    K: float | None = key(_quantity("pressure"))                         #: bulk modulus [Pa]
+    G0: float | None = key(_quantity("energy per area"))                 #: fracture energy [J/m^2]
+    alpha: float = key(_quantity("dimensionless"), 0.25)
+
+    def problems(self):
+        if self.c is not None and (self.K is not None or self.G0 is not None):
+            return ["give either c and s00, or K and G0 (not both)"]
+        if self.c is not None:
+            return [] if self.s00 is not None else ["needs 's00' with 'c'"]
+        if self.K is None or self.G0 is None:
+            return ["needs c and s00, or K and G0"]
+        if self.s00 is not None:
+            return ["s00 goes with c (with K and G0, s00 is derived)"]
+        return []
+
+    def build(self) -> PMB:
+        if self.c is not None:
+            return PMB(self.c, self.horizon, self.s00, alpha=self.alpha, density=self.density)
+        return PMB.from_bulk(K=self.K, G0=self.G0, horizon=self.horizon, density=self.density, alpha=self.alpha)
+
+
+# ---------------------------------------------------------------- [[crack]]
+
+@dataclass(frozen=True, kw_only=True)
+class SegmentCrackTable(_Table):
+    """``kind = "segment"`` (the default): the geometric crack p0-p1 in the x-y plane."""
+
+    p0: tuple = key(_quantities("length", 2), required=True)             #: (x, y) [m]
+    p1: tuple = key(_quantities("length", 2), required=True)             #: (x, y) [m]
+
+    def build(self):
+        return SegmentCrack(list(self.p0), list(self.p1))
+
+
+@dataclass(frozen=True, kw_only=True)
+class BandCrackTable(_Table):
+    """``kind = "band"``: the LAMMPS-compatible band crack of ``../shared/lammps/plate.in``."""
+
+    center: tuple = key(_quantities("length", 2), required=True)         #: (x, y) [m]
+    half_length: float = key(_quantity("length"), required=True)         #: [m]
+    axis: str = key(_choice("x", "y"), "x")                              #: the crack's direction
+
+    def build(self):
+        return BandCrack(list(self.center), self.half_length, axis=_AXES[self.axis])
+
+
+#: ``[[crack]] kind`` -> its table
+CRACK_KINDS = {"segment": SegmentCrackTable, "band": BandCrackTable}
+
+
+# ---------------------------------------------------------------- [loading], [solver], [output]
+
+@dataclass(frozen=True, kw_only=True)
+class LoadingTable(_Table):
+    """``[loading]``: two end strips driven apart along ``axis`` at ``speed`` each."""
+
+    strip: float = key(_quantity("length"), required=True)               #: strip width [m]
+    speed: float = key(_quantity("speed"), required=True)                #: each strip's speed [m/s]
+    axis: str | None = key(_choice("x", "y", "z"))                       #: default: the body kind's
+    profile: str = key(_choice("linear", "none"), "linear")              #: initial velocity
+
+
+@dataclass(frozen=True, kw_only=True)
+class SolverTable(_Table):
+    """``[solver]``: the run length (``t_end`` or ``steps``) and the engine's options (None: its
+    default)."""
+
+    t_end: float | None = key(_quantity("time"))                         #: [s]
+    steps: int | None = key(_integer(0))
+    dt: float | None = key(_quantity("time"))                            #: [s], default safety x bound
+    safety: float | None = key(_quantity("dimensionless"))
+    compat: str | None = key(_choice("native", "lammps"))
+    contact: bool | None = key(_boolean)
+    volume_correction: bool | None = key(_boolean)
+    setup_bonds: bool | None = key(_boolean)
+    seed: int | None = key(_integer(0))
+    threads: int | None = key(_integer(0))
+
+    def problems(self):
+        return [] if (self.steps is None) != (self.t_end is None) else ["give exactly one of t_end and steps"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class OutputTable(_Table):
+    """``[output]``: what a run writes (None: the engine's default)."""
+
+    every: int | None = key(_integer(0))                                 #: series interval [steps]
+    fields_every: int | None = key(_integer(0))                          #: snapshots [steps], 0 = none
+    fields: tuple | None = key(_names("displacement", "velocity", "damage", "force"))
+    checkpoint_every: int | None = key(_integer(0))                      #: [steps]
+    checkpoint_minutes: float | None = key(_positive_number)             #: [min] of wall time
+
+
+#: the tables a scene may have (``crack`` is an array of tables, ``[[crack]]``)
+TABLES = {"body": BODY_KINDS, "material": MaterialTable, "crack": CRACK_KINDS, "loading": LoadingTable,
+          "solver": SolverTable, "output": OutputTable}
+
+
+def _given(table, keys) -> dict:
+    """The keys the file gave, as a dict (what :class:`Scene` keeps of [solver] and [output])."""
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(table).items() if k in keys}
+
+
+# ---------------------------------------------------------------- the scene
 
 @dataclass
 class Scene:
@@ -65,7 +388,6 @@ class Scene:
 
     def simulation(self):
         """A :class:`pdnet.Simulation` of this scene."""
-        from .solver import Simulation
         kw = {k: self.solver[k] for k in ("dt", "safety", "compat", "contact", "volume_correction",
                                           "setup_bonds", "seed") if k in self.solver}
         return Simulation(self.body, self.material, self.boundary, initial_velocity=self.initial_velocity, **kw)
@@ -75,7 +397,7 @@ class Scene:
 
         An existing ``output`` is refused unless ``overwrite`` (then replaced when the run ends)."""
         if output is not None:
-            from .io.hdf5 import check_output_path
+            from .io.hdf5 import check_output_path      # h5py: only when a run file is written
             check_output_path(os.fspath(output), overwrite=overwrite,
                               inputs=[self.source] if os.path.exists(self.source) else [])
         sim = self.simulation()
@@ -120,196 +442,100 @@ def load_scene(path) -> Scene:
     return scene
 
 
+def _kind_table(kinds: dict, data, table: str, default, errors: list):
+    """The table class of ``data["kind"]`` in ``kinds``, or None (the error appended)."""
+    kind = data.get("kind", default) if isinstance(data, dict) else default
+    if kind not in kinds:
+        names = list(kinds)
+        said = ", ".join(repr(k) for k in names[:-1]) + f" or {names[-1]!r}"
+        errors.append(f"{table} kind must be {said}, got {kind!r}")
+        return None
+    return kinds[kind]
+
+
+def check_scene(data: dict) -> tuple[dict, list[str]]:
+    """Every table of a scene (the parsed TOML) read into its dataclass, nothing built.
+
+    Returns ({table name: dataclass, or a list of them for "crack"; "given": {table: keys given}},
+    the problems found, each one line naming the table and the key)."""
+    errors, tables, given = [], {"given": {}}, {}
+    for name in data:
+        if name not in TABLES:
+            errors.append(f"unknown table [{name}]; known tables: {', '.join(sorted(TABLES))}")
+    body = data.get("body", {})
+    cls = _kind_table(BODY_KINDS, body, "[body]", None, errors)
+    tables["body"] = cls and _read_table(cls, body, "[body]", errors, kinded=True)
+    tables["material"] = _read_table(MaterialTable, data.get("material", {}), "[material]", errors)
+    cracks = data.get("crack", [])
+    if not isinstance(cracks, list):
+        errors.append("[[crack]] must be an array of tables ([[crack]], not [crack])")
+        cracks = []
+    tables["crack"] = []
+    for k, c in enumerate(cracks):
+        ccls = _kind_table(CRACK_KINDS, c, f"[[crack]] {k}:", "segment", errors)
+        tables["crack"].append(ccls and _read_table(ccls, c, f"[[crack]] {k}:", errors, kinded=True))
+    for name, tcls in (("loading", LoadingTable), ("solver", SolverTable), ("output", OutputTable)):
+        t = data.get(name)
+        if name == "loading" and not t:
+            tables[name] = None
+            continue
+        given[name] = set()
+        tables[name] = _read_table(tcls, {} if t is None else t, f"[{name}]", errors, given[name])
+    tables["given"] = given
+    return tables, errors
+
+
 def parse_scene(data: dict, source: str = "<dict>", base: str = ".") -> Scene:
-    """Validate a scene given as a dict (the parsed TOML)."""
-    from . import scenes
-    from .body import BandCrack, SegmentCrack
-    from .material import PMB
-    from .solver import Velocity
+    """Validate a scene given as a dict (the parsed TOML), then build it.
+
+    Every table is checked first (:func:`check_scene`); all the problems found are raised together
+    in one :class:`SceneError`, a line each, each naming ``source``, the table and the key."""
+    tables, errors = check_scene(data)
+    if errors:
+        raise SceneError("\n".join(f"{source}: {e}" for e in errors))
 
     def err(msg):
         return SceneError(f"{source}: {msg}")
 
-    for key in data:
-        if key not in _SCHEMA:
-            raise err(f"unknown table [{key}]; known tables: {', '.join(sorted(_SCHEMA))}")
-    tables = {}
-    for name, keys in _SCHEMA.items():
-        t = data.get(name, [] if name == "crack" else {})
-        for entry in (t if name == "crack" else [t]):
-            if not isinstance(entry, dict):
-                raise err(f"[{name}] must be a table")
-            for k in entry:
-                if k not in keys:
-                    raise err(f"unknown key {k!r} in [{name}]; known keys: {', '.join(sorted(keys))}")
-        tables[name] = t
-
-    def q(table, key, default=None, required=True):
-        t = tables[table]
-        if key not in t:
-            if required and default is None:
-                raise err(f"[{table}] needs {key!r}")
-            return default
-        try:
-            return parse_quantity(t[key], name=f"[{table}] {key}", dimension=_DIMENSION[table][key])
-        except ValueError as e:
-            raise err(str(e)) from None
-
-    # ---- body
-    b = tables["body"]
-    kind = b.get("kind")
     try:
-        if kind == "fibre":
-            n = b.get("points_across", 1)
-            body = scenes.fibre(q("body", "length"), q("body", "spacing"), n=n)
-            load_axis_default = "x"
-        elif kind in ("plate", "block"):
-            sp = q("body", "spacing")
-            if kind == "plate":
-                body = scenes.plate(q("body", "width"), q("body", "height"), q("body", "thickness", default=sp), sp)
-            else:
-                size = b.get("size")
-                if not isinstance(size, list) or len(size) != 3:
-                    raise err("[body] size must be a list of 3 lengths for kind = 'block'")
-                body = scenes.block([parse_quantity(s, f"[body] size[{i}]", "length") for i, s in enumerate(size)], sp)
-            load_axis_default = "y"
-        elif kind in ("random_network", "aligned_network"):
-            from .scenes import networks
-            size = b.get("size", None)
-            if size is None:
-                size = networks.PAPER_NETWORK["size"]
-            elif not isinstance(size, list) or len(size) != 3:
-                raise err("[body] size must be a list of 3 lengths (2W, 2L, t)")
-            else:
-                size = [parse_quantity(v, f"[body] size[{i}]", "length") for i, v in enumerate(size)]
-            sp = q("body", "spacing", default=networks.PAPER_NETWORK["spacing"])
-            area = q("body", "cross_section", required=False)
-            if kind == "random_network":
-                seed = b.get("seed", 0)
-                if not isinstance(seed, int) or isinstance(seed, bool):
-                    raise err(f"[body] seed must be an integer, got {seed!r}")
-                m = b.get("fibres_per_pair", networks.PAPER_NETWORK["fibres_per_pair"])
-                body, _info = networks.random_network(size, m, sp, rng=seed, cross_section=area,
-                                                      merge_tolerance=q("body", "merge_tolerance", required=False))
-            else:
-                fib = b.get("fibres")
-                body, _info = networks.aligned_network(size, b.get("n_points"), sp, cross_section=area,
-                                                       fibres=tuple(fib) if fib is not None else None)
-            load_axis_default = "y"
-        elif kind == "lammps_data":
-            from .io.lammps_data import read_lammps_data
-            p = b.get("path")
-            if not isinstance(p, str):
-                raise err("[body] path (the LAMMPS data file) is required for kind = 'lammps_data'")
-            body, _info = read_lammps_data(os.path.join(base, p), units=b.get("units", "micro"),
-                                           lattice_constant=q("body", "lattice_constant", required=False))
-            load_axis_default = "y"
-        else:
-            raise err(f"[body] kind must be 'fibre', 'plate', 'block', 'random_network', 'aligned_network' "
-                      f"or 'lammps_data', got {kind!r}")
+        material = tables["material"].build()
+    except ValueError as e:
+        raise err(f"[material] {e}") from None
+    b = tables["body"]
+    try:
+        body = b.build(base)
     except SceneError:
         raise
     except ValueError as e:
         raise err(f"[body] {e}") from None
-
-    # ---- material
-    m = tables["material"]
-    try:
-        if "c" in m and ("K" in m or "G0" in m):
-            raise err("[material] give either c and s00, or K and G0 (not both)")
-        if "c" in m:
-            material = PMB(q("material", "c"), q("material", "horizon"), q("material", "s00"),
-                           alpha=q("material", "alpha", default=0.25), density=q("material", "density"))
-        else:
-            if "K" not in m or "G0" not in m:
-                raise err("[material] needs c and s00, or K and G0")
-            material = PMB.from_bulk(K=q("material", "K"), G0=q("material", "G0"),
-                                     horizon=q("material", "horizon"), density=q("material", "density"),
-                                     alpha=q("material", "alpha", default=0.25))
-    except SceneError:
-        raise
-    except ValueError as e:
-        raise err(f"[material] {e}") from None
-
-    # ---- cracks
     for k, c in enumerate(tables["crack"]):
-        ck = c.get("kind", "segment")
         try:
-            if ck == "segment":
-                crack = SegmentCrack([parse_quantity(v, f"[[crack]] {k} p0", "length") for v in c["p0"]],
-                                     [parse_quantity(v, f"[[crack]] {k} p1", "length") for v in c["p1"]])
-            elif ck == "band":
-                crack = BandCrack([parse_quantity(v, f"[[crack]] {k} center", "length") for v in c["center"]],
-                                  parse_quantity(c["half_length"], f"[[crack]] {k} half_length", "length"),
-                                  axis=_AXES.get(c.get("axis", "x"), -1))
-            else:
-                raise err(f"[[crack]] {k}: kind must be 'segment' or 'band', got {ck!r}")
-        except KeyError as e:
-            raise err(f"[[crack]] {k}: missing {e.args[0]!r}") from None
+            body.cracks.append(c.build())
         except (TypeError, ValueError) as e:
             raise err(f"[[crack]] {k}: {e}") from None
-        body.cracks.append(crack)
 
     # ---- loading: two strips driven apart along an axis
     boundary, v0, loading = [], None, {}
     lo = tables["loading"]
-    if lo:
-        axis_name = lo.get("axis", load_axis_default)
-        if axis_name not in _AXES:
-            raise err(f"[loading] axis must be 'x', 'y' or 'z', got {axis_name!r}")
-        axis = _AXES[axis_name]
-        strip = q("loading", "strip")
-        speed = q("loading", "speed")
+    if lo is not None:
+        axis = _AXES[lo.axis or b.load_axis]
         try:
-            scenes.add_strips(body, axis, strip)
+            scenes.add_strips(body, axis, lo.strip)
         except ValueError as e:
             raise err(f"[loading] {e}") from None
         vel = [0.0, 0.0, 0.0]
-        vel[axis] = speed
+        vel[axis] = lo.speed
         boundary = [Velocity("bottom", tuple(-v for v in vel)), Velocity("top", tuple(vel))]
         x = body.positions
         pad = body.lattice_constant or 0.0
         extent = x.max(axis=0) - x.min(axis=0) + pad
         others = [d for d in range(3) if d != axis]
-        loading = {"axis": axis, "strip": strip, "speed": speed,
-                   "gauge_length": float(extent[axis] - 2 * strip),
+        loading = {"axis": axis, "strip": lo.strip, "speed": lo.speed,
+                   "gauge_length": float(extent[axis] - 2 * lo.strip),
                    "cross_section": float(extent[others[0]] * extent[others[1]])}
-        profile = lo.get("profile", "linear")
-        if profile == "linear":
-            v0 = scenes.linear_profile(body, axis, speed, strip)
-        elif profile != "none":
-            raise err(f"[loading] profile must be 'linear' or 'none', got {profile!r}")
+        if lo.profile == "linear":
+            v0 = scenes.linear_profile(body, axis, lo.speed, lo.strip)
 
-    # ---- solver
-    s = tables["solver"]
-    solver = {}
-    if "compat" in s:
-        solver["compat"] = s["compat"]
-    for k in ("dt", "t_end"):
-        if k in s:
-            solver[k] = q("solver", k)
-    for k in ("safety",):
-        if k in s:
-            solver[k] = q("solver", k)
-    for k in ("steps", "seed", "threads"):
-        if k in s:
-            if not isinstance(s[k], int) or isinstance(s[k], bool) or s[k] < 0:
-                raise err(f"[solver] {k} must be a non-negative integer, got {s[k]!r}")
-            solver[k] = s[k]
-    for k in ("contact", "volume_correction", "setup_bonds"):
-        if k in s:
-            if not isinstance(s[k], bool):
-                raise err(f"[solver] {k} must be true or false, got {s[k]!r}")
-            solver[k] = s[k]
-    if ("steps" in solver) == ("t_end" in solver):
-        raise err("[solver] give exactly one of t_end and steps")
-
-    out = dict(tables["output"])
-    for k in ("every", "fields_every", "checkpoint_every"):
-        if k in out and (not isinstance(out[k], int) or isinstance(out[k], bool) or out[k] < 0):
-            raise err(f"[output] {k} must be a non-negative integer, got {out[k]!r}")
-    if "checkpoint_minutes" in out:
-        cm = out["checkpoint_minutes"]
-        if isinstance(cm, bool) or not isinstance(cm, (int, float)) or not cm > 0:
-            raise err(f"[output] checkpoint_minutes must be > 0, got {cm!r}")
+    solver = _given(tables["solver"], tables["given"]["solver"])
+    out = _given(tables["output"], tables["given"]["output"])
     return Scene(body, material, boundary, v0, solver, out, source, base=base, loading=loading)
