@@ -6,9 +6,11 @@ Every other module of :mod:`pdnet.paper` takes its numbers from here.
 """
 from __future__ import annotations
 
+from ..scenes.networks import PAPER_NETWORK
+
 __all__ = ["TABLE1", "TABLE2_CONSTANTS", "TABLE2", "CASES", "TABLE2_MATERIAL", "DENSITY", "HORIZON", "FIBRE",
            "SIZE", "CRACK_LENGTH", "BETA", "STRIP", "SPEED", "THETA0_NOTE", "EXPERIMENTS", "FIBRE_STRENGTH",
-           "FIBRE_STRENGTH_SOURCE"]
+           "FIBRE_STRENGTH_SOURCE", "FIBRES_PER_PAIR", "NETWORK_SPACING"]
 
 #: PLA density [kg/m^3] (the LAMMPS decks' 1.25 pg/um^3)
 DENSITY = 1250.0
@@ -67,9 +69,13 @@ FIBRE_STRENGTH_SOURCE = ("not in Table 1: mdparams' peak stress of the shipped b
 
 THETA0_NOTE = "the paper gives |theta0| = 70 deg for the aligned network, without a sign"
 
-#: the networks: 500 x 500 x 5 um, a centre crack 2a = 200 um, mode I (90 deg to the load) or at
+#: the networks: 500 x 500 x 5 um, 150 fibres per face pair, points 5 um apart along a fibre (the
+#: library's network builders default to this network, :data:`pdnet.scenes.networks.PAPER_NETWORK`,
+#: which holds the numbers); a centre crack 2a = 200 um, mode I (90 deg to the load) or at
 #: beta = 60 deg from the load; 50 um strips pulled at 1 um/us (= 1 m/s)
-SIZE = (500e-6, 500e-6, 5e-6)
+SIZE = PAPER_NETWORK["size"]
+FIBRES_PER_PAIR = PAPER_NETWORK["fibres_per_pair"]
+NETWORK_SPACING = PAPER_NETWORK["spacing"]
 CRACK_LENGTH = 200e-6
 BETA = 60.0
 STRIP = 50e-6

@@ -40,7 +40,7 @@ import numpy as np
 
 from .. import bridge
 from ..protocols import fibre_test
-from .data import DENSITY, FIBRE, HORIZON as PAPER_HORIZON, TABLE1
+from .data import DENSITY, FIBRE, FIBRES_PER_PAIR, HORIZON as PAPER_HORIZON, TABLE1
 from .report import _jsonable
 
 STAGES = ("parameters", "calibration", "networks", "report")
@@ -51,7 +51,7 @@ ORIENTATIONS = ("aligned", "random")
 RUNS = ("intact", "mode1", "mixed")
 #: network sizes: quick keeps the paper's geometry (500 x 500 x 5 um, delta = 60 um, 2a = 200 um)
 #: with fewer, thicker fibres (the same solid volume); full is the paper's 150 fibres per face pair
-MODES = {"quick": {"fibres": 10, "t_end": 2e-6}, "full": {"fibres": 150, "t_end": 2e-6}}
+MODES = {"quick": {"fibres": 10, "t_end": 2e-6}, "full": {"fibres": FIBRES_PER_PAIR, "t_end": 2e-6}}
 
 
 class PipelineError(ValueError):

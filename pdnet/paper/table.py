@@ -22,7 +22,7 @@ import time
 
 import numpy as np
 
-from .data import BETA, CASES, CRACK_LENGTH, DENSITY, HORIZON, SIZE, SPEED, STRIP
+from .data import BETA, CASES, CRACK_LENGTH, DENSITY, FIBRES_PER_PAIR, HORIZON, NETWORK_SPACING, SIZE, SPEED, STRIP
 from .data import TABLE2 as PAPER
 from .data import TABLE2_CONSTANTS as MATERIALS
 from .runfile import read_tensile_run
@@ -34,7 +34,8 @@ __all__ = ["MATERIALS", "CASES", "PAPER", "build_case", "run_case", "main"]
 
 
 
-def build_case(orientation: str, run: str, *, fibres: int = 150, seed: int = 1, spacing: float = 5e-6):
+def build_case(orientation: str, run: str, *, fibres: int = FIBRES_PER_PAIR, seed: int = 1,
+               spacing: float = NETWORK_SPACING):
     """(body, info) of one case: the network, with the run's pre-crack ("intact", "mode1", "mixed").
 
     The aligned network takes the point count of the random network of the same seed and
@@ -43,7 +44,7 @@ def build_case(orientation: str, run: str, *, fibres: int = 150, seed: int = 1, 
     density and, to first order, its stiffness): a coarser discretisation of the same mat.
     """
     from ..scenes import random_network, aligned_network, centre_crack
-    area = spacing**2 * 150.0 / fibres
+    area = spacing**2 * float(FIBRES_PER_PAIR) / fibres
     body, info = random_network(SIZE, fibres, spacing, rng=seed, cross_section=area)
     if orientation == "aligned":
         body, info = aligned_network(SIZE, n_points=info.n_points, spacing=spacing, cross_section=area)
@@ -100,7 +101,7 @@ def crack_growth(positions, snapshots, times, crack, *, angle: bool, horizon: fl
     return out
 
 
-def run_case(orientation, material, run, *, fibres=150, seed=1, safety=0.5, t_end=2e-6, every=1,
+def run_case(orientation, material, run, *, fibres=FIBRES_PER_PAIR, seed=1, safety=0.5, t_end=2e-6, every=1,
              snapshot_every=5, out=None, label=None, model="paper", log=print):
     """Run one tensile test of the table; returns a dict of results (SI) and the TensileRun.
 
@@ -408,7 +409,7 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="pdnet paper-table", description=__doc__.split("\n\n")[0])
     p.add_argument("-o", "--output", "--out", dest="out", default="paper_table_out",
                    help="folder for table.json, run files, figures (default paper_table_out)")
-    p.add_argument("--fibres", type=int, default=150, help="fibres per face pair (paper: 150)")
+    p.add_argument("--fibres", type=int, default=FIBRES_PER_PAIR, help=f"fibres per face pair (paper: {FIBRES_PER_PAIR})")
     p.add_argument("--seed", type=int, default=1, help="random network seed")
     p.add_argument("--safety", type=float, default=0.5, help="dt as a fraction of the stable bound")
     p.add_argument("--t-end", default="2 us", help="longest simulated time, with its unit (default '2 us')")
