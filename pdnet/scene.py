@@ -445,7 +445,7 @@ def load_scene(path) -> Scene:
 def _kind_table(kinds: dict, data, table: str, default, errors: list):
     """The table class of ``data["kind"]`` in ``kinds``, or None (the error appended)."""
     kind = data.get("kind", default) if isinstance(data, dict) else default
-    if kind not in kinds:
+    if not isinstance(kind, str) or kind not in kinds:
         names = list(kinds)
         said = ", ".join(repr(k) for k in names[:-1]) + f" or {names[-1]!r}"
         errors.append(f"{table} kind must be {said}, got {kind!r}")
@@ -504,8 +504,6 @@ def parse_scene(data: dict, source: str = "<dict>", base: str = ".") -> Scene:
     b = tables["body"]
     try:
         body = b.build(base)
-    except SceneError:
-        raise
     except ValueError as e:
         raise err(f"[body] {e}") from None
     for k, c in enumerate(tables["crack"]):
