@@ -39,7 +39,8 @@ from pathlib import Path
 import numpy as np
 
 from .. import bridge
-from .data import DENSITY, FIBRE, HORIZON as PAPER_HORIZON, TABLE1
+from ..protocols import fibre_test
+from .data import DENSITY, FIBRE, FIBRES_PER_PAIR, HORIZON as PAPER_HORIZON, TABLE1
 from .report import _jsonable
 
 STAGES = ("parameters", "calibration", "networks", "report")
@@ -50,7 +51,7 @@ ORIENTATIONS = ("aligned", "random")
 RUNS = ("intact", "mode1", "mixed")
 #: network sizes: quick keeps the paper's geometry (500 x 500 x 5 um, delta = 60 um, 2a = 200 um)
 #: with fewer, thicker fibres (the same solid volume); full is the paper's 150 fibres per face pair
-MODES = {"quick": {"fibres": 10, "t_end": 2e-6}, "full": {"fibres": 150, "t_end": 2e-6}}
+MODES = {"quick": {"fibres": 10, "t_end": 2e-6}, "full": {"fibres": FIBRES_PER_PAIR, "t_end": 2e-6}}
 
 
 class PipelineError(ValueError):
@@ -306,7 +307,7 @@ class Pipeline:
             else:
                 notes.append("no MD curve (the paper's Table 1 values): the paper's calibrated horizon 60 um is used")
             mat = bridge.pmb_constants(K=p["K"], G0=p["G0"], horizon=horizon, density=DENSITY, warn=False)
-            fib = bridge.fibre_test(mat, **FIBRE)
+            fib = fibre_test(mat, **FIBRE)
             np.savez(self.out / "stages" / f"pd_fibre_{m}.npz", strain=fib["strain"], force=fib["force"],
                      area=FIBRE["spacing"] ** 2)
             row = {"horizon": horizon, "calibrated": calibrated, "c": mat.c, "s00": mat.s00, "alpha": mat.alpha, "density": DENSITY,
