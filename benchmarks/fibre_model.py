@@ -8,12 +8,14 @@ mdparams at the README's LJ scales (E_f, sigma_f = peak stress, G0); the mat fib
 References: E_f A and E_f pi d^4/64 (closed forms), sigma_f and G0 A (the fibre's own), phi E_f
 and phi sigma_f (fibres in parallel), the affine (Cox) modulus of each mat's own fibre directions.
 
-The last line is, exactly:
+Writes the mats' stress-strain curves and the checks to benchmarks/data/fibre_model.json (plotted by
+benchmarks/fibre_mats_plot.py). The last line is, exactly:
 fibre model: EA err X %, EI err Y %, strength err Z %, G0 err W %, aligned E/(phi Ef) A, random2d E/E_affine B, random3d E/E_affine C
 """
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import time
@@ -28,6 +30,7 @@ from pdnet.solver import BodyForce, Fixed, Simulation
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 MD = os.path.join(HERE, "..", "..", "shared", "md", "kg_pristine")
+DATA = os.path.join(HERE, "data", "fibre_model.json")
 LJ = (0.5e-9, 4.0e-21, 1.66e-25)        # the README's LJ scales: sigma [m], epsilon [J], mass [kg]
 
 
@@ -136,6 +139,15 @@ def main(argv=None):
               f"E/E_affine {E / Eaff:.4f}, strength {r.peak[0] / 1e6:.4g} MPa = "
               f"{r.peak[0] / (m.info.phi * f.strength):.4f} phi sigma_f at strain {r.peak[1]:.4f}")
     al = out["aligned"]
+    record = {"fibre": {"E": f.E, "strength": f.strength, "G0": f.G0, "failure_strain": f.failure_strain},
+              "diameter": d, "spacing": h, "size": list(size), "checks": {
+                  "EA_err": ea, "EI_err_20d": eis[0], "EI_err_40d": eis[1], "strength_err": st, "G0_err": g},
+              "mats": {arr: {"phi": m.info.phi, "phi_fibres": m.info.phi_fibres, "E": E, "E_affine": Eaff,
+                             "strength": r.peak[0], "strain": r.curve.strain.tolist(),
+                             "stress": r.curve.stress.tolist(), "n_fibres": m.info.n_fibres}
+                       for arr, (m, r, E, Eaff) in out.items()}}
+    with open(DATA, "w") as fh:
+        json.dump(record, fh, indent=1, default=float)
     print(f"load average after: {os.getloadavg()}")
     print(f"fibre model: EA err {100 * abs(ea):.3f} %, EI err {100 * abs(eis[0]):.2f} %, strength err "
           f"{100 * abs(st):.3f} %, G0 err {100 * abs(g):.2f} %, aligned E/(phi Ef) {al[2] / (al[0].info.phi * f.E):.4f}, "
