@@ -91,6 +91,7 @@ def main(argv=None) -> int:
     numba.set_num_threads(1)
     import tradeoffs_network  # noqa: F401  (registers the network scene of the table in tradeoffs.SCENES)
     import tradeoffs as T
+    from pdnet import BlowUpError
     data = json.loads(DATA.read_text())
     only = set(filter(None, a.only.split(",")))
     print(f"load average before: {os.getloadavg()}", flush=True)
@@ -101,12 +102,16 @@ def main(argv=None) -> int:
         if only and scene not in only:
             continue
         kws = settings(scene, setting, T)
-        if kws is None:
+        if kws is None or row["note"].startswith("blow-up"):
             continue
         before = os.getloadavg()[0]
         walls = []
         for kw in kws:
-            r = T.run_case(scene, **kw)
+            try:
+                r = T.run_case(scene, **kw)
+            except BlowUpError as e:
+                raise SystemExit(f"tradeoffs_time: {scene} / {setting}: the run now blows up ({e}); "
+                                 "the row's numbers are not this engine's: remeasure it with tradeoffs.py")
             walls.append(r["wall_s"])
             steps = str(r["steps"])
             if len(kws) == 1 and row["steps"] and row["steps"].replace(" ", "") != steps:
