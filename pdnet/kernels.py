@@ -801,3 +801,315 @@ def adr_step(x, v, f, lam, fixed, c, first):
             else:
                 v[i, d] = ((2.0 - c) * v[i, d] + 2.0 * f[i, d] / lam[i, d]) / (2.0 + c)
             x[i, d] += v[i, d]
+
+
+# ---- the fused step loop ------------------------------------------------------------------------
+#
+# ``advance`` runs many velocity-Verlet steps in one call with two parallel
+# passes per step (drift; then contact + bonds + breaking + body force + second
+# half kick, row by row) and returns only when the steps are done, a point went
+# bad, or the contact list needs a rebuild (a cKDTree query, done in Python).
+# Every per-point operation is the one of the separate kernels above, in the same
+# order, so the results are bitwise those of calling them one after the other:
+# a row's force reads only its own bond codes, and the breaking pass of a row
+# writes only its own codes, so breaking can follow the force of its row at once.
+
+@njit(cache=True)
+def _pairwise_block(a, lo, n):
+    """NumPy's pairwise summation of a block of at most 128 values (8 accumulators)."""
+    if n < 8:
+        res = -0.0
+        for i in range(lo, lo + n):
+            res += a[i]
+        return res
+    r0 = a[lo]
+    r1 = a[lo + 1]
+    r2 = a[lo + 2]
+    r3 = a[lo + 3]
+    r4 = a[lo + 4]
+    r5 = a[lo + 5]
+    r6 = a[lo + 6]
+    r7 = a[lo + 7]
+    i = 8
+    while i < n - (n % 8):
+        r0 += a[lo + i]
+        r1 += a[lo + i + 1]
+        r2 += a[lo + i + 2]
+        r3 += a[lo + i + 3]
+        r4 += a[lo + i + 4]
+        r5 += a[lo + i + 5]
+        r6 += a[lo + i + 6]
+        r7 += a[lo + i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@njit(cache=True)
+def pairwise_sum(a, lo, n, frames, vals):
+    """NumPy's pairwise summation of ``a[lo:lo+n]``: ``0.0 + pairwise_sum(...)`` is bitwise ``np.sum``.
+
+    NumPy halves a range of more than 128 values (the first half rounded down to a multiple of 8)
+    and adds the two halves' sums; written here with an explicit stack (a recursive function does
+    not survive Numba's cache): ``frames`` (64, 3) int64 and ``vals`` (64,) float64 are work buffers.
+    """
+    if n <= 128:
+        return _pairwise_block(a, lo, n)
+    sp = 0
+    frames[0, 0] = lo
+    frames[0, 1] = n
+    frames[0, 2] = 0            # 0: not split yet, 1: left half pending, 2: right half pending
+    have = False
+    val = 0.0
+    while True:
+        if have:                # a child of frame sp is done with the sum val
+            if sp < 0:
+                return val
+            if frames[sp, 2] == 1:
+                vals[sp] = val
+                frames[sp, 2] = 2
+                half = frames[sp, 1] // 2
+                half -= half % 8
+                frames[sp + 1, 0] = frames[sp, 0] + half
+                frames[sp + 1, 1] = frames[sp, 1] - half
+                frames[sp + 1, 2] = 0
+                sp += 1
+                have = False
+            else:
+                val = vals[sp] + val
+                sp -= 1
+            continue
+        m = frames[sp, 1]
+        if m <= 128:
+            val = _pairwise_block(a, frames[sp, 0], m)
+            sp -= 1
+            have = True
+        else:
+            half = m // 2
+            half -= half % 8
+            frames[sp, 2] = 1
+            frames[sp + 1, 0] = frames[sp, 0]
+            frames[sp + 1, 1] = half
+            frames[sp + 1, 2] = 0
+            sp += 1
+
+
+@njit(parallel=True, cache=True)
+def _drift_pass(x, v, f, x0, rho, dt, fixed, vfix, contact, xbuild, rowbuf, f32, u32, s0, s032):
+    """Step part 1: half kick and drift (as :func:`half_kick_drift`); the squared displacement from
+    ``xbuild`` into ``rowbuf`` (contact) and the float32 mirrors u = x - x0, s0 (float32 path)."""
+    n = x.shape[0]
+    dtf = 0.5 * dt
+    for i in prange(n):
+        dtfm = dtf / rho[i]
+        for d in range(3):
+            if fixed[i, d]:
+                v[i, d] = vfix[i, d]
+            else:
+                v[i, d] += dtfm * f[i, d]
+            x[i, d] += dt * v[i, d]
+        if contact:
+            dx = x[i, 0] - xbuild[i, 0]
+            dy = x[i, 1] - xbuild[i, 1]
+            dz = x[i, 2] - xbuild[i, 2]
+            rowbuf[i] = dx * dx + dy * dy + dz * dz
+        if f32:
+            for d in range(3):
+                u32[i, d] = np.float32(x[i, d] - x0[i, d])
+            s032[i] = np.float32(s0[i])
+
+
+@njit(parallel=True, cache=True)
+def _gap_pass(x, x0, cptr, cidx, lc, rowbuf):
+    """rowbuf[i] = min over i's contact list of r - d_ij (inf if empty)."""
+    for i in prange(x.shape[0]):
+        g = np.inf
+        for k in range(cptr[i], cptr[i + 1]):
+            j = cidx[k]
+            dx = x[i, 0] - x[j, 0]
+            dy = x[i, 1] - x[j, 1]
+            dz = x[i, 2] - x[j, 2]
+            gap = math.sqrt(dx * dx + dy * dy + dz * dz) - contact_distance(i, j, x0, lc)
+            g = gap if gap < g else g
+        rowbuf[i] = g
+
+
+@njit(parallel=True, cache=True)
+def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce, speed_limit, bad,
+                     indptr, indices, code, slot, code_all, ctab, stab, s0, s0_new, horizon, half_lc, s00, alpha,
+                     track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
+                     with_contact, cptr, cidx, c, lc, pbuf):
+    """Step part 2, row by row: contact force (``with_contact``), bond force of the chosen path, the
+    row's exact breaking pass, body force and its power share (mid-step v, into ``pbuf``), second half
+    kick and speed check. Each operation is that of the separate kernels, in their order.
+    Flags bad points in ``bad``; returns nothing."""
+    n = x.shape[0]
+    dtf = 0.5 * dt
+    lim2 = speed_limit * speed_limit
+    nu_slope, nu_offset = _nu_line(horizon, half_lc)
+    h32 = np.float32(horizon)
+    hl32 = np.float32(half_lc)
+    if half_lc > 0.0:
+        nu_slope32 = np.float32(-1.0 / (2.0 * half_lc))
+        nu_offset32 = np.float32(1.0 + ((horizon - half_lc) / (2.0 * half_lc)))
+    else:
+        nu_slope32 = np.float32(0.0)
+        nu_offset32 = np.float32(1.0)
+    mapped = slot.shape[0] > 0
+    for i in prange(n):
+        cx = 0.0
+        cy = 0.0
+        cz = 0.0
+        if with_contact:
+            for k in range(cptr[i], cptr[i + 1]):
+                j = cidx[k]
+                delx = x[i, 0] - x[j, 0]
+                dely = x[i, 1] - x[j, 1]
+                delz = x[i, 2] - x[j, 2]
+                rsq = delx * delx + dely * dely + delz * delz
+                d_ij = contact_distance(i, j, x0, lc)
+                r = math.sqrt(rsq)
+                if r < d_ij:
+                    dr = r - d_ij
+                    vj = vol[j] if j > i else vol[i]
+                    rk = (15.0 * c * vj) * (dr / horizon)
+                    fpair = -(rk / r) if r > 0.0 else 0.0
+                    cx += delx * fpair
+                    cy += dely * fpair
+                    cz += delz * fpair
+        k0 = indptr[i]
+        k1 = indptr[i + 1]
+        if f32:
+            bx, by, bz, kmin32, ncand = _row_forces32(i, k0, k1, u32, x032, vol32, indices, code, ctab32,
+                                                      stab32, s032[i], s032, h32, hl32, nu_slope32, nu_offset32)
+            fx = cx + bx
+            fy = cy + by
+            fz = cz + bz
+            s0_new[i] = np.inf if kmin32 == _KEY32_NONE else s00 - alpha * np.float64(_from_order_key32(kmin32))
+        elif track_min:
+            fx, fy, fz, kmin, ncand = _row_forces(k0, k1, x[i, 0], x[i, 1], x[i, 2], x0[i, 0], x0[i, 1],
+                                                  x0[i, 2], x, x0, vol, indices, code, ctab[1], s0[i], s0,
+                                                  horizon, half_lc, nu_slope, nu_offset)
+            s0_new[i] = np.inf if kmin == _KEY_NONE else s00 - alpha * from_order_key(kmin)
+            fx += cx
+            fy += cy
+            fz += cz
+        else:
+            fx, fy, fz, nalive, ncand = _row_forces_const(k0, k1, x[i, 0], x[i, 1], x[i, 2], x0[i, 0],
+                                                          x0[i, 1], x0[i, 2], x, x0, vol, indices, code,
+                                                          ctab, stab, s0[i], horizon, half_lc, nu_slope,
+                                                          nu_offset)
+            s0_new[i] = s00 if nalive > 0 else np.inf
+            fx += cx
+            fy += cy
+            fz += cz
+        f[i, 0] = fx
+        f[i, 1] = fy
+        f[i, 2] = fz
+        if not (math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)):
+            bad[i] = 1
+        if ncand > 0:
+            s0i = s0[i]
+            for k in range(k0, k1):
+                b = code[k]
+                if b == 0:
+                    continue
+                j = indices[k]
+                lim = break_limit(s0i, s0[j], stab[b])
+                if f32:
+                    broke = np.float64(_stretch32(i, j, u32, x032)[0]) > lim
+                else:
+                    broke = bond_stretch(i, j, x, x0) > lim
+                if broke:
+                    code[k] = 0
+                    if mapped:
+                        code_all[slot[k]] = 0
+        if has_bforce:
+            for d in range(3):
+                f[i, d] += bforce[i, d]
+                pbuf[3 * i + d] = vol[i] * bforce[i, d] * v[i, d]
+        dtfm = dtf / rho[i]
+        for d in range(3):
+            if fixed[i, d]:
+                v[i, d] = vfix[i, d]
+            else:
+                v[i, d] += dtfm * f[i, d]
+        sp2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] + v[i, 2] * v[i, 2]
+        if not (sp2 <= lim2):
+            bad[i] = 1
+
+
+@njit(cache=True)
+def advance(nsteps, mid, step0, work,
+            x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce, gptr, gidx, internal, speed_limit, bad,
+            indptr, indices, code, slot, code_all, ctab, stab, s0, s0_new, horizon, half_lc, s00, alpha,
+            track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
+            contact, contact_auto, contact_on, check_step, cptr, cidx, c, lc, xbuild, rebuild_sq,
+            rowbuf, pbuf, gbuf, frames, vals):
+    """Up to ``nsteps`` velocity-Verlet steps (the step of :mod:`pdnet.solver`), fused: two parallel
+    passes per step and no allocation.
+
+    Per step: (1) :func:`_drift_pass`; if ``contact`` and a point moved more than
+    ``sqrt(rebuild_sq)`` from ``xbuild``, return ``STATUS_REBUILD_CONTACT`` at once (x drifted, v
+    at mid-step: rebuild the contact list and call again with ``mid=True``, which continues this
+    step); with ``contact_auto``, at ``check_step`` the contact check of ``Simulation`` (the gap
+    over the list against the fastest point) sets ``contact_on`` and the next ``check_step``;
+    (2) :func:`_force_kick_pass`; (3) group sums (zeroing the prescribed force components), the
+    power of the drivers and body forces added to ``work`` in NumPy's summation order, s0 and
+    s0_new swapped. ``code``/``indptr``/``indices`` are the rows the loop runs over (compacted rows
+    pass ``slot`` into ``code_all``); ``rowbuf`` (N,), ``pbuf`` (3N,), ``gbuf`` (3 x groups,), ``frames``, ``vals``
+    (of :func:`pairwise_sum`) are work buffers.
+
+    Returns (status, steps done, first bad point or -1, work, contact_on, check_step, whether
+    s0 and s0_new ended swapped).
+    """
+    n = x.shape[0]
+    ng = gptr.shape[0] - 1
+    done = 0
+    swapped = False
+    while done < nsteps:
+        step = step0 + done
+        if not (mid and done == 0):
+            _drift_pass(x, v, f, x0, rho, dt, fixed, vfix, contact, xbuild, rowbuf, f32, u32, s0, s032)
+            if contact:
+                m = 0.0
+                for i in range(n):
+                    m = rowbuf[i] if rowbuf[i] > m else m
+                if m > rebuild_sq:
+                    return STATUS_REBUILD_CONTACT, done, -1, work, contact_on, check_step, swapped
+        if contact_auto and step >= check_step:
+            _gap_pass(x, x0, cptr, cidx, lc, rowbuf)
+            gmin = np.inf
+            vm2 = 0.0
+            for i in range(n):
+                gmin = rowbuf[i] if rowbuf[i] < gmin else gmin
+                sp2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] + v[i, 2] * v[i, 2]
+                vm2 = sp2 if sp2 > vm2 else vm2
+            vmax = math.sqrt(vm2) + 1e-300
+            safe = int(min(gmin / (4.0 * vmax * dt), 1e9)) if gmin > 0 else 0
+            contact_on = safe < 4
+            check_step = step + (1 if contact_on else min(safe // 4, 50))
+        with_contact = contact and contact_on       # (no control flow inside a call of > 30 arguments)
+        _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce, speed_limit, bad,
+                                    indptr, indices, code, slot, code_all, ctab, stab, s0, s0_new, horizon,
+                                    half_lc, s00, alpha, track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
+                                    with_contact, cptr, cidx, c, lc, pbuf)
+        group_sums(f, vol, fixed, gptr, gidx, internal)
+        for g in range(ng):
+            first = gidx[gptr[g]]
+            for d in range(3):
+                gbuf[3 * g + d] = internal[g, d] * vfix[first, d] * np.float64(fixed[first, d])
+        p = -(0.0 + pairwise_sum(gbuf, 0, 3 * ng, frames, vals))
+        if has_bforce:
+            p += 0.0 + pairwise_sum(pbuf, 0, 3 * n, frames, vals)
+        work += dt * p
+        s0, s0_new = s0_new, s0
+        swapped = not swapped
+        done += 1
+        for i in range(n):
+            if bad[i]:
+                return STATUS_BLOWUP, done, i, work, contact_on, check_step, swapped
+    return STATUS_DONE, done, -1, work, contact_on, check_step, swapped

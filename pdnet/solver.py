@@ -378,12 +378,23 @@ class Simulation:
         self._dead_in_rows = 0
         if self.compact:
             self._recompact()
-        if self.precision == "float32":
-            self._x032 = self.x0.astype(np.float32)
-            self._u32 = np.zeros((n, 3), dtype=np.float32)
-            self._vol32 = self.vol.astype(np.float32)
-            self._ctab32 = self.ctab.astype(np.float32)
-            self._s032 = np.empty(n, dtype=np.float32)
+        # the force path of the step loop, chosen here once: float32 or float64, variable s0 (the
+        # minimum stretch kept) or constant, over all rows or compacted ones (self._rows)
+        self._track_min = not self._opt or self.alpha != 0.0
+        f32 = self.precision == "float32"
+        m = n if f32 else 0
+        self._x032 = self.x0.astype(np.float32) if f32 else np.zeros((0, 3), dtype=np.float32)
+        self._u32 = np.zeros((m, 3), dtype=np.float32)
+        self._vol32 = self.vol.astype(np.float32) if f32 else np.zeros(0, dtype=np.float32)
+        self._ctab32 = self.ctab.astype(np.float32)
+        self._stab32 = self.stab.astype(np.float32)
+        self._s032 = np.empty(m, dtype=np.float32)
+        # work buffers of the step loop (no step allocates)
+        self._rowbuf = np.empty(n)
+        self._pbuf = np.zeros(3 * n)
+        self._gbuf = np.zeros(3 * len(gidx))
+        self._frames = np.zeros((64, 3), dtype=np.int64)
+        self._vals = np.zeros(64)
         if self.contact:
             self._build_contact()
         self._forces(bonds=self.setup_bonds)
@@ -454,26 +465,42 @@ class Simulation:
         K.group_sums(self.f, self.vol, self.fixed, self.gptr, self.gidx, self.internal)
 
     def _advance(self, nsteps: int) -> int:
-        """Advance up to nsteps; returns the first bad point (or -1)."""
+        """Advance up to nsteps in the fused loop (:func:`pdnet.kernels.advance`); returns the first bad point (or -1).
+
+        The loop comes back to Python only to rebuild the contact list (a cKDTree query), then goes on
+        with the same step.
+        """
         K = self._K
-        dt = self._dtk
         if self.compact and (np.count_nonzero(self.bonds.alive) != self._alive_total - self._dead_in_rows
                              or self._dead_in_rows > 0.05 * max(self._alive_total, 1)):
             self._recompact()        # 5 % of the rows' bonds broken, or the state was restored
-        for _ in range(nsteps):
-            K.half_kick_drift(self.x, self.v, self.f, self.rho, dt, self.fixed, self.vfix)
-            if self.contact and K.max_displacement_sq(self.x, self._xbuild) > (0.5 * self._skin) ** 2:
-                self._build_contact()
-            if self._contact_auto and self.step >= self._contact_check_step:
-                self._contact_check()
-            self._forces()
-            self._work += dt * self._power()
-            K.half_kick(self.v, self.f, self.rho, dt, self.fixed, self.vfix, self.speed_limit, self.bad)
-            self.step += 1
-            bad = K.first_bad(self.bad)
-            if bad >= 0:
+        rows = self._rows
+        f32 = self.precision == "float32"
+        left = nsteps
+        mid = False
+        while True:
+            status, done, bad, self._work, on, check, swapped = K.advance(
+                left, mid, self.step, self._work,
+                self.x, self.v, self.f, self.x0, self.vol, self.rho, self._dtk, self.fixed, self.vfix,
+                self.bforce, self.has_body_force, self.gptr, self.gidx, self.internal, self.speed_limit, self.bad,
+                rows.indptr, rows.indices, rows.alive, self._slot, self.bonds.alive, self.ctab, self.stab,
+                self.s0, self.s0_new, self.horizon, self.half_lc, self.s00, self.alpha, self._track_min,
+                f32, self._u32, self._x032, self._vol32, self._ctab32, self._stab32, self._s032,
+                self.contact, self._contact_auto, self._contact_on, self._contact_check_step, self._cptr,
+                self._cidx, self.c, self.lc, self._xbuild, (0.5 * self._skin) ** 2,
+                self._rowbuf, self._pbuf, self._gbuf, self._frames, self._vals)
+            self.step += done
+            left -= done
+            self._contact_on = bool(on)
+            self._contact_check_step = int(check)
+            if swapped:
+                self.s0, self.s0_new = self.s0_new, self.s0
+            if status != K.STATUS_REBUILD_CONTACT:
+                if self._opt:           # the rows' bonds broken since they were compacted
+                    self._dead_in_rows = int(rows.alive.shape[0] - np.count_nonzero(rows.alive))
                 return bad
-        return -1
+            self._build_contact()
+            mid = True
 
     # ------------------------------------------------------------------ observers
     @property
