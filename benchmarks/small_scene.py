@@ -5,7 +5,10 @@ a centre crack, grips pulled at +-2 m/s (the pulled plate of the tests, larger).
 At this size the per-step overhead (Python, thread launches) matters as much as
 the bond loop: the figure of merit is the 2-thread/1-thread time ratio (below 1:
 two threads help). Each thread count runs ``--steps`` steps ``--repeats`` times,
-alternating, and the best time counts.
+alternating, and the best time counts. The load average and Numba's threading
+layer are printed with it: on a machine with no idle core, OpenMP's spin-waiting
+threads (the default ``OMP_WAIT_POLICY``) make two threads tens of times slower
+than one; ``OMP_WAIT_POLICY=passive`` avoids that.
 
 Usage: python benchmarks/small_scene.py [--steps 500] [--repeats 3]
 """
@@ -50,7 +53,8 @@ def main(argv=None):
             sim.run(steps=args.steps, every=args.steps)
             best[t] = min(best[t], (time.perf_counter() - t0) / args.steps)
     load = os.getloadavg()[0]
-    print(f"points {sim.body.n}, directed bonds {sim.bonds.n_directed}, load average {load:.2f}")
+    print(f"points {sim.body.n}, directed bonds {sim.bonds.n_directed}, load average {load:.2f}, "
+          f"threading layer {numba.threading_layer()}, OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY', '')}")
     for t in threads:
         print(f"{t} thread(s): {best[t] * 1e6:.1f} us/step")
     if len(threads) == 2:
