@@ -1,4 +1,5 @@
-"""The one exception type for bad input, and the one place that turns errors into a CLI exit.
+"""The one exception type for bad input, the engine's blow-up error and warning, and the one place
+that turns errors into a CLI exit.
 
 :class:`UserError` is what the library raises when the input (a file, a key, a parameter)
 cannot be used; its message names the file, line or key. ``mdparams.MDParamsError`` and
@@ -12,7 +13,7 @@ import os
 import sys
 from os import PathLike
 
-__all__ = ["UserError", "run_cli"]
+__all__ = ["UserError", "BlowUpError", "PDNetWarning", "run_cli"]
 
 
 class UserError(ValueError):
@@ -36,6 +37,25 @@ class UserError(ValueError):
         if self.path is not None:
             where = self.path + (f", line {line}" if line is not None else "") + ": "
         super().__init__(where + message)
+
+
+class PDNetWarning(UserWarning):
+    """A warning from pdnet (e.g. a time step above the stability bound)."""
+
+
+class BlowUpError(RuntimeError):
+    """The run became unstable: non-finite or runaway values.
+
+    Attributes: ``step``, ``time`` [s], ``point`` (the first bad point), ``path``
+    (the run file, which keeps everything written before the blow-up).
+    """
+
+    def __init__(self, message, step, time, point, path=None):
+        super().__init__(message)
+        self.step = step
+        self.time = time
+        self.point = point
+        self.path = path
 
 
 def _oserror_line(exc: OSError) -> str:

@@ -32,28 +32,13 @@ from . import _convert as cv
 from .body import Body
 from .bonds import Bonds, find_bonds, pair_list, csr_from_pairs
 from .material import PMB, Families
+from .errors import BlowUpError, PDNetWarning
+from .io.hdf5 import RunWriter
+from .observers import (SERIES_KEYS, AnyOf, Checkpoint, EnergyAudit, Observer, Periodic, Progress, TimeSeries,
+                        WallTime)
 from .units import KERNEL_UNITS as KU
 
 __all__ = ["Velocity", "Fixed", "BodyForce", "Simulation", "BlowUpError", "PDNetWarning", "RunResult"]
-
-
-class PDNetWarning(UserWarning):
-    """A warning from pdnet (e.g. a time step above the stability bound)."""
-
-
-class BlowUpError(RuntimeError):
-    """The run became unstable: non-finite or runaway values.
-
-    Attributes: ``step``, ``time`` [s], ``point`` (the first bad point), ``path``
-    (the run file, which keeps everything written before the blow-up).
-    """
-
-    def __init__(self, message, step, time, point, path=None):
-        super().__init__(message)
-        self.step = step
-        self.time = time
-        self.point = point
-        self.path = path
 
 
 @dataclass(frozen=True)
@@ -144,6 +129,24 @@ class _StopOnSignal:
         for sig, old in self._old.items():
             signal.signal(sig, old)
         self._old = {}
+
+
+class _Run:
+    """One call of :meth:`Simulation.run`: its first and last step, and the observables of the
+    current step (computed once however many observers ask)."""
+
+    def __init__(self, sim, start: int, end: int):
+        self.sim = sim
+        self.start = start
+        self.end = end
+        self._obs = None
+        self._obs_step = None
+
+    def observables(self) -> dict:
+        if self._obs_step != self.sim.step:
+            self._obs = self.sim.observe()
+            self._obs_step = self.sim.step
+        return self._obs
 
 
 class Simulation:
@@ -617,29 +620,33 @@ class Simulation:
                 "_damage": dmg}
 
     # ------------------------------------------------------------------ run
-    def run(self, *, steps: int | None = None, t_end: float | None = None, output: str | None = None,
-            every: int = 100, fields_every: int = 0, fields=("displacement", "velocity", "damage"),
-            progress: bool | None = None, checkpoint_every: int = 0,
-            checkpoint_minutes: float | None = None, scene_text: str | None = None,
+    def run(self, *, steps: int | None = None, t_end: float | None = None, observers=None,
+            output: str | None = None, every: int | None = None, fields_every: int = 0,
+            fields=("displacement", "velocity", "damage"), progress: bool | None = None,
+            checkpoint_every: int = 0, checkpoint_minutes: float | None = None, scene_text: str | None = None,
             overwrite: bool = False, _writer=None) -> RunResult:
-        """Advance ``steps`` steps (or until ``t_end`` [s]) and record observables every ``every`` steps.
+        """Advance ``steps`` steps (or until ``t_end`` [s]) with observers attached.
 
-        Parameters
-        ----------
+        ``observers``: a list of :mod:`pdnet.observers` (time series, run file, checkpoints,
+        progress, energy audit), each acting where its trigger fires; the loop runs fused in Numba
+        between the steps the triggers name (see :mod:`pdnet.observers` for the order of a stop).
+        Without ``observers``, the keywords build them:
+
+        every : the time series (and the energy audit) at the steps that are multiples of
+            ``every`` (default 100) and at the first and last step of the run.
         output : HDF5 run file (see :mod:`pdnet.io.hdf5`) or None.
-        every : the time series is recorded at the steps that are multiples of ``every``
-            (and at the first and last step of the run).
-        fields_every : snapshot interval of ``fields`` in steps (0: none).
+        fields_every : snapshot interval of ``fields`` in steps (0: none), at the series' steps.
         checkpoint_every, checkpoint_minutes : write the full state into the run
             file every N steps and/or every M minutes of wall time (at the next
-            output step), so that :func:`pdnet.io.hdf5.resume` can continue it
+            series step), so that :func:`pdnet.io.hdf5.resume` can continue it
             bit for bit. ``scene_text`` (the scene TOML) is stored for ``pdnet run --resume``.
+        progress : a progress bar (None: when stderr is a terminal and the run is long).
         overwrite : replace an existing ``output`` (atomically, when the run ends); without it
             an existing file is refused.
 
         Raises :class:`BlowUpError` on non-finite or runaway values, after closing
         the file with what was written (status ``failed``). SIGINT and SIGTERM stop the run
-        at the next output step (in the main thread): the last checkpoint is written where
+        at the next stop of the loop (in the main thread): a checkpoint is written where
         checkpoints were asked for, the file is marked ``interrupted`` (resumable) and
         :class:`KeyboardInterrupt` is raised. The file is marked ``complete`` only when the
         requested end was reached.
@@ -652,6 +659,76 @@ class Simulation:
             steps = int(round(t_end / self.dt))
         if int(steps) != steps or steps < 0:
             raise ValueError(f"steps must be a non-negative integer, got {steps!r}")
+        steps = int(steps)
+        if observers is None:
+            observers = self._keyword_observers(steps, output, 100 if every is None else every, fields_every,
+                                                fields, progress, checkpoint_every, checkpoint_minutes,
+                                                scene_text, overwrite, _writer)
+        elif (output, every, fields_every, progress, checkpoint_every, checkpoint_minutes, _writer) != (
+                None, None, 0, None, 0, None, None):
+            raise ValueError("give either observers=[...] or the keywords output/every/fields_every/"
+                             "checkpoint_every/checkpoint_minutes/progress, not both")
+        else:
+            observers = list(observers)
+        for ob in observers:
+            if not isinstance(ob, Observer):
+                raise TypeError(f"observers: {ob!r} is not a pdnet.observers.Observer")
+        run = _Run(self, self.step, self.step + steps)
+        t0 = _time.perf_counter()
+        stop_signal = _StopOnSignal()
+        status, message = "incomplete", ""
+        try:
+            stop_signal.install()
+            for ob in observers:
+                ob.attach(self, run)
+            self._observe(observers, run)
+            while self.step < run.end:
+                stop = run.end
+                for ob in observers:
+                    nxt = ob.trigger.next(self.step) if ob.trigger is not None else None
+                    if nxt is not None and nxt < stop:
+                        stop = nxt
+                before = self.step
+                bad = self._advance(stop - self.step)
+                for ob in observers:
+                    ob.advanced(self, self.step - before)
+                if bad >= 0:
+                    raise BlowUpError(
+                        f"blow-up at step {self.step} (t = {self.time:.6g} s): point {bad} at "
+                        f"{self.positions[bad].tolist()} m has a non-finite force or a speed "
+                        f"above {self.speed_limit:.3g} m/s (dt = {self.dt:.4g} s, stable bound "
+                        f"{self.dt_bound:.4g} s)", self.step, self.time, bad)
+                self._observe(observers, run)
+                if stop_signal.received and self.step < run.end:
+                    for ob in observers:
+                        ob.interrupt(self)
+                    status = "interrupted"
+                    message = f"stopped by {stop_signal.received} at step {self.step} of {run.end}"
+                    raise KeyboardInterrupt(f"{stop_signal.received} at step {self.step}")
+            status = "complete"
+        except BlowUpError as e:
+            status, message = "failed", str(e).removeprefix("blow-up at ")
+            e.path = next((ob.path for ob in observers if getattr(ob, "path", None)), None)
+            raise
+        finally:
+            stop_signal.restore()
+            self.wall_time += _time.perf_counter() - t0
+            for ob in observers:
+                ob.close(self, status, message, self.wall_time)
+        series = next((ob.result() for ob in observers if isinstance(ob, TimeSeries)),
+                      {k: np.zeros(0) for k in SERIES_KEYS})
+        path = next((ob.path for ob in observers if getattr(ob, "path", None)), None)
+        return RunResult(series, list(self.driven), path, self.wall_time, steps)
+
+    def _observe(self, observers, run):
+        """Call the observers whose trigger fires at this step, in the order of the list."""
+        for ob in observers:
+            if ob.fires(self.step, run):
+                ob.observe(self, run)
+
+    def _keyword_observers(self, steps, output, every, fields_every, fields, progress, checkpoint_every,
+                           checkpoint_minutes, scene_text, overwrite, writer):
+        """The observers of the keyword form of :meth:`run` (the file layout of :mod:`pdnet.io.hdf5`)."""
         if int(every) != every or every < 1:
             raise ValueError(f"every must be a positive integer, got {every!r}")
         if int(fields_every) != fields_every or fields_every < 0:
@@ -664,110 +741,31 @@ class Simulation:
         if unknown:
             raise ValueError(f"unknown field(s) {sorted(unknown)}; known: displacement, velocity, damage, force")
         checkpointing = bool(checkpoint_every) or checkpoint_minutes is not None
-        end = self.step + steps
-        writer = _writer
+        resumed = writer is not None
         if writer is None and output is not None:
-            from .io.hdf5 import RunWriter
             writer = RunWriter(output, self, fields=tuple(fields) if fields_every else (),
                                checkpoints=checkpointing, overwrite=overwrite,
-                               run_options={"end_step": end, "every": every, "fields_every": fields_every,
-                                            "fields": list(fields), "checkpoint_every": checkpoint_every,
+                               run_options={"end_step": self.step + steps, "every": every,
+                                            "fields_every": fields_every, "fields": list(fields),
+                                            "checkpoint_every": checkpoint_every,
                                             "checkpoint_minutes": checkpoint_minutes or 0.0},
                                scene_text=scene_text)
         if checkpointing and writer is None:
             raise ValueError("checkpoints need an output run file")
-        series = {k: [] for k in ("step", "time", "reaction", "kinetic_energy", "strain_energy",
-                                  "broken_bonds", "max_damage")}
-
-        budget = {"E0": None, "W": 0.0}
-
-        def record():
-            """Record the observables; returns a blow-up message if the energy ran away, else None."""
-            obs = self.observe()
-            for k in series:
-                series[k].append(obs[k])
-            if writer is not None:
-                writer.append_series(obs)
-                if fields_every and self.step % fields_every == 0:
-                    writer.append_fields(self, obs["_damage"])
-            # energy audit: E = KE + U can only grow by the work of the drivers and body forces;
-            # an instability that saturates below the speed limit (amplitude ~ one spacing)
-            # shows as energy created from nothing
-            E = obs["kinetic_energy"] + obs["strain_energy"]
-            if budget["E0"] is None:
-                budget.update(E0=E, W=self._work)
-                return None
-            allowed = budget["E0"] + max((self._work - budget["W"]) * KU.energy, 0.0)
-            if E > 0.0 and E > 2.0 * allowed:
-                return (f"step {self.step} (t = {self.time:.6g} s): the energy {E:.4g} J is {E / max(allowed, 1e-300):.3g} x "
-                        f"the initial energy plus the work done on the body ({allowed:.4g} J): an instability "
-                        f"(dt = {self.dt:.4g} s, stable bound {self.dt_bound:.4g} s)")
-            return None
-
-        def fail(message, point):
-            self.wall_time += _time.perf_counter() - t0
-            if writer is not None:
-                writer.mark_failed(message)
-            raise BlowUpError("blow-up at " + message, self.step, self.time, point,
-                              writer.path if writer else None)
-
-        bar = None
+        series_steps = Periodic(every)
+        observers = []
         if progress is None:
             progress = os.isatty(2) and steps >= 10 * every
         if progress:
-            from tqdm import tqdm
-            bar = tqdm(total=steps, unit="step", leave=False)
-        t0 = _time.perf_counter()
-        last_checkpoint = t0
-        stop_signal = _StopOnSignal()
-        reached_end = False
-        try:
-            stop_signal.install()
-            if _writer is None:
-                record()
-            else:
-                budget.update(E0=None)      # a resumed run audits its energy from the checkpoint on
-            while self.step < end:
-                stop = min(every - self.step % every, end - self.step)
-                if checkpoint_every:
-                    stop = min(stop, checkpoint_every - self.step % checkpoint_every)
-                before = self.step
-                bad = self._advance(stop)
-                if bar is not None:
-                    bar.update(self.step - before)
-                if bad >= 0:
-                    fail(f"step {self.step} (t = {self.time:.6g} s): point {bad} at "
-                         f"{self.positions[bad].tolist()} m has a non-finite force or a speed "
-                         f"above {self.speed_limit:.3g} m/s (dt = {self.dt:.4g} s, stable bound "
-                         f"{self.dt_bound:.4g} s)", bad)
-                if self.step % every == 0 or self.step == end:
-                    runaway = record()
-                    if runaway:
-                        fail(runaway, int(np.argmax(np.einsum("ij,ij->i", self.v, self.v))))
-                if checkpointing:
-                    now = _time.perf_counter()
-                    due = (checkpoint_every and self.step % checkpoint_every == 0) or (
-                        checkpoint_minutes is not None and now - last_checkpoint >= 60.0 * checkpoint_minutes
-                        and (self.step % every == 0 or self.step == end))
-                    if due:
-                        writer.write_checkpoint(self)
-                        last_checkpoint = now
-                if stop_signal.received and self.step < end:
-                    if writer is not None:
-                        if checkpointing:
-                            writer.write_checkpoint(self)
-                        writer.mark_interrupted(f"stopped by {stop_signal.received} at step {self.step} of {end}")
-                    raise KeyboardInterrupt(f"{stop_signal.received} at step {self.step}")
-            reached_end = True
-        finally:
-            stop_signal.restore()
-            if bar is not None:
-                bar.close()
-            if writer is not None:
-                writer.close(wall_time=self.wall_time + (_time.perf_counter() - t0), complete=reached_end)
-        self.wall_time += _time.perf_counter() - t0
-        out = {k: np.asarray(v) for k, v in series.items()}
-        return RunResult(out, list(self.driven), writer.path if writer else None, self.wall_time, steps)
+            observers.append(Progress())
+        # a resumed run's first step is in its file already; its energy budget starts at the next record
+        observers.append(TimeSeries(series_steps, writer=writer, fields_every=fields_every, at_start=not resumed))
+        observers.append(EnergyAudit(series_steps, at_start=not resumed))
+        if checkpointing:
+            observers.append(Checkpoint(writer, AnyOf(
+                Periodic(checkpoint_every) if checkpoint_every else None,
+                WallTime(checkpoint_minutes, gate=series_steps) if checkpoint_minutes is not None else None)))
+        return observers
 
     # ------------------------------------------------------------------ checkpoints
     #: the arrays that make up the full dynamic state (everything a resumed run needs)
@@ -800,16 +798,11 @@ class Simulation:
         if self.contact:
             self._build_contact()
 
-    def _power(self) -> float:
-        """Power of the drivers (reaction . prescribed velocity) and body forces, kernel units.
-
-        Summed every step into ``_work`` (the work done on the body) for the energy audit of :meth:`run`.
-        """
-        first = self.gidx[self.gptr[:-1]]
-        p = -float(np.sum(self.internal * self.vfix[first] * self.fixed[first]))
-        if self.has_body_force:
-            p += float(np.sum(self.vol[:, None] * self.bforce * self.v))
-        return p
+    @property
+    def work_done_kernel(self) -> float:
+        """The work done on the body by the drivers and body forces since set-up, kernel units
+        (summed every step in the fused loop; the energy audit's budget)."""
+        return self._work
 
     def provenance(self) -> dict:
         """Version, git commit, threads, seed, modes: what the run file records."""
