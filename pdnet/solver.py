@@ -23,61 +23,26 @@ import signal
 import subprocess
 import threading
 import time as _time
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
 from . import _convert as cv
 from .body import Body
-from .bonds import Bonds, find_bonds, pair_list, csr_from_pairs
+from . import kernels as K
+from .bonds import Bonds, find_bonds
+from .boundary import BodyForce, Fixed, Velocity, boundary_arrays
+from .contact import ContactList, contact_force_at
 from .material import PMB, Families
 from .errors import BlowUpError, PDNetWarning
 from .io.hdf5 import RunWriter
 from .observers import (SERIES_KEYS, AnyOf, Checkpoint, EnergyAudit, Observer, Periodic, Progress, TimeSeries,
                         WallTime)
+from .state import CHECKPOINT_ARRAYS, State
+from .timestep import choose_time_step
 from .units import KERNEL_UNITS as KU
 
 __all__ = ["Velocity", "Fixed", "BodyForce", "Simulation", "BlowUpError", "PDNetWarning", "RunResult"]
-
-
-@dataclass(frozen=True)
-class Velocity:
-    """Prescribed velocity on a group: ``velocity`` (vx, vy, vz) [m/s]; ``None`` leaves a component free.
-
-    The group's reaction force (the force the driver applies to hold it on its
-    path, ``-sum V_i f_i`` of the internal force) is recorded every output.
-    """
-
-    group: str
-    velocity: tuple
-
-    def __post_init__(self):
-        vel = tuple(None if v is None else float(v) for v in self.velocity)
-        if len(vel) != 3:
-            raise ValueError(f"Velocity({self.group!r}): velocity needs 3 components, got {self.velocity!r}")
-        if any(v is not None and not math.isfinite(v) for v in vel):
-            raise ValueError(f"Velocity({self.group!r}): velocity must be finite, got {self.velocity!r}")
-        object.__setattr__(self, "velocity", vel)
-
-
-def Fixed(group: str) -> Velocity:
-    """A group held fixed (zero prescribed velocity in all components)."""
-    return Velocity(group, (0.0, 0.0, 0.0))
-
-
-@dataclass(frozen=True)
-class BodyForce:
-    """A body force density ``b`` (bx, by, bz) [N/m^3] on a group (``None``: every point)."""
-
-    b: tuple
-    group: str | None = None
-
-    def __post_init__(self):
-        b = tuple(float(v) for v in self.b)
-        if len(b) != 3 or not all(math.isfinite(v) for v in b):
-            raise ValueError(f"BodyForce: b must be 3 finite numbers [N/m^3], got {self.b!r}")
-        object.__setattr__(self, "b", b)
 
 
 @dataclass
@@ -129,6 +94,16 @@ class _StopOnSignal:
         for sig, old in self._old.items():
             signal.signal(sig, old)
         self._old = {}
+
+
+def _state_array(name: str, doc: str) -> property:
+    """A Simulation attribute that is the state's array ``name``; assigning writes into it in place."""
+    def get(self):
+        return getattr(self.state, name)
+
+    def set(self, value):
+        getattr(self.state, name)[...] = value
+    return property(get, set, doc=doc)
 
 
 class _Run:
@@ -228,7 +203,6 @@ class Simulation:
         lammps = compat == "lammps"
         if isinstance(contact, str) and contact != "auto":
             raise ValueError(f"contact must be True, False, 'auto' or None, got {contact!r}")
-        self._contact_auto = contact == "auto"
         self.contact = lammps if contact is None else bool(contact)
         if precision not in ("float64", "float32"):
             raise ValueError(f"precision must be 'float64' or 'float32', got {precision!r}")
@@ -242,10 +216,9 @@ class Simulation:
         self.volume_correction = bool(volume_correction)
         self.setup_bonds = (not lammps) if setup_bonds is None else bool(setup_bonds)
 
-        # ---- state in kernel units -------------------------------------------------
+        # ---- reference configuration in kernel units ----------------------------------
         n = body.n
         self.x0 = cv.length(body.positions)
-        self.x = self.x0.copy()
         self.vol = cv.volume(body.volumes)
         self.rho = np.full(n, cv.density(material.density))
         self.lc = cv.length(body.lattice_constant) if body.lattice_constant else 0.0
@@ -277,82 +250,29 @@ class Simulation:
         if self.bonds.n_points != n:
             raise ValueError("bonds do not belong to this body")
 
-        # ---- boundary conditions --------------------------------------------------
-        self.fixed = np.zeros((n, 3), dtype=np.uint8)
-        self.vfix = np.zeros((n, 3))
-        self.bforce = np.zeros((n, 3))
-        self.driven = []
-        gidx = []
-        for bc in boundary:
-            if isinstance(bc, Velocity):
-                idx = body.group(bc.group)
-                if idx.size == 0:
-                    raise ValueError(f"Velocity: group {bc.group!r} is empty")
-                for d, vd in enumerate(bc.velocity):
-                    if vd is None:
-                        continue
-                    if np.any(self.fixed[idx, d]):
-                        raise ValueError(f"Velocity: group {bc.group!r} overlaps another prescribed group")
-                    self.fixed[idx, d] = 1
-                    self.vfix[idx, d] = cv.velocity(vd)
-                self.driven.append(bc.group)
-                gidx.append(idx)
-            elif isinstance(bc, BodyForce):
-                idx = np.arange(n) if bc.group is None else body.group(bc.group)
-                self.bforce[idx] += cv.force_density(np.asarray(bc.b))
-            else:
-                raise TypeError(f"unknown boundary condition {bc!r}")
-        self.has_body_force = bool(np.any(self.bforce))
-        self.gptr = np.zeros(len(gidx) + 1, dtype=np.int64)
-        if gidx:
-            np.cumsum([g.size for g in gidx], out=self.gptr[1:])
-        self.gidx = np.concatenate(gidx).astype(np.int64) if gidx else np.zeros(0, np.int64)
-        self.internal = np.zeros((len(gidx), 3))
-
-        self.v = np.zeros((n, 3))
+        # ---- boundary conditions and the state ------------------------------------------
+        bc = boundary_arrays(body, boundary)
+        self.driven = bc.driven
+        self.gptr = bc.gptr
+        self.gidx = bc.gidx
+        self.has_body_force = bool(np.any(bc.bforce))
+        v = np.zeros((n, 3))
         if initial_velocity is not None:
             v0 = np.asarray(initial_velocity, dtype=float)
             if v0.shape != (n, 3) or not np.isfinite(v0).all():
                 raise ValueError(f"initial_velocity must be a finite ({n}, 3) array [m/s]")
-            self.v = cv.velocity(v0)
-        self.v[self.fixed == 1] = self.vfix[self.fixed == 1]
+            v = cv.velocity(v0)
+        v[bc.fixed == 1] = bc.vfix[bc.fixed == 1]
+        self.state = State(x=self.x0.copy(), v=v, f=np.zeros((n, 3)), s0=np.full(n, np.inf),
+                           s0_new=np.full(n, np.inf), internal=np.zeros((len(bc.driven), 3)), vfix=bc.vfix,
+                           fixed=bc.fixed, bforce=bc.bforce, indptr=self.bonds.indptr,
+                           indices=self.bonds.indices, alive=self.bonds.alive)
 
         # ---- time step ------------------------------------------------------------
-        from . import kernels as K
-        self._K = K
-        dtp = np.empty(n)
-        K.stable_dt_points(self.x0, self.vol, self.rho, self.bonds.indptr, self.bonds.indices,
-                           self.bonds.alive, self.ctab, self.horizon, self.half_lc, dtp)
-        self.dt_bound = float(dtp.min()) * KU.time          # [s]
-        self.dt_critical = None
-        if isinstance(dt, str):
-            if dt not in ("silling-askari", "power"):
-                raise ValueError(f"dt must be a number [s], 'silling-askari', 'power' or None, got {dt!r}")
-            if dt == "power":
-                if not math.isfinite(self.dt_bound):
-                    raise ValueError("no bonds: the stable time step is undefined; give dt "
-                                     "(is the horizon smaller than the point spacing?)")
-                from .stability import largest_eigenfrequency_arrays
-                om, _ = largest_eigenfrequency_arrays(self.x0, self.vol, self.rho, self.bonds.indptr,
-                                                      self.bonds.indices, self.bonds.alive, self.ctab,
-                                                      self.horizon, self.half_lc)
-                self.dt_critical = 2.0 / om * KU.time
-                dt = safety * self.dt_critical
-            else:
-                dt = None
-        if dt is None:
-            if not math.isfinite(self.dt_bound):
-                raise ValueError("no bonds: the stable time step is undefined; give dt "
-                                 "(is the horizon smaller than the point spacing?)")
-            dt = safety * self.dt_bound
-        elif not (math.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be > 0, got {dt!r}")
-        elif dt > self.dt_bound and self.dt_critical is None:
-            warnings.warn(f"dt = {dt:.4g} s is above the Silling-Askari stable bound {self.dt_bound:.4g} s "
-                          "(that bound is conservative by 1.3-2x on lattices; a blow-up stops the run)",
-                          PDNetWarning, stacklevel=2)
-        self.dt = float(dt)
-        self._dtk = cv.time(dt)
+        ts = choose_time_step(dt, safety, self.x0, self.vol, self.rho, self.bonds, self.ctab, self.horizon,
+                              self.half_lc)
+        self.dt, self.dt_bound, self.dt_critical = ts.dt, ts.dt_bound, ts.dt_critical
+        self._dtk = cv.time(self.dt)
         if not families and material.dimension == 3:
             E = 1.5 * math.pi * self.c * self.horizon**4 / 18.0
             wave = math.sqrt(E / self.rho.min()) if E > 0 else 0.0
@@ -361,29 +281,20 @@ class Simulation:
         self.speed_limit = 10.0 * (wave + float(np.abs(self.vfix).max(initial=0.0))
                                    + float(np.abs(self.v).max(initial=0.0))) + 1.0
 
-        # ---- setup force ------------------------------------------------------------
-        self.step = 0
-        self.s0 = np.full(n, np.inf)
-        self.s0_new = np.full(n, np.inf)
-        self.f = np.zeros((n, 3))
+        # ---- the force path, chosen once ----------------------------------------------
         self.bad = np.zeros(n, dtype=np.uint8)
-        self._cptr = np.zeros(n + 1, dtype=np.int64)
-        self._cidx = np.zeros(0, dtype=np.int32)
-        self._xbuild = self.x.copy()
-        self._skin = self.lc if self.lc > 0 else 0.1 * self.horizon
-        self._contact_on = True
-        self._contact_check_step = 0
+        self._contact = ContactList(n, self.lc, self.horizon, contact == "auto", self.x)
         self._cand = np.zeros(n, dtype=np.int32)
+        # the general loop (variable s0, every row) or the optimised one: compacted rows, float32,
+        # or the constant-s0 loop (alpha = 0, bond families)
         self._opt = self.precision == "float32" or self.compact or (bool(fast_alpha0) and self.alpha == 0.0) \
             or families
+        self._track_min = not self._opt or self.alpha != 0.0
         self._slot = np.zeros(0, dtype=np.int64)
         self._rows = self.bonds                 # the rows the force loop runs over
         self._dead_in_rows = 0
         if self.compact:
             self._recompact()
-        # the force path of the step loop, chosen here once: float32 or float64, variable s0 (the
-        # minimum stretch kept) or constant, over all rows or compacted ones (self._rows)
-        self._track_min = not self._opt or self.alpha != 0.0
         f32 = self.precision == "float32"
         m = n if f32 else 0
         self._x032 = self.x0.astype(np.float32) if f32 else np.zeros((0, 3), dtype=np.float32)
@@ -395,40 +306,51 @@ class Simulation:
         # work buffers of the step loop (no step allocates)
         self._rowbuf = np.empty(n)
         self._pbuf = np.zeros(3 * n)
-        self._gbuf = np.zeros(3 * len(gidx))
+        self._gbuf = np.zeros(3 * len(bc.driven))
         self._frames = np.zeros((64, 3), dtype=np.int64)
         self._vals = np.zeros(64)
+
+        # ---- setup force ------------------------------------------------------------
         if self.contact:
             self._build_contact()
         self._forces(bonds=self.setup_bonds)
-        self._work = 0.0          # work done on the body by drivers and body forces [kernel units]
         self.wall_time = 0.0
+
+    # ------------------------------------------------------------------ state
+    # the state's arrays, by their names (assigning to one writes into the state's array)
+    x = _state_array("x", "Positions (N, 3), kernel units [um].")
+    v = _state_array("v", "Velocities (N, 3), kernel units [um/us].")
+    f = _state_array("f", "Force densities (N, 3) of the last step, kernel units.")
+    s0 = _state_array("s0", "Critical stretch (N,) of each point for the next step.")
+    s0_new = _state_array("s0_new", "Where the next step writes s0 (N,).")
+    internal = _state_array("internal", "Internal force (G, 3) on each driven group, kernel units.")
+    vfix = _state_array("vfix", "Prescribed velocities (N, 3), kernel units.")
+    fixed = _state_array("fixed", "(N, 3) uint8: 1 where a component is prescribed.")
+    bforce = _state_array("bforce", "Body force densities (N, 3), kernel units.")
+
+    @property
+    def step(self) -> int:
+        """Steps done since set-up."""
+        return self.state.step
+
+    @step.setter
+    def step(self, value: int):
+        self.state.step = int(value)
+
+    @property
+    def _work(self) -> float:
+        return self.state.work
+
+    @_work.setter
+    def _work(self, value: float):
+        self.state.work = value
 
     # ------------------------------------------------------------------ internals
     def _build_contact(self):
-        pairs = pair_list(self.x, 1.35 * self.lc + self._skin)
-        self._cptr, self._cidx = csr_from_pairs(self.body.n, pairs)
-        self._xbuild = self.x.copy()
-        self._contact_check_step = self.step
-
-    def _contact_check(self):
-        """contact="auto": is a pair within (or able to reach before the next check) its contact distance?
-
-        The gap g = min(r - d_ij) over the contact list; two points approach by at
-        most 2 v_max dt per step, so the pass is skipped for a quarter of the steps
-        that closing the gap at twice the current fastest speed would take
-        (at most 50 steps; 0 steps, i.e. the pass runs, when g is below that).
-        """
-        K = self._K
-        gap = K.contact_gap(self.x, self.x0, self._cptr, self._cidx, self.lc)
-        vmax = math.sqrt(K.max_speed_sq(self.v)) + 1e-300
-        safe = int(min(gap / (4.0 * vmax * self._dtk), 1e9)) if gap > 0 else 0
-        self._contact_on = safe < 4
-        self._contact_check_step = self.step + (1 if self._contact_on else min(safe // 4, 50))
+        self._contact.build(self.x, self.step)
 
     def _recompact(self):
         """Rebuild the force loop's rows from the bonds intact now (compact=True)."""
-        K = self._K
         ptr, idx, alive, slot = K.compact_rows(self.bonds.indptr, self.bonds.indices, self.bonds.alive,
                                                np.zeros(0, dtype=np.int64))
         self._rows = Bonds(ptr, idx, alive)
@@ -437,35 +359,37 @@ class Simulation:
         self._alive_total = int(alive.shape[0])
 
     def _forces(self, bonds: bool = True):
-        K = self._K
-        if self.contact and self._contact_on:
-            K.contact_forces(self.x, self.x0, self.vol, self._cptr, self._cidx, self.f,
+        """The force of the current positions (set-up, and callers outside the step loop): contact,
+        bonds with breaking (``bonds``), body force, group sums. The step loop does the same, fused."""
+        st = self.state
+        if self.contact and self._contact.on:
+            K.contact_forces(st.x, self.x0, self.vol, self._contact.cptr, self._contact.cidx, st.f,
                              self.c, self.horizon, self.lc)
         else:
-            self.f[:] = 0.0
+            st.f[:] = 0.0
         if bonds and not self._opt:
-            K.bond_forces(self.x, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
-                          self.bonds.alive, self.ctab, self.stab, self.s0, self.s0_new, self.f, self.horizon,
+            K.bond_forces(st.x, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
+                          self.bonds.alive, self.ctab, self.stab, st.s0, st.s0_new, st.f, self.horizon,
                           self.half_lc, self.s00, self.alpha, self.bad, self._cand, track_min=True)
-            self.s0, self.s0_new = self.s0_new, self.s0
+            st.s0, st.s0_new = st.s0_new, st.s0
         elif bonds:
             rows = self._rows
             if self.precision == "float32":
-                np.subtract(self.x, self.x0, out=self._u32, casting="unsafe")
-                self._s032[:] = self.s0
+                np.subtract(st.x, self.x0, out=self._u32, casting="unsafe")
+                self._s032[:] = st.s0
                 nb = K.bond_forces32(self._u32, self._x032, self._vol32, rows.indptr, rows.indices, rows.alive,
-                                     self._slot, self.bonds.alive, self._ctab32, self.stab, self.s0, self._s032,
-                                     self.s0_new, self.f, self.horizon, self.half_lc, self.s00, self.alpha,
+                                     self._slot, self.bonds.alive, self._ctab32, self.stab, st.s0, self._s032,
+                                     st.s0_new, st.f, self.horizon, self.half_lc, self.s00, self.alpha,
                                      self.bad, self._cand)
             else:
-                nb = K.bond_forces(self.x, self.x0, self.vol, rows.indptr, rows.indices, rows.alive,
-                                   self.ctab, self.stab, self.s0, self.s0_new, self.f, self.horizon, self.half_lc,
+                nb = K.bond_forces(st.x, self.x0, self.vol, rows.indptr, rows.indices, rows.alive,
+                                   self.ctab, self.stab, st.s0, st.s0_new, st.f, self.horizon, self.half_lc,
                                    self.s00, self.alpha, self.bad, self._cand, self._slot, self.bonds.alive)
             self._dead_in_rows += nb
-            self.s0, self.s0_new = self.s0_new, self.s0
+            st.s0, st.s0_new = st.s0_new, st.s0
         if self.has_body_force:
-            K.add_body_force(self.f, self.bforce)
-        K.group_sums(self.f, self.vol, self.fixed, self.gptr, self.gidx, self.internal)
+            K.add_body_force(st.f, st.bforce)
+        K.group_sums(st.f, self.vol, st.fixed, self.gptr, self.gidx, st.internal)
 
     def _advance(self, nsteps: int) -> int:
         """Advance up to nsteps in the fused loop (:func:`pdnet.kernels.advance`); returns the first bad point (or -1).
@@ -473,31 +397,31 @@ class Simulation:
         The loop comes back to Python only to rebuild the contact list (a cKDTree query), then goes on
         with the same step.
         """
-        K = self._K
         if self.compact and (np.count_nonzero(self.bonds.alive) != self._alive_total - self._dead_in_rows
                              or self._dead_in_rows > 0.05 * max(self._alive_total, 1)):
             self._recompact()        # 5 % of the rows' bonds broken, or the state was restored
         rows = self._rows
+        st = self.state
+        ct = self._contact
         f32 = self.precision == "float32"
         left = nsteps
         mid = False
         while True:
-            status, done, bad, self._work, on, check, swapped = K.advance(
-                left, mid, self.step, self._work,
-                self.x, self.v, self.f, self.x0, self.vol, self.rho, self._dtk, self.fixed, self.vfix,
-                self.bforce, self.has_body_force, self.gptr, self.gidx, self.internal, self.speed_limit, self.bad,
+            status, done, bad, st.work, on, check, swapped = K.advance(
+                left, mid, st.step, st.work,
+                st.x, st.v, st.f, self.x0, self.vol, self.rho, self._dtk, st.fixed, st.vfix,
+                st.bforce, self.has_body_force, self.gptr, self.gidx, st.internal, self.speed_limit, self.bad,
                 rows.indptr, rows.indices, rows.alive, self._slot, self.bonds.alive, self.ctab, self.stab,
-                self.s0, self.s0_new, self.horizon, self.half_lc, self.s00, self.alpha, self._track_min,
+                st.s0, st.s0_new, self.horizon, self.half_lc, self.s00, self.alpha, self._track_min,
                 f32, self._u32, self._x032, self._vol32, self._ctab32, self._stab32, self._s032,
-                self.contact, self._contact_auto, self._contact_on, self._contact_check_step, self._cptr,
-                self._cidx, self.c, self.lc, self._xbuild, (0.5 * self._skin) ** 2,
-                self._rowbuf, self._pbuf, self._gbuf, self._frames, self._vals)
-            self.step += done
+                self.contact, ct.auto, ct.on, ct.check_step, ct.cptr, ct.cidx, self.c, self.lc, ct.xbuild,
+                ct.rebuild_sq, self._rowbuf, self._pbuf, self._gbuf, self._frames, self._vals)
+            st.step += done
             left -= done
-            self._contact_on = bool(on)
-            self._contact_check_step = int(check)
+            ct.on = bool(on)
+            ct.check_step = int(check)
             if swapped:
-                self.s0, self.s0_new = self.s0_new, self.s0
+                st.s0, st.s0_new = st.s0_new, st.s0
             if status != K.STATUS_REBUILD_CONTACT:
                 if self._opt:           # the rows' bonds broken since they were compacted
                     self._dead_in_rows = int(rows.alive.shape[0] - np.count_nonzero(rows.alive))
@@ -546,11 +470,8 @@ class Simulation:
         if xk is None or xk.shape != self.x.shape:
             raise ValueError(f"positions must have shape {self.x.shape}")
         f = np.zeros_like(xk)
-        K = self._K
         if self.contact:
-            pairs = pair_list(xk, 1.35 * self.lc)
-            cptr, cidx = csr_from_pairs(self.body.n, pairs)
-            K.contact_forces(xk, self.x0, self.vol, cptr, cidx, f, self.c, self.horizon, self.lc)
+            contact_force_at(xk, self.x0, self.vol, self.c, self.horizon, self.lc, f)
         inf = np.full(self.body.n, np.inf)
         K.bond_forces(xk, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
                       self.bonds.alive.copy(), self.ctab, np.full_like(self.stab, np.inf), inf,
@@ -564,14 +485,14 @@ class Simulation:
         if xk.shape != self.x.shape:
             raise ValueError(f"positions must have shape {self.x.shape}")
         w = np.empty(self.body.n)
-        self._K.strain_energy_density(xk, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
+        K.strain_energy_density(xk, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
                                       self.bonds.alive, self.ctab, self.horizon, self.half_lc, w)
         return w * (KU.energy / KU.volume)
 
     def damage(self) -> np.ndarray:
         """phi_i = 1 - sum_intact V_j / sum_all V_j, (N,)."""
         out = np.empty(self.body.n)
-        self._K.damage(self.vol, self.bonds.indptr, self.bonds.indices, self.bonds.alive, out)
+        K.damage(self.vol, self.bonds.indptr, self.bonds.indices, self.bonds.alive, out)
         return out
 
     def reactions(self) -> np.ndarray:
@@ -585,7 +506,7 @@ class Simulation:
     def strain_energy(self) -> float:
         """sum_i V_i W_i with W_i = 1/4 sum_j c nu s^2 |xi| V_j [J]."""
         w = np.empty(self.body.n)
-        self._K.strain_energy_density(self.x, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
+        K.strain_energy_density(self.x, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
                                       self.bonds.alive, self.ctab, self.horizon, self.half_lc, w)
         return float(np.dot(w, self.vol)) * KU.energy
 
@@ -768,32 +689,18 @@ class Simulation:
         return observers
 
     # ------------------------------------------------------------------ checkpoints
-    #: the arrays that make up the full dynamic state (everything a resumed run needs)
-    STATE_ARRAYS = ("x", "v", "f", "s0", "internal", "vfix", "fixed", "bforce")
+    #: the arrays that make up the full dynamic state (everything a resumed run needs), besides the bonds
+    STATE_ARRAYS = CHECKPOINT_ARRAYS
 
     def get_state(self) -> dict:
-        """The full dynamic state (kernel units) as a dict of arrays + ``step`` (a copy)."""
-        st = {k: np.array(getattr(self, k)) for k in self.STATE_ARRAYS}
-        st["indptr"] = self.bonds.indptr.copy()
-        st["indices"] = self.bonds.indices.copy()
-        st["alive"] = self.bonds.alive.copy()
-        st["step"] = self.step
-        return st
+        """The full dynamic state (kernel units) as a dict of arrays + ``step`` (a copy; the checkpoint
+        layout of the run file, see :meth:`pdnet.state.State.checkpoint`)."""
+        return self.state.checkpoint()
 
-    def set_state(self, st: dict):
-        """Restore a state from :meth:`get_state` (for the same body, material and bonds)."""
-        for k in self.STATE_ARRAYS:
-            cur = getattr(self, k)
-            val = np.asarray(st[k], dtype=cur.dtype)
-            if val.shape != cur.shape:
-                raise ValueError(f"state array {k!r} has shape {val.shape}, this simulation {cur.shape}")
-            cur[...] = val
-        if st["indices"].shape != self.bonds.indices.shape:
-            raise ValueError("the checkpoint's bond family does not match this simulation's")
-        self.bonds.indptr[...] = st["indptr"]
-        self.bonds.indices[...] = st["indices"]
-        self.bonds.alive[...] = st["alive"]
-        self.step = int(st["step"])
+    def set_state(self, st):
+        """Restore a state from :meth:`get_state`, a run file's checkpoint or a :class:`State` (for the
+        same body, material and bonds)."""
+        self.state.restore(st.checkpoint() if isinstance(st, State) else st)
         self.has_body_force = bool(np.any(self.bforce))
         if self.contact:
             self._build_contact()

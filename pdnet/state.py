@@ -1,0 +1,81 @@
+"""The state of a running simulation: its dynamic arrays, in kernel units (pg, um, us).
+
+A :class:`State` is what a checkpoint stores and what :meth:`pdnet.Simulation.set_state`
+restores; everything else a simulation holds is derived from its body, material and boundary
+conditions. The bond codes are the body's bond arrays themselves (``alive`` is shared with
+:class:`pdnet.bonds.Bonds`, not copied).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["State", "CHECKPOINT_ARRAYS"]
+
+#: the arrays of a checkpoint besides the bond CSR (the run file layout of :mod:`pdnet.io.hdf5`)
+CHECKPOINT_ARRAYS = ("x", "v", "f", "s0", "internal", "vfix", "fixed", "bforce")
+
+
+@dataclass
+class State:
+    """The dynamic arrays of a simulation of N points, G driven groups and B directed bonds.
+
+    x : (N, 3) float64 [um], positions
+    v : (N, 3) float64 [um/us], velocities
+    f : (N, 3) float64 [pg/(um^2 us^2)], force densities of the last step (prescribed components
+        zeroed, as LAMMPS' ``fix setforce`` leaves them)
+    s0 : (N,) float64, each point's critical stretch for the next step (inf: no intact bond)
+    s0_new : (N,) float64, where the step writes the next s0 (swapped with ``s0`` every step)
+    internal : (G, 3) float64 [pg um/us^2], the internal force on each driven group (sum V_i f_i);
+        its negative is the driver's reaction
+    vfix : (N, 3) float64 [um/us], prescribed velocities (0 where free)
+    fixed : (N, 3) uint8, 1 where a component is prescribed
+    bforce : (N, 3) float64 [pg/(um^2 us^2)], body force densities
+    indptr : (N+1,) int64, indices : (B,) int32, alive : (B,) uint8, the bonds (CSR) and each
+        bond's code (its family; 0 once broken)
+    step : int, steps done since set-up
+    work : float [pg um^2/us^2], the work done on the body by the drivers and body forces
+    """
+
+    x: np.ndarray
+    v: np.ndarray
+    f: np.ndarray
+    s0: np.ndarray
+    s0_new: np.ndarray
+    internal: np.ndarray
+    vfix: np.ndarray
+    fixed: np.ndarray
+    bforce: np.ndarray
+    indptr: np.ndarray
+    indices: np.ndarray
+    alive: np.ndarray
+    step: int = 0
+    work: float = 0.0
+
+    def checkpoint(self) -> dict:
+        """A copy of what a checkpoint stores: :data:`CHECKPOINT_ARRAYS`, the bond CSR, ``step``."""
+        st = {k: np.array(getattr(self, k)) for k in CHECKPOINT_ARRAYS}
+        st["indptr"] = self.indptr.copy()
+        st["indices"] = self.indices.copy()
+        st["alive"] = self.alive.copy()
+        st["step"] = self.step
+        return st
+
+    def restore(self, st: dict):
+        """Write a checkpoint's arrays (from :meth:`checkpoint` or a run file) into these, in place.
+
+        Shapes must match (the same body, boundary conditions and bonds); dtypes are converted.
+        """
+        for k in CHECKPOINT_ARRAYS:
+            cur = getattr(self, k)
+            val = np.asarray(st[k], dtype=cur.dtype)
+            if val.shape != cur.shape:
+                raise ValueError(f"state array {k!r} has shape {val.shape}, this simulation {cur.shape}")
+            cur[...] = val
+        if st["indices"].shape != self.indices.shape:
+            raise ValueError("the checkpoint's bond family does not match this simulation's")
+        self.indptr[...] = st["indptr"]
+        self.indices[...] = st["indices"]
+        self.alive[...] = st["alive"]
+        self.step = int(st["step"])
