@@ -313,6 +313,31 @@ def contact_distance(i, j, x0, lc):
     return min(0.9 * math.sqrt(delx0 * delx0 + dely0 * dely0 + delz0 * delz0), 1.35 * lc)
 
 
+@njit(inline="always")
+def _contact_row(i, x, x0, vol, cptr, cidx, c, horizon, lc):
+    """The contact force density on point i from its contact list: (fx, fy, fz)."""
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    for k in range(cptr[i], cptr[i + 1]):
+        j = cidx[k]
+        delx = x[i, 0] - x[j, 0]
+        dely = x[i, 1] - x[j, 1]
+        delz = x[i, 2] - x[j, 2]
+        rsq = delx * delx + dely * dely + delz * delz
+        d_ij = contact_distance(i, j, x0, lc)
+        r = math.sqrt(rsq)
+        if r < d_ij:
+            dr = r - d_ij
+            vj = vol[j] if j > i else vol[i]
+            rk = (15.0 * c * vj) * (dr / horizon)
+            fpair = -(rk / r) if r > 0.0 else 0.0
+            fx += delx * fpair
+            fy += dely * fpair
+            fz += delz * fpair
+    return fx, fy, fz
+
+
 @njit(parallel=True, cache=True)
 def contact_forces(x, x0, vol, cptr, cidx, f, c, horizon, lc):
     """Set ``f`` to LAMMPS' short-range contact force density (pair peri/pmb step 1).
@@ -325,28 +350,20 @@ def contact_forces(x, x0, vol, cptr, cidx, f, c, horizon, lc):
     """
     n = x.shape[0]
     for i in prange(n):
-        fx = 0.0
-        fy = 0.0
-        fz = 0.0
-        for k in range(cptr[i], cptr[i + 1]):
-            j = cidx[k]
-            delx = x[i, 0] - x[j, 0]
-            dely = x[i, 1] - x[j, 1]
-            delz = x[i, 2] - x[j, 2]
-            rsq = delx * delx + dely * dely + delz * delz
-            d_ij = contact_distance(i, j, x0, lc)
-            r = math.sqrt(rsq)
-            if r < d_ij:
-                dr = r - d_ij
-                vj = vol[j] if j > i else vol[i]
-                rk = (15.0 * c * vj) * (dr / horizon)
-                fpair = -(rk / r) if r > 0.0 else 0.0
-                fx += delx * fpair
-                fy += dely * fpair
-                fz += delz * fpair
+        fx, fy, fz = _contact_row(i, x, x0, vol, cptr, cidx, c, horizon, lc)
         f[i, 0] = fx
         f[i, 1] = fy
         f[i, 2] = fz
+
+
+@njit(inline="always")
+def _kick(i, v, f, dtfm, fixed, vfix):
+    """Half a kick of point i: ``v += dtfm f`` (dtfm = dt/(2 rho_i)); prescribed components take vfix."""
+    for d in range(3):
+        if fixed[i, d]:
+            v[i, d] = vfix[i, d]
+        else:
+            v[i, d] += dtfm * f[i, d]
 
 
 @njit(parallel=True, cache=True)
@@ -358,12 +375,8 @@ def half_kick_drift(x, v, f, rho, dt, fixed, vfix):
     n = x.shape[0]
     dtf = 0.5 * dt
     for i in prange(n):
-        dtfm = dtf / rho[i]
+        _kick(i, v, f, dtf / rho[i], fixed, vfix)
         for d in range(3):
-            if fixed[i, d]:
-                v[i, d] = vfix[i, d]
-            else:
-                v[i, d] += dtfm * f[i, d]
             x[i, d] += dt * v[i, d]
 
 
@@ -374,12 +387,7 @@ def half_kick(v, f, rho, dt, fixed, vfix, speed_limit, bad):
     dtf = 0.5 * dt
     lim2 = speed_limit * speed_limit
     for i in prange(n):
-        dtfm = dtf / rho[i]
-        for d in range(3):
-            if fixed[i, d]:
-                v[i, d] = vfix[i, d]
-            else:
-                v[i, d] += dtfm * f[i, d]
+        _kick(i, v, f, dtf / rho[i], fixed, vfix)
         sp2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] + v[i, 2] * v[i, 2]
         if not (sp2 <= lim2):
             bad[i] = 1
@@ -420,25 +428,16 @@ def add_body_force(f, b):
 
 
 @njit(cache=True)
-def first_bad(bad):
-    """Index of the first flagged point, -1 if none (and clears nothing)."""
-    for i in range(bad.shape[0]):
-        if bad[i]:
-            return i
-    return -1
-
-
-@njit(parallel=True, cache=True)
 def max_displacement_sq(x, xref):
-    """max_i |x_i - xref_i|^2 (for the contact list's skin check)."""
-    n = x.shape[0]
-    out = np.zeros(n)
-    for i in prange(n):
+    """max_i |x_i - xref_i|^2 (the contact list's skin check; 0 for no points)."""
+    m = 0.0
+    for i in range(x.shape[0]):
         dx = x[i, 0] - xref[i, 0]
         dy = x[i, 1] - xref[i, 1]
         dz = x[i, 2] - xref[i, 2]
-        out[i] = dx * dx + dy * dy + dz * dz
-    return out.max() if n > 0 else 0.0
+        d = dx * dx + dy * dy + dz * dz
+        m = d if d > m else m
+    return m
 
 
 @njit(parallel=True, cache=True)
@@ -726,34 +725,6 @@ def bond_forces32(u, x0, vol, indptr, indices, code, slot, code_all, ctab32, sta
     return nbroken
 
 
-@njit(parallel=True, cache=True)
-def contact_gap(x, x0, cptr, cidx, lc):
-    """min over the contact list of r - d_ij (d_ij = min(0.9 |xi|, 1.35 lc)); inf if empty."""
-    n = x.shape[0]
-    out = np.full(n, np.inf)
-    for i in prange(n):
-        g = np.inf
-        for k in range(cptr[i], cptr[i + 1]):
-            j = cidx[k]
-            dx = x[i, 0] - x[j, 0]
-            dy = x[i, 1] - x[j, 1]
-            dz = x[i, 2] - x[j, 2]
-            d = contact_distance(i, j, x0, lc)
-            gap = math.sqrt(dx * dx + dy * dy + dz * dz) - d
-            g = gap if gap < g else g
-        out[i] = g
-    return out.min() if n > 0 else np.inf
-
-
-@njit(parallel=True, cache=True)
-def max_speed_sq(v):
-    n = v.shape[0]
-    out = np.zeros(n)
-    for i in prange(n):
-        out[i] = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] + v[i, 2] * v[i, 2]
-    return out.max() if n > 0 else 0.0
-
-
 # ---- adaptive dynamic relaxation (pdnet.quasistatic) --------------------------------------------
 
 @njit(cache=True)
@@ -904,12 +875,8 @@ def _drift_pass(x, v, f, x0, rho, dt, fixed, vfix, contact, xbuild, rowbuf, f32,
     n = x.shape[0]
     dtf = 0.5 * dt
     for i in prange(n):
-        dtfm = dtf / rho[i]
+        _kick(i, v, f, dtf / rho[i], fixed, vfix)
         for d in range(3):
-            if fixed[i, d]:
-                v[i, d] = vfix[i, d]
-            else:
-                v[i, d] += dtfm * f[i, d]
             x[i, d] += dt * v[i, d]
         if contact:
             dx = x[i, 0] - xbuild[i, 0]
@@ -960,26 +927,12 @@ def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce,
         nu_offset32 = np.float32(1.0)
     mapped = slot.shape[0] > 0
     for i in prange(n):
-        cx = 0.0
-        cy = 0.0
-        cz = 0.0
         if with_contact:
-            for k in range(cptr[i], cptr[i + 1]):
-                j = cidx[k]
-                delx = x[i, 0] - x[j, 0]
-                dely = x[i, 1] - x[j, 1]
-                delz = x[i, 2] - x[j, 2]
-                rsq = delx * delx + dely * dely + delz * delz
-                d_ij = contact_distance(i, j, x0, lc)
-                r = math.sqrt(rsq)
-                if r < d_ij:
-                    dr = r - d_ij
-                    vj = vol[j] if j > i else vol[i]
-                    rk = (15.0 * c * vj) * (dr / horizon)
-                    fpair = -(rk / r) if r > 0.0 else 0.0
-                    cx += delx * fpair
-                    cy += dely * fpair
-                    cz += delz * fpair
+            cx, cy, cz = _contact_row(i, x, x0, vol, cptr, cidx, c, horizon, lc)
+        else:
+            cx = 0.0
+            cy = 0.0
+            cz = 0.0
         k0 = indptr[i]
         k1 = indptr[i + 1]
         if f32:
@@ -1031,12 +984,7 @@ def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce,
             for d in range(3):
                 f[i, d] += bforce[i, d]
                 pbuf[3 * i + d] = vol[i] * bforce[i, d] * v[i, d]
-        dtfm = dtf / rho[i]
-        for d in range(3):
-            if fixed[i, d]:
-                v[i, d] = vfix[i, d]
-            else:
-                v[i, d] += dtfm * f[i, d]
+        _kick(i, v, f, dtf / rho[i], fixed, vfix)
         sp2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] + v[i, 2] * v[i, 2]
         if not (sp2 <= lim2):
             bad[i] = 1
