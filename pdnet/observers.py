@@ -37,6 +37,7 @@ import math
 import time as _time
 
 import numpy as np
+from tqdm import tqdm
 
 from .errors import BlowUpError
 from .units import KERNEL_UNITS as KU
@@ -272,7 +273,6 @@ class Progress(Observer):
         self._bar = None
 
     def attach(self, sim, run):
-        from tqdm import tqdm          # an optional nicety: loaded only when a bar is asked for
         self._bar = tqdm(total=run.end - run.start, unit="step", leave=False)
 
     def advanced(self, sim, nsteps):

@@ -1,4 +1,11 @@
-"""Explicit dynamics: velocity Verlet with PMB bonds, boundary conditions and observers.
+"""Explicit dynamics: velocity Verlet with PMB bonds; :class:`Simulation` wires the engine's rooms.
+
+The rooms: :mod:`pdnet.state` (the dynamic arrays), :mod:`pdnet.boundary` (prescribed velocities,
+body forces), :mod:`pdnet.contact` (the contact list), :mod:`pdnet.timestep` (the stable time
+step), :mod:`pdnet.kernels` (the step loop, fused in Numba: :func:`pdnet.kernels.advance`) and
+:mod:`pdnet.observers` (series, run file, checkpoints, progress, energy audit, and their triggers).
+The force path (float64 or float32, variable or constant s0, all or compacted rows) is chosen
+once, when the simulation is built.
 
 The time loop, one step (the order of LAMMPS' ``run`` with ``fix nve`` and
 ``fix setforce``, which compatibility mode relies on):
@@ -12,8 +19,9 @@ The time loop, one step (the order of LAMMPS' ``run`` with ``fix nve`` and
    ``sum V_i f_i`` is stored, then the constrained force components are zeroed;
 5. half kick ``v += dt/2 f/rho``; blow-up check.
 
-An output every N steps is taken after step 5 of the steps 0, N, 2N, ... (step
-0 is the state after setup) and after the last step.
+The steps run fused between the steps an observer's trigger names; an output every N steps is
+taken after step 5 of the steps 0, N, 2N, ... (step 0 is the state after setup) and after the
+last step.
 """
 from __future__ import annotations
 
@@ -25,8 +33,10 @@ import threading
 import time as _time
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
+from . import __version__
 from . import _convert as cv
 from .body import Body
 from . import kernels as K
@@ -713,8 +723,6 @@ class Simulation:
 
     def provenance(self) -> dict:
         """Version, git commit, threads, seed, modes: what the run file records."""
-        import numba
-        from . import __version__
         return {"version": __version__, "git_commit": _git_commit(),
                 "threads": int(numba.get_num_threads()), "seed": -1 if self.seed is None else int(self.seed),
                 "compat": self.compat, "contact": int(self.contact),
