@@ -10,7 +10,7 @@ layer are printed with it: on a machine with no idle core, OpenMP's spin-waiting
 threads (the default ``OMP_WAIT_POLICY``) make two threads tens of times slower
 than one; ``OMP_WAIT_POLICY=passive`` avoids that.
 
-Usage: python benchmarks/small_scene.py [--steps 500] [--repeats 3]
+Usage: python benchmarks/small_scene.py [--steps 500] [--repeats 3] [--side 225]
 """
 from __future__ import annotations
 
@@ -24,11 +24,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 UM = 1e-6
 
 
-def small_plate():
+def small_plate(side_um=225.0):
     import pdnet
     from pdnet import scenes
-    body = scenes.plate(225 * UM, 225 * UM, 5 * UM, 5 * UM)
-    body.cracks.append(pdnet.SegmentCrack((60 * UM, 112.5 * UM), (165 * UM, 112.5 * UM)))
+    L = side_um * UM
+    body = scenes.plate(L, L, 5 * UM, 5 * UM)
+    body.cracks.append(pdnet.SegmentCrack((0.27 * L, 0.5 * L), (0.73 * L, 0.5 * L)))
     scenes.add_strips(body, 1, 10 * UM)
     mat = pdnet.PMB(0.6819e27 * 256, 15 * UM, 0.00296, alpha=0.25, density=1250.0)
     v0 = scenes.linear_profile(body, 1, 2.0, 10 * UM)
@@ -40,10 +41,11 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=500)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--side", type=float, default=225.0, help="plate side [um] (5 um grid; 225: 2 025 points)")
     args = ap.parse_args(argv)
     import numba
     threads = [t for t in (1, 2) if t <= numba.config.NUMBA_NUM_THREADS]
-    sim = small_plate()
+    sim = small_plate(args.side)
     sim.run(steps=2, every=2)                 # compile
     best = {t: float("inf") for t in threads}
     for _ in range(args.repeats):
