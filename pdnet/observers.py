@@ -29,7 +29,8 @@ Example::
     series.result()["kinetic_energy"]        # one value per recorded step [J]
 
 ``Simulation.run(output=..., every=..., fields_every=..., checkpoint_every=...)`` builds these
-observers itself.
+observers itself, and records its options in the file (``RunWriter(run_options=...)``), which
+:func:`pdnet.io.hdf5.resume` needs to continue a run.
 """
 from __future__ import annotations
 
