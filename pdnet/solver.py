@@ -1,4 +1,11 @@
-"""Explicit dynamics: velocity Verlet with PMB bonds, boundary conditions and observers.
+"""Explicit dynamics: velocity Verlet with PMB bonds; :class:`Simulation` wires the engine's rooms.
+
+The rooms: :mod:`pdnet.state` (the dynamic arrays), :mod:`pdnet.boundary` (prescribed velocities,
+body forces), :mod:`pdnet.contact` (the contact list), :mod:`pdnet.timestep` (the stable time
+step), :mod:`pdnet.kernels` (the step loop, fused in Numba: :func:`pdnet.kernels.advance`) and
+:mod:`pdnet.observers` (series, run file, checkpoints, progress, energy audit, and their triggers).
+The force path (float64 or float32, variable or constant s0, all or compacted rows) is chosen
+once, when the simulation is built.
 
 The time loop, one step (the order of LAMMPS' ``run`` with ``fix nve`` and
 ``fix setforce``, which compatibility mode relies on):
@@ -12,8 +19,9 @@ The time loop, one step (the order of LAMMPS' ``run`` with ``fix nve`` and
    ``sum V_i f_i`` is stored, then the constrained force components are zeroed;
 5. half kick ``v += dt/2 f/rho``; blow-up check.
 
-An output every N steps is taken after step 5 of the steps 0, N, 2N, ... (step
-0 is the state after setup) and after the last step.
+The steps run fused between the steps an observer's trigger names; an output every N steps is
+taken after step 5 of the steps 0, N, 2N, ... (step 0 is the state after setup) and after the
+last step.
 """
 from __future__ import annotations
 
@@ -23,76 +31,28 @@ import signal
 import subprocess
 import threading
 import time as _time
-import warnings
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
+from . import __version__
 from . import _convert as cv
 from .body import Body
-from .bonds import Bonds, find_bonds, pair_list, csr_from_pairs
+from . import kernels as K
+from .bonds import Bonds, find_bonds
+from .boundary import BodyForce, Fixed, Velocity, boundary_arrays
+from .contact import ContactList, contact_force_at
 from .material import PMB, Families
+from .errors import BlowUpError, PDNetWarning
+from .io.hdf5 import RunWriter
+from .observers import (SERIES_KEYS, AnyOf, Checkpoint, EnergyAudit, Observer, Periodic, Progress, TimeSeries,
+                        WallTime)
+from .state import CHECKPOINT_ARRAYS, State
+from .timestep import choose_time_step
 from .units import KERNEL_UNITS as KU
 
 __all__ = ["Velocity", "Fixed", "BodyForce", "Simulation", "BlowUpError", "PDNetWarning", "RunResult"]
-
-
-class PDNetWarning(UserWarning):
-    """A warning from pdnet (e.g. a time step above the stability bound)."""
-
-
-class BlowUpError(RuntimeError):
-    """The run became unstable: non-finite or runaway values.
-
-    Attributes: ``step``, ``time`` [s], ``point`` (the first bad point), ``path``
-    (the run file, which keeps everything written before the blow-up).
-    """
-
-    def __init__(self, message, step, time, point, path=None):
-        super().__init__(message)
-        self.step = step
-        self.time = time
-        self.point = point
-        self.path = path
-
-
-@dataclass(frozen=True)
-class Velocity:
-    """Prescribed velocity on a group: ``velocity`` (vx, vy, vz) [m/s]; ``None`` leaves a component free.
-
-    The group's reaction force (the force the driver applies to hold it on its
-    path, ``-sum V_i f_i`` of the internal force) is recorded every output.
-    """
-
-    group: str
-    velocity: tuple
-
-    def __post_init__(self):
-        vel = tuple(None if v is None else float(v) for v in self.velocity)
-        if len(vel) != 3:
-            raise ValueError(f"Velocity({self.group!r}): velocity needs 3 components, got {self.velocity!r}")
-        if any(v is not None and not math.isfinite(v) for v in vel):
-            raise ValueError(f"Velocity({self.group!r}): velocity must be finite, got {self.velocity!r}")
-        object.__setattr__(self, "velocity", vel)
-
-
-def Fixed(group: str) -> Velocity:
-    """A group held fixed (zero prescribed velocity in all components)."""
-    return Velocity(group, (0.0, 0.0, 0.0))
-
-
-@dataclass(frozen=True)
-class BodyForce:
-    """A body force density ``b`` (bx, by, bz) [N/m^3] on a group (``None``: every point)."""
-
-    b: tuple
-    group: str | None = None
-
-    def __post_init__(self):
-        b = tuple(float(v) for v in self.b)
-        if len(b) != 3 or not all(math.isfinite(v) for v in b):
-            raise ValueError(f"BodyForce: b must be 3 finite numbers [N/m^3], got {self.b!r}")
-        object.__setattr__(self, "b", b)
 
 
 @dataclass
@@ -144,6 +104,34 @@ class _StopOnSignal:
         for sig, old in self._old.items():
             signal.signal(sig, old)
         self._old = {}
+
+
+def _state_array(name: str, doc: str) -> property:
+    """A Simulation attribute that is the state's array ``name``; assigning writes into it in place."""
+    def get(self):
+        return getattr(self.state, name)
+
+    def set(self, value):
+        getattr(self.state, name)[...] = value
+    return property(get, set, doc=doc)
+
+
+class _Run:
+    """One call of :meth:`Simulation.run`: its first and last step, and the observables of the
+    current step (computed once however many observers ask)."""
+
+    def __init__(self, sim, start: int, end: int):
+        self.sim = sim
+        self.start = start
+        self.end = end
+        self._obs = None
+        self._obs_step = None
+
+    def observables(self) -> dict:
+        if self._obs_step != self.sim.step:
+            self._obs = self.sim.observe()
+            self._obs_step = self.sim.step
+        return self._obs
 
 
 class Simulation:
@@ -225,7 +213,6 @@ class Simulation:
         lammps = compat == "lammps"
         if isinstance(contact, str) and contact != "auto":
             raise ValueError(f"contact must be True, False, 'auto' or None, got {contact!r}")
-        self._contact_auto = contact == "auto"
         self.contact = lammps if contact is None else bool(contact)
         if precision not in ("float64", "float32"):
             raise ValueError(f"precision must be 'float64' or 'float32', got {precision!r}")
@@ -239,10 +226,9 @@ class Simulation:
         self.volume_correction = bool(volume_correction)
         self.setup_bonds = (not lammps) if setup_bonds is None else bool(setup_bonds)
 
-        # ---- state in kernel units -------------------------------------------------
+        # ---- reference configuration in kernel units ----------------------------------
         n = body.n
         self.x0 = cv.length(body.positions)
-        self.x = self.x0.copy()
         self.vol = cv.volume(body.volumes)
         self.rho = np.full(n, cv.density(material.density))
         self.lc = cv.length(body.lattice_constant) if body.lattice_constant else 0.0
@@ -274,82 +260,29 @@ class Simulation:
         if self.bonds.n_points != n:
             raise ValueError("bonds do not belong to this body")
 
-        # ---- boundary conditions --------------------------------------------------
-        self.fixed = np.zeros((n, 3), dtype=np.uint8)
-        self.vfix = np.zeros((n, 3))
-        self.bforce = np.zeros((n, 3))
-        self.driven = []
-        gidx = []
-        for bc in boundary:
-            if isinstance(bc, Velocity):
-                idx = body.group(bc.group)
-                if idx.size == 0:
-                    raise ValueError(f"Velocity: group {bc.group!r} is empty")
-                for d, vd in enumerate(bc.velocity):
-                    if vd is None:
-                        continue
-                    if np.any(self.fixed[idx, d]):
-                        raise ValueError(f"Velocity: group {bc.group!r} overlaps another prescribed group")
-                    self.fixed[idx, d] = 1
-                    self.vfix[idx, d] = cv.velocity(vd)
-                self.driven.append(bc.group)
-                gidx.append(idx)
-            elif isinstance(bc, BodyForce):
-                idx = np.arange(n) if bc.group is None else body.group(bc.group)
-                self.bforce[idx] += cv.force_density(np.asarray(bc.b))
-            else:
-                raise TypeError(f"unknown boundary condition {bc!r}")
-        self.has_body_force = bool(np.any(self.bforce))
-        self.gptr = np.zeros(len(gidx) + 1, dtype=np.int64)
-        if gidx:
-            np.cumsum([g.size for g in gidx], out=self.gptr[1:])
-        self.gidx = np.concatenate(gidx).astype(np.int64) if gidx else np.zeros(0, np.int64)
-        self.internal = np.zeros((len(gidx), 3))
-
-        self.v = np.zeros((n, 3))
+        # ---- boundary conditions and the state ------------------------------------------
+        bc = boundary_arrays(body, boundary)
+        self.driven = bc.driven
+        self.gptr = bc.gptr
+        self.gidx = bc.gidx
+        self.has_body_force = bool(np.any(bc.bforce))
+        v = np.zeros((n, 3))
         if initial_velocity is not None:
             v0 = np.asarray(initial_velocity, dtype=float)
             if v0.shape != (n, 3) or not np.isfinite(v0).all():
                 raise ValueError(f"initial_velocity must be a finite ({n}, 3) array [m/s]")
-            self.v = cv.velocity(v0)
-        self.v[self.fixed == 1] = self.vfix[self.fixed == 1]
+            v = cv.velocity(v0)
+        v[bc.fixed == 1] = bc.vfix[bc.fixed == 1]
+        self.state = State(x=self.x0.copy(), v=v, f=np.zeros((n, 3)), s0=np.full(n, np.inf),
+                           s0_new=np.full(n, np.inf), internal=np.zeros((len(bc.driven), 3)), vfix=bc.vfix,
+                           fixed=bc.fixed, bforce=bc.bforce, indptr=self.bonds.indptr,
+                           indices=self.bonds.indices, alive=self.bonds.alive)
 
         # ---- time step ------------------------------------------------------------
-        from . import kernels as K
-        self._K = K
-        dtp = np.empty(n)
-        K.stable_dt_points(self.x0, self.vol, self.rho, self.bonds.indptr, self.bonds.indices,
-                           self.bonds.alive, self.ctab, self.horizon, self.half_lc, dtp)
-        self.dt_bound = float(dtp.min()) * KU.time          # [s]
-        self.dt_critical = None
-        if isinstance(dt, str):
-            if dt not in ("silling-askari", "power"):
-                raise ValueError(f"dt must be a number [s], 'silling-askari', 'power' or None, got {dt!r}")
-            if dt == "power":
-                if not math.isfinite(self.dt_bound):
-                    raise ValueError("no bonds: the stable time step is undefined; give dt "
-                                     "(is the horizon smaller than the point spacing?)")
-                from .stability import largest_eigenfrequency_arrays
-                om, _ = largest_eigenfrequency_arrays(self.x0, self.vol, self.rho, self.bonds.indptr,
-                                                      self.bonds.indices, self.bonds.alive, self.ctab,
-                                                      self.horizon, self.half_lc)
-                self.dt_critical = 2.0 / om * KU.time
-                dt = safety * self.dt_critical
-            else:
-                dt = None
-        if dt is None:
-            if not math.isfinite(self.dt_bound):
-                raise ValueError("no bonds: the stable time step is undefined; give dt "
-                                 "(is the horizon smaller than the point spacing?)")
-            dt = safety * self.dt_bound
-        elif not (math.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be > 0, got {dt!r}")
-        elif dt > self.dt_bound and self.dt_critical is None:
-            warnings.warn(f"dt = {dt:.4g} s is above the Silling-Askari stable bound {self.dt_bound:.4g} s "
-                          "(that bound is conservative by 1.3-2x on lattices; a blow-up stops the run)",
-                          PDNetWarning, stacklevel=2)
-        self.dt = float(dt)
-        self._dtk = cv.time(dt)
+        ts = choose_time_step(dt, safety, self.x0, self.vol, self.rho, self.bonds, self.ctab, self.horizon,
+                              self.half_lc)
+        self.dt, self.dt_bound, self.dt_critical = ts.dt, ts.dt_bound, ts.dt_critical
+        self._dtk = cv.time(self.dt)
         if not families and material.dimension == 3:
             E = 1.5 * math.pi * self.c * self.horizon**4 / 18.0
             wave = math.sqrt(E / self.rho.min()) if E > 0 else 0.0
@@ -358,63 +291,76 @@ class Simulation:
         self.speed_limit = 10.0 * (wave + float(np.abs(self.vfix).max(initial=0.0))
                                    + float(np.abs(self.v).max(initial=0.0))) + 1.0
 
-        # ---- setup force ------------------------------------------------------------
-        self.step = 0
-        self.s0 = np.full(n, np.inf)
-        self.s0_new = np.full(n, np.inf)
-        self.f = np.zeros((n, 3))
+        # ---- the force path, chosen once ----------------------------------------------
         self.bad = np.zeros(n, dtype=np.uint8)
-        self._cptr = np.zeros(n + 1, dtype=np.int64)
-        self._cidx = np.zeros(0, dtype=np.int32)
-        self._xbuild = self.x.copy()
-        self._skin = self.lc if self.lc > 0 else 0.1 * self.horizon
-        self._contact_on = True
-        self._contact_check_step = 0
+        self._contact = ContactList(n, self.lc, self.horizon, contact == "auto", self.x)
         self._cand = np.zeros(n, dtype=np.int32)
+        # the general loop (variable s0, every row) or the optimised one: compacted rows, float32,
+        # or the constant-s0 loop (alpha = 0, bond families)
         self._opt = self.precision == "float32" or self.compact or (bool(fast_alpha0) and self.alpha == 0.0) \
             or families
+        self._track_min = not self._opt or self.alpha != 0.0
         self._slot = np.zeros(0, dtype=np.int64)
         self._rows = self.bonds                 # the rows the force loop runs over
         self._dead_in_rows = 0
         if self.compact:
             self._recompact()
-        if self.precision == "float32":
-            self._x032 = self.x0.astype(np.float32)
-            self._u32 = np.zeros((n, 3), dtype=np.float32)
-            self._vol32 = self.vol.astype(np.float32)
-            self._ctab32 = self.ctab.astype(np.float32)
-            self._s032 = np.empty(n, dtype=np.float32)
+        f32 = self.precision == "float32"
+        m = n if f32 else 0
+        self._x032 = self.x0.astype(np.float32) if f32 else np.zeros((0, 3), dtype=np.float32)
+        self._u32 = np.zeros((m, 3), dtype=np.float32)
+        self._vol32 = self.vol.astype(np.float32) if f32 else np.zeros(0, dtype=np.float32)
+        self._ctab32 = self.ctab.astype(np.float32)
+        self._stab32 = self.stab.astype(np.float32)
+        self._s032 = np.empty(m, dtype=np.float32)
+        # work buffers of the step loop (no step allocates)
+        self._rowbuf = np.empty(n)
+        self._pbuf = np.zeros(3 * n)
+        self._gbuf = np.zeros(3 * len(bc.driven))
+        self._frames = np.zeros((64, 3), dtype=np.int64)
+        self._vals = np.zeros(64)
+
+        # ---- setup force ------------------------------------------------------------
         if self.contact:
             self._build_contact()
         self._forces(bonds=self.setup_bonds)
-        self._work = 0.0          # work done on the body by drivers and body forces [kernel units]
         self.wall_time = 0.0
+
+    # ------------------------------------------------------------------ state
+    # the state's arrays, by their names (assigning to one writes into the state's array)
+    x = _state_array("x", "Positions (N, 3), kernel units [um].")
+    v = _state_array("v", "Velocities (N, 3), kernel units [um/us].")
+    f = _state_array("f", "Force densities (N, 3) of the last step, kernel units.")
+    s0 = _state_array("s0", "Critical stretch (N,) of each point for the next step.")
+    s0_new = _state_array("s0_new", "Where the next step writes s0 (N,).")
+    internal = _state_array("internal", "Internal force (G, 3) on each driven group, kernel units.")
+    vfix = _state_array("vfix", "Prescribed velocities (N, 3), kernel units.")
+    fixed = _state_array("fixed", "(N, 3) uint8: 1 where a component is prescribed.")
+    bforce = _state_array("bforce", "Body force densities (N, 3), kernel units.")
+
+    @property
+    def step(self) -> int:
+        """Steps done since set-up."""
+        return self.state.step
+
+    @step.setter
+    def step(self, value: int):
+        self.state.step = int(value)
+
+    @property
+    def _work(self) -> float:
+        return self.state.work
+
+    @_work.setter
+    def _work(self, value: float):
+        self.state.work = value
 
     # ------------------------------------------------------------------ internals
     def _build_contact(self):
-        pairs = pair_list(self.x, 1.35 * self.lc + self._skin)
-        self._cptr, self._cidx = csr_from_pairs(self.body.n, pairs)
-        self._xbuild = self.x.copy()
-        self._contact_check_step = self.step
-
-    def _contact_check(self):
-        """contact="auto": is a pair within (or able to reach before the next check) its contact distance?
-
-        The gap g = min(r - d_ij) over the contact list; two points approach by at
-        most 2 v_max dt per step, so the pass is skipped for a quarter of the steps
-        that closing the gap at twice the current fastest speed would take
-        (at most 50 steps; 0 steps, i.e. the pass runs, when g is below that).
-        """
-        K = self._K
-        gap = K.contact_gap(self.x, self.x0, self._cptr, self._cidx, self.lc)
-        vmax = math.sqrt(K.max_speed_sq(self.v)) + 1e-300
-        safe = int(min(gap / (4.0 * vmax * self._dtk), 1e9)) if gap > 0 else 0
-        self._contact_on = safe < 4
-        self._contact_check_step = self.step + (1 if self._contact_on else min(safe // 4, 50))
+        self._contact.build(self.x, self.step)
 
     def _recompact(self):
         """Rebuild the force loop's rows from the bonds intact now (compact=True)."""
-        K = self._K
         ptr, idx, alive, slot = K.compact_rows(self.bonds.indptr, self.bonds.indices, self.bonds.alive,
                                                np.zeros(0, dtype=np.int64))
         self._rows = Bonds(ptr, idx, alive)
@@ -423,57 +369,75 @@ class Simulation:
         self._alive_total = int(alive.shape[0])
 
     def _forces(self, bonds: bool = True):
-        K = self._K
-        if self.contact and self._contact_on:
-            K.contact_forces(self.x, self.x0, self.vol, self._cptr, self._cidx, self.f,
+        """The force of the current positions (set-up, and callers outside the step loop): contact,
+        bonds with breaking (``bonds``), body force, group sums. The step loop does the same, fused."""
+        st = self.state
+        if self.contact and self._contact.on:
+            K.contact_forces(st.x, self.x0, self.vol, self._contact.cptr, self._contact.cidx, st.f,
                              self.c, self.horizon, self.lc)
         else:
-            self.f[:] = 0.0
+            st.f[:] = 0.0
         if bonds and not self._opt:
-            K.bond_forces(self.x, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
-                          self.bonds.alive, self.ctab, self.stab, self.s0, self.s0_new, self.f, self.horizon,
+            K.bond_forces(st.x, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
+                          self.bonds.alive, self.ctab, self.stab, st.s0, st.s0_new, st.f, self.horizon,
                           self.half_lc, self.s00, self.alpha, self.bad, self._cand, track_min=True)
-            self.s0, self.s0_new = self.s0_new, self.s0
+            st.s0, st.s0_new = st.s0_new, st.s0
         elif bonds:
             rows = self._rows
             if self.precision == "float32":
-                np.subtract(self.x, self.x0, out=self._u32, casting="unsafe")
-                self._s032[:] = self.s0
+                np.subtract(st.x, self.x0, out=self._u32, casting="unsafe")
+                self._s032[:] = st.s0
                 nb = K.bond_forces32(self._u32, self._x032, self._vol32, rows.indptr, rows.indices, rows.alive,
-                                     self._slot, self.bonds.alive, self._ctab32, self.stab, self.s0, self._s032,
-                                     self.s0_new, self.f, self.horizon, self.half_lc, self.s00, self.alpha,
+                                     self._slot, self.bonds.alive, self._ctab32, self.stab, st.s0, self._s032,
+                                     st.s0_new, st.f, self.horizon, self.half_lc, self.s00, self.alpha,
                                      self.bad, self._cand)
             else:
-                nb = K.bond_forces(self.x, self.x0, self.vol, rows.indptr, rows.indices, rows.alive,
-                                   self.ctab, self.stab, self.s0, self.s0_new, self.f, self.horizon, self.half_lc,
+                nb = K.bond_forces(st.x, self.x0, self.vol, rows.indptr, rows.indices, rows.alive,
+                                   self.ctab, self.stab, st.s0, st.s0_new, st.f, self.horizon, self.half_lc,
                                    self.s00, self.alpha, self.bad, self._cand, self._slot, self.bonds.alive)
             self._dead_in_rows += nb
-            self.s0, self.s0_new = self.s0_new, self.s0
+            st.s0, st.s0_new = st.s0_new, st.s0
         if self.has_body_force:
-            K.add_body_force(self.f, self.bforce)
-        K.group_sums(self.f, self.vol, self.fixed, self.gptr, self.gidx, self.internal)
+            K.add_body_force(st.f, st.bforce)
+        K.group_sums(st.f, self.vol, st.fixed, self.gptr, self.gidx, st.internal)
 
     def _advance(self, nsteps: int) -> int:
-        """Advance up to nsteps; returns the first bad point (or -1)."""
-        K = self._K
-        dt = self._dtk
+        """Advance up to nsteps in the fused loop (:func:`pdnet.kernels.advance`); returns the first bad point (or -1).
+
+        The loop comes back to Python only to rebuild the contact list (a cKDTree query), then goes on
+        with the same step.
+        """
         if self.compact and (np.count_nonzero(self.bonds.alive) != self._alive_total - self._dead_in_rows
                              or self._dead_in_rows > 0.05 * max(self._alive_total, 1)):
             self._recompact()        # 5 % of the rows' bonds broken, or the state was restored
-        for _ in range(nsteps):
-            K.half_kick_drift(self.x, self.v, self.f, self.rho, dt, self.fixed, self.vfix)
-            if self.contact and K.max_displacement_sq(self.x, self._xbuild) > (0.5 * self._skin) ** 2:
-                self._build_contact()
-            if self._contact_auto and self.step >= self._contact_check_step:
-                self._contact_check()
-            self._forces()
-            self._work += dt * self._power()
-            K.half_kick(self.v, self.f, self.rho, dt, self.fixed, self.vfix, self.speed_limit, self.bad)
-            self.step += 1
-            bad = K.first_bad(self.bad)
-            if bad >= 0:
+        rows = self._rows
+        st = self.state
+        ct = self._contact
+        f32 = self.precision == "float32"
+        left = nsteps
+        mid = False
+        while True:
+            status, done, bad, st.work, on, check, swapped = K.advance(
+                left, mid, st.step, st.work,
+                st.x, st.v, st.f, self.x0, self.vol, self.rho, self._dtk, st.fixed, st.vfix,
+                st.bforce, self.has_body_force, self.gptr, self.gidx, st.internal, self.speed_limit, self.bad,
+                rows.indptr, rows.indices, rows.alive, self._slot, self.bonds.alive, self.ctab, self.stab,
+                st.s0, st.s0_new, self.horizon, self.half_lc, self.s00, self.alpha, self._track_min,
+                f32, self._u32, self._x032, self._vol32, self._ctab32, self._stab32, self._s032,
+                self.contact, ct.auto, ct.on, ct.check_step, ct.cptr, ct.cidx, self.c, self.lc, ct.xbuild,
+                ct.rebuild_sq, self._rowbuf, self._pbuf, self._gbuf, self._frames, self._vals)
+            st.step += done
+            left -= done
+            ct.on = bool(on)
+            ct.check_step = int(check)
+            if swapped:
+                st.s0, st.s0_new = st.s0_new, st.s0
+            if status != K.STATUS_REBUILD_CONTACT:
+                if self._opt:           # the rows' bonds broken since they were compacted
+                    self._dead_in_rows = int(rows.alive.shape[0] - np.count_nonzero(rows.alive))
                 return bad
-        return -1
+            self._build_contact()
+            mid = True
 
     # ------------------------------------------------------------------ observers
     @property
@@ -516,11 +480,8 @@ class Simulation:
         if xk is None or xk.shape != self.x.shape:
             raise ValueError(f"positions must have shape {self.x.shape}")
         f = np.zeros_like(xk)
-        K = self._K
         if self.contact:
-            pairs = pair_list(xk, 1.35 * self.lc)
-            cptr, cidx = csr_from_pairs(self.body.n, pairs)
-            K.contact_forces(xk, self.x0, self.vol, cptr, cidx, f, self.c, self.horizon, self.lc)
+            contact_force_at(xk, self.x0, self.vol, self.c, self.horizon, self.lc, f)
         inf = np.full(self.body.n, np.inf)
         K.bond_forces(xk, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
                       self.bonds.alive.copy(), self.ctab, np.full_like(self.stab, np.inf), inf,
@@ -534,14 +495,14 @@ class Simulation:
         if xk.shape != self.x.shape:
             raise ValueError(f"positions must have shape {self.x.shape}")
         w = np.empty(self.body.n)
-        self._K.strain_energy_density(xk, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
+        K.strain_energy_density(xk, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
                                       self.bonds.alive, self.ctab, self.horizon, self.half_lc, w)
         return w * (KU.energy / KU.volume)
 
     def damage(self) -> np.ndarray:
         """phi_i = 1 - sum_intact V_j / sum_all V_j, (N,)."""
         out = np.empty(self.body.n)
-        self._K.damage(self.vol, self.bonds.indptr, self.bonds.indices, self.bonds.alive, out)
+        K.damage(self.vol, self.bonds.indptr, self.bonds.indices, self.bonds.alive, out)
         return out
 
     def reactions(self) -> np.ndarray:
@@ -555,7 +516,7 @@ class Simulation:
     def strain_energy(self) -> float:
         """sum_i V_i W_i with W_i = 1/4 sum_j c nu s^2 |xi| V_j [J]."""
         w = np.empty(self.body.n)
-        self._K.strain_energy_density(self.x, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
+        K.strain_energy_density(self.x, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
                                       self.bonds.alive, self.ctab, self.horizon, self.half_lc, w)
         return float(np.dot(w, self.vol)) * KU.energy
 
@@ -590,29 +551,33 @@ class Simulation:
                 "_damage": dmg}
 
     # ------------------------------------------------------------------ run
-    def run(self, *, steps: int | None = None, t_end: float | None = None, output: str | None = None,
-            every: int = 100, fields_every: int = 0, fields=("displacement", "velocity", "damage"),
-            progress: bool | None = None, checkpoint_every: int = 0,
-            checkpoint_minutes: float | None = None, scene_text: str | None = None,
+    def run(self, *, steps: int | None = None, t_end: float | None = None, observers=None,
+            output: str | None = None, every: int | None = None, fields_every: int = 0,
+            fields=("displacement", "velocity", "damage"), progress: bool | None = None,
+            checkpoint_every: int = 0, checkpoint_minutes: float | None = None, scene_text: str | None = None,
             overwrite: bool = False, _writer=None) -> RunResult:
-        """Advance ``steps`` steps (or until ``t_end`` [s]) and record observables every ``every`` steps.
+        """Advance ``steps`` steps (or until ``t_end`` [s]) with observers attached.
 
-        Parameters
-        ----------
+        ``observers``: a list of :mod:`pdnet.observers` (time series, run file, checkpoints,
+        progress, energy audit), each acting where its trigger fires; the loop runs fused in Numba
+        between the steps the triggers name (see :mod:`pdnet.observers` for the order of a stop).
+        Without ``observers``, the keywords build them:
+
+        every : the time series (and the energy audit) at the steps that are multiples of
+            ``every`` (default 100) and at the first and last step of the run.
         output : HDF5 run file (see :mod:`pdnet.io.hdf5`) or None.
-        every : the time series is recorded at the steps that are multiples of ``every``
-            (and at the first and last step of the run).
-        fields_every : snapshot interval of ``fields`` in steps (0: none).
+        fields_every : snapshot interval of ``fields`` in steps (0: none), at the series' steps.
         checkpoint_every, checkpoint_minutes : write the full state into the run
             file every N steps and/or every M minutes of wall time (at the next
-            output step), so that :func:`pdnet.io.hdf5.resume` can continue it
+            series step), so that :func:`pdnet.io.hdf5.resume` can continue it
             bit for bit. ``scene_text`` (the scene TOML) is stored for ``pdnet run --resume``.
+        progress : a progress bar (None: when stderr is a terminal and the run is long).
         overwrite : replace an existing ``output`` (atomically, when the run ends); without it
             an existing file is refused.
 
         Raises :class:`BlowUpError` on non-finite or runaway values, after closing
         the file with what was written (status ``failed``). SIGINT and SIGTERM stop the run
-        at the next output step (in the main thread): the last checkpoint is written where
+        at the next stop of the loop (in the main thread): a checkpoint is written where
         checkpoints were asked for, the file is marked ``interrupted`` (resumable) and
         :class:`KeyboardInterrupt` is raised. The file is marked ``complete`` only when the
         requested end was reached.
@@ -625,6 +590,76 @@ class Simulation:
             steps = int(round(t_end / self.dt))
         if int(steps) != steps or steps < 0:
             raise ValueError(f"steps must be a non-negative integer, got {steps!r}")
+        steps = int(steps)
+        if observers is None:
+            observers = self._keyword_observers(steps, output, 100 if every is None else every, fields_every,
+                                                fields, progress, checkpoint_every, checkpoint_minutes,
+                                                scene_text, overwrite, _writer)
+        elif (output, every, fields_every, progress, checkpoint_every, checkpoint_minutes, _writer) != (
+                None, None, 0, None, 0, None, None):
+            raise ValueError("give either observers=[...] or the keywords output/every/fields_every/"
+                             "checkpoint_every/checkpoint_minutes/progress, not both")
+        else:
+            observers = list(observers)
+        for ob in observers:
+            if not isinstance(ob, Observer):
+                raise TypeError(f"observers: {ob!r} is not a pdnet.observers.Observer")
+        run = _Run(self, self.step, self.step + steps)
+        t0 = _time.perf_counter()
+        stop_signal = _StopOnSignal()
+        status, message = "incomplete", ""
+        try:
+            stop_signal.install()
+            for ob in observers:
+                ob.attach(self, run)
+            self._observe(observers, run)
+            while self.step < run.end:
+                stop = run.end
+                for ob in observers:
+                    nxt = ob.trigger.next(self.step) if ob.trigger is not None else None
+                    if nxt is not None and nxt < stop:
+                        stop = nxt
+                before = self.step
+                bad = self._advance(stop - self.step)
+                for ob in observers:
+                    ob.advanced(self, self.step - before)
+                if bad >= 0:
+                    raise BlowUpError(
+                        f"blow-up at step {self.step} (t = {self.time:.6g} s): point {bad} at "
+                        f"{self.positions[bad].tolist()} m has a non-finite force or a speed "
+                        f"above {self.speed_limit:.3g} m/s (dt = {self.dt:.4g} s, stable bound "
+                        f"{self.dt_bound:.4g} s)", self.step, self.time, bad)
+                self._observe(observers, run)
+                if stop_signal.received and self.step < run.end:
+                    for ob in observers:
+                        ob.interrupt(self)
+                    status = "interrupted"
+                    message = f"stopped by {stop_signal.received} at step {self.step} of {run.end}"
+                    raise KeyboardInterrupt(f"{stop_signal.received} at step {self.step}")
+            status = "complete"
+        except BlowUpError as e:
+            status, message = "failed", str(e).removeprefix("blow-up at ")
+            e.path = next((ob.path for ob in observers if getattr(ob, "path", None)), None)
+            raise
+        finally:
+            stop_signal.restore()
+            self.wall_time += _time.perf_counter() - t0
+            for ob in observers:
+                ob.close(self, status, message, self.wall_time)
+        series = next((ob.result() for ob in observers if isinstance(ob, TimeSeries)),
+                      {k: np.zeros(0) for k in SERIES_KEYS})
+        path = next((ob.path for ob in observers if getattr(ob, "path", None)), None)
+        return RunResult(series, list(self.driven), path, self.wall_time, steps)
+
+    def _observe(self, observers, run):
+        """Call the observers whose trigger fires at this step, in the order of the list."""
+        for ob in observers:
+            if ob.fires(self.step, run):
+                ob.observe(self, run)
+
+    def _keyword_observers(self, steps, output, every, fields_every, fields, progress, checkpoint_every,
+                           checkpoint_minutes, scene_text, overwrite, writer):
+        """The observers of the keyword form of :meth:`run` (the file layout of :mod:`pdnet.io.hdf5`)."""
         if int(every) != every or every < 1:
             raise ValueError(f"every must be a positive integer, got {every!r}")
         if int(fields_every) != fields_every or fields_every < 0:
@@ -637,157 +672,57 @@ class Simulation:
         if unknown:
             raise ValueError(f"unknown field(s) {sorted(unknown)}; known: displacement, velocity, damage, force")
         checkpointing = bool(checkpoint_every) or checkpoint_minutes is not None
-        end = self.step + steps
-        writer = _writer
+        resumed = writer is not None
         if writer is None and output is not None:
-            from .io.hdf5 import RunWriter
             writer = RunWriter(output, self, fields=tuple(fields) if fields_every else (),
                                checkpoints=checkpointing, overwrite=overwrite,
-                               run_options={"end_step": end, "every": every, "fields_every": fields_every,
-                                            "fields": list(fields), "checkpoint_every": checkpoint_every,
+                               run_options={"end_step": self.step + steps, "every": every,
+                                            "fields_every": fields_every, "fields": list(fields),
+                                            "checkpoint_every": checkpoint_every,
                                             "checkpoint_minutes": checkpoint_minutes or 0.0},
                                scene_text=scene_text)
         if checkpointing and writer is None:
             raise ValueError("checkpoints need an output run file")
-        series = {k: [] for k in ("step", "time", "reaction", "kinetic_energy", "strain_energy",
-                                  "broken_bonds", "max_damage")}
-
-        budget = {"E0": None, "W": 0.0}
-
-        def record():
-            """Record the observables; returns a blow-up message if the energy ran away, else None."""
-            obs = self.observe()
-            for k in series:
-                series[k].append(obs[k])
-            if writer is not None:
-                writer.append_series(obs)
-                if fields_every and self.step % fields_every == 0:
-                    writer.append_fields(self, obs["_damage"])
-            # energy audit: E = KE + U can only grow by the work of the drivers and body forces;
-            # an instability that saturates below the speed limit (amplitude ~ one spacing)
-            # shows as energy created from nothing
-            E = obs["kinetic_energy"] + obs["strain_energy"]
-            if budget["E0"] is None:
-                budget.update(E0=E, W=self._work)
-                return None
-            allowed = budget["E0"] + max((self._work - budget["W"]) * KU.energy, 0.0)
-            if E > 0.0 and E > 2.0 * allowed:
-                return (f"step {self.step} (t = {self.time:.6g} s): the energy {E:.4g} J is {E / max(allowed, 1e-300):.3g} x "
-                        f"the initial energy plus the work done on the body ({allowed:.4g} J): an instability "
-                        f"(dt = {self.dt:.4g} s, stable bound {self.dt_bound:.4g} s)")
-            return None
-
-        def fail(message, point):
-            self.wall_time += _time.perf_counter() - t0
-            if writer is not None:
-                writer.mark_failed(message)
-            raise BlowUpError("blow-up at " + message, self.step, self.time, point,
-                              writer.path if writer else None)
-
-        bar = None
+        series_steps = Periodic(every)
+        observers = []
         if progress is None:
             progress = os.isatty(2) and steps >= 10 * every
         if progress:
-            from tqdm import tqdm
-            bar = tqdm(total=steps, unit="step", leave=False)
-        t0 = _time.perf_counter()
-        last_checkpoint = t0
-        stop_signal = _StopOnSignal()
-        reached_end = False
-        try:
-            stop_signal.install()
-            if _writer is None:
-                record()
-            else:
-                budget.update(E0=None)      # a resumed run audits its energy from the checkpoint on
-            while self.step < end:
-                stop = min(every - self.step % every, end - self.step)
-                if checkpoint_every:
-                    stop = min(stop, checkpoint_every - self.step % checkpoint_every)
-                before = self.step
-                bad = self._advance(stop)
-                if bar is not None:
-                    bar.update(self.step - before)
-                if bad >= 0:
-                    fail(f"step {self.step} (t = {self.time:.6g} s): point {bad} at "
-                         f"{self.positions[bad].tolist()} m has a non-finite force or a speed "
-                         f"above {self.speed_limit:.3g} m/s (dt = {self.dt:.4g} s, stable bound "
-                         f"{self.dt_bound:.4g} s)", bad)
-                if self.step % every == 0 or self.step == end:
-                    runaway = record()
-                    if runaway:
-                        fail(runaway, int(np.argmax(np.einsum("ij,ij->i", self.v, self.v))))
-                if checkpointing:
-                    now = _time.perf_counter()
-                    due = (checkpoint_every and self.step % checkpoint_every == 0) or (
-                        checkpoint_minutes is not None and now - last_checkpoint >= 60.0 * checkpoint_minutes
-                        and (self.step % every == 0 or self.step == end))
-                    if due:
-                        writer.write_checkpoint(self)
-                        last_checkpoint = now
-                if stop_signal.received and self.step < end:
-                    if writer is not None:
-                        if checkpointing:
-                            writer.write_checkpoint(self)
-                        writer.mark_interrupted(f"stopped by {stop_signal.received} at step {self.step} of {end}")
-                    raise KeyboardInterrupt(f"{stop_signal.received} at step {self.step}")
-            reached_end = True
-        finally:
-            stop_signal.restore()
-            if bar is not None:
-                bar.close()
-            if writer is not None:
-                writer.close(wall_time=self.wall_time + (_time.perf_counter() - t0), complete=reached_end)
-        self.wall_time += _time.perf_counter() - t0
-        out = {k: np.asarray(v) for k, v in series.items()}
-        return RunResult(out, list(self.driven), writer.path if writer else None, self.wall_time, steps)
+            observers.append(Progress())
+        # a resumed run's first step is in its file already; its energy budget starts at the next record
+        observers.append(TimeSeries(series_steps, writer=writer, fields_every=fields_every, at_start=not resumed))
+        observers.append(EnergyAudit(series_steps, at_start=not resumed))
+        if checkpointing:
+            observers.append(Checkpoint(writer, AnyOf(
+                Periodic(checkpoint_every) if checkpoint_every else None,
+                WallTime(checkpoint_minutes, gate=series_steps) if checkpoint_minutes is not None else None)))
+        return observers
 
     # ------------------------------------------------------------------ checkpoints
-    #: the arrays that make up the full dynamic state (everything a resumed run needs)
-    STATE_ARRAYS = ("x", "v", "f", "s0", "internal", "vfix", "fixed", "bforce")
+    #: the arrays that make up the full dynamic state (everything a resumed run needs), besides the bonds
+    STATE_ARRAYS = CHECKPOINT_ARRAYS
 
     def get_state(self) -> dict:
-        """The full dynamic state (kernel units) as a dict of arrays + ``step`` (a copy)."""
-        st = {k: np.array(getattr(self, k)) for k in self.STATE_ARRAYS}
-        st["indptr"] = self.bonds.indptr.copy()
-        st["indices"] = self.bonds.indices.copy()
-        st["alive"] = self.bonds.alive.copy()
-        st["step"] = self.step
-        return st
+        """The full dynamic state (kernel units) as a dict of arrays + ``step`` (a copy; the checkpoint
+        layout of the run file, see :meth:`pdnet.state.State.checkpoint`)."""
+        return self.state.checkpoint()
 
-    def set_state(self, st: dict):
-        """Restore a state from :meth:`get_state` (for the same body, material and bonds)."""
-        for k in self.STATE_ARRAYS:
-            cur = getattr(self, k)
-            val = np.asarray(st[k], dtype=cur.dtype)
-            if val.shape != cur.shape:
-                raise ValueError(f"state array {k!r} has shape {val.shape}, this simulation {cur.shape}")
-            cur[...] = val
-        if st["indices"].shape != self.bonds.indices.shape:
-            raise ValueError("the checkpoint's bond family does not match this simulation's")
-        self.bonds.indptr[...] = st["indptr"]
-        self.bonds.indices[...] = st["indices"]
-        self.bonds.alive[...] = st["alive"]
-        self.step = int(st["step"])
+    def set_state(self, st):
+        """Restore a state from :meth:`get_state`, a run file's checkpoint or a :class:`State` (for the
+        same body, material and bonds)."""
+        self.state.restore(st.checkpoint() if isinstance(st, State) else st)
         self.has_body_force = bool(np.any(self.bforce))
         if self.contact:
             self._build_contact()
 
-    def _power(self) -> float:
-        """Power of the drivers (reaction . prescribed velocity) and body forces, kernel units.
-
-        Summed every step into ``_work`` (the work done on the body) for the energy audit of :meth:`run`.
-        """
-        first = self.gidx[self.gptr[:-1]]
-        p = -float(np.sum(self.internal * self.vfix[first] * self.fixed[first]))
-        if self.has_body_force:
-            p += float(np.sum(self.vol[:, None] * self.bforce * self.v))
-        return p
+    @property
+    def work_done_kernel(self) -> float:
+        """The work done on the body by the drivers and body forces since set-up, kernel units
+        (summed every step in the fused loop; the energy audit's budget)."""
+        return self._work
 
     def provenance(self) -> dict:
         """Version, git commit, threads, seed, modes: what the run file records."""
-        import numba
-        from . import __version__
         return {"version": __version__, "git_commit": _git_commit(),
                 "threads": int(numba.get_num_threads()), "seed": -1 if self.seed is None else int(self.seed),
                 "compat": self.compat, "contact": int(self.contact),
