@@ -30,7 +30,7 @@ Example::
 
 ``Simulation.run(output=..., every=..., fields_every=..., checkpoint_every=...)`` builds these
 observers itself, and records its options in the file (``RunWriter(run_options=...)``), which
-:func:`pdnet.io.hdf5.resume` needs to continue a run.
+:func:`pdnet.protocols.resume` needs to continue a run.
 """
 from __future__ import annotations
 
@@ -245,7 +245,7 @@ class EnergyAudit(Observer):
 
 class Checkpoint(Observer):
     """The full state into the run file (``writer``, opened with ``checkpoints=True``) where its
-    trigger fires, and when the run stops on a signal; :func:`pdnet.io.hdf5.resume` continues
+    trigger fires, and when the run stops on a signal; :func:`pdnet.protocols.resume` continues
     from the last one bit for bit. A :class:`WallTime` in the trigger restarts at every write."""
 
     def __init__(self, writer, trigger: Trigger):

@@ -569,7 +569,7 @@ class Simulation:
         fields_every : snapshot interval of ``fields`` in steps (0: none), at the series' steps.
         checkpoint_every, checkpoint_minutes : write the full state into the run
             file every N steps and/or every M minutes of wall time (at the next
-            series step), so that :func:`pdnet.io.hdf5.resume` can continue it
+            series step), so that :func:`pdnet.protocols.resume` can continue it
             bit for bit. ``scene_text`` (the scene TOML) is stored for ``pdnet run --resume``.
         progress : a progress bar (None: when stderr is a terminal and the run is long).
         overwrite : replace an existing ``output`` (atomically, when the run ends); without it
