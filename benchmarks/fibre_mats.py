@@ -7,6 +7,7 @@
     python benchmarks/fibre_mats.py grips         # bonds at the grips unbreakable (default) or not
     python benchmarks/fibre_mats.py paper         # the paper-size mat (500 x 500 x 5 um, d = 2 um) to failure
     python benchmarks/fibre_mats.py paper1um      # d = 1 um: points, bonds, the measured step rate
+    python benchmarks/fibre_mats.py fragments     # one fibre pulled dynamically: into how many pieces it breaks
 
 Every mode prints a table (and appends its rows to benchmarks/data/fibre_mats.json, keyed by mode);
 the fibre is the shipped pristine MD fibre at the README's LJ scales (benchmarks/fibre_model.py).
@@ -60,6 +61,28 @@ def run(f, size, *, arrangement="random2d", transits=20, seed=1, **kw):
             "strain_rate": rate}
 
 
+def fragments(f, *, transits, strength_scatter, d=2e-6, slender=40):
+    """A free fibre (L = slender d, h = d/2, its middle section the weakest) pulled dynamically to failure
+    in ``transits`` wave transits per failure strain: how many station gaps lost bonds, and how many
+    were cut through (all 9 bonds of the gap broken), i.e. into how many pieces the fibre broke."""
+    from pdnet.scenes.mats import single_fibre
+    h, L = 0.5 * d, slender * d
+    m = single_fibre(L, f, diameter=d, spacing=h, grip_width=2 * h, strength_scatter=strength_scatter)
+    rate = f.failure_strain / (transits * L / f.wave_speed)
+    r = pull_mat(m, strain_rate=rate, max_strain=1.5 * f.failure_strain, area=m.lattice.area, every=10)
+    y = m.body.positions[:, 1]
+    rows, cols = m.bonds.rows(), m.bonds.indices
+    gaps = {}
+    for k in np.flatnonzero(m.bonds.alive == 0):
+        i, j = rows[k], cols[k]
+        if i < j and abs(y[i] - y[j]) > 0.5 * h:          # a bond across a gap (not a station's side)
+            g = int(round(min(y[i], y[j]) / h))
+            gaps[g] = gaps.get(g, 0) + 1
+    return {"transits": transits, "strength_scatter": strength_scatter, "slender": slender,
+            "peak_over_sigma_f": r.peak[0] / f.strength, "gaps_with_broken_bonds": len(gaps),
+            "separations": sum(1 for c in gaps.values() if c >= 9), "stopped": r.stopped, "steps": r.steps}
+
+
 def save(mode, rows, extra=None):
     os.makedirs(os.path.dirname(DATA), exist_ok=True)
     data = json.load(open(DATA)) if os.path.exists(DATA) else {}
@@ -76,7 +99,8 @@ def show(rows, keys):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("mode", choices=["junctions", "phi", "horizon", "rate", "grips", "paper", "paper1um"])
+    ap.add_argument("mode", choices=["junctions", "phi", "horizon", "rate", "grips", "paper", "paper1um",
+                                     "fragments"])
     ap.add_argument("--size", type=float, default=100.0, help="mat side [um]")
     ap.add_argument("--arrangement", default="random2d")
     a = ap.parse_args(argv)
@@ -119,6 +143,12 @@ def main(argv=None):
     elif a.mode == "paper":
         rows.append(run(f, (500e-6, 500e-6, 5e-6), arrangement=a.arrangement, grip_width=25e-6))
         show(rows, ["arrangement", "points", "bonds", "steps", "build_s", "wall_s", "E", "strength", "stopped"])
+    elif a.mode == "fragments":
+        for transits in (100, 20):
+            for scatter in (0.002, 0.05):
+                rows.append(fragments(f, transits=transits, strength_scatter=scatter))
+        show(rows, ["transits", "strength_scatter", "peak_over_sigma_f", "gaps_with_broken_bonds", "separations",
+                    "stopped"])
     elif a.mode == "paper1um":
         # too large to run to failure here: build it, then time 200 steps of the pull
         from pdnet.solver import Simulation, Velocity
