@@ -1,0 +1,146 @@
+"""The half bond list (each bond once, slab-coloured reduction) against the full list of pdnet.kernels.
+
+Reference: :func:`pdnet.kernels.bond_forces`, which evaluates every bond from both ends with its
+own loop; the half list must give the same forces to round-off, the same new critical stretch and
+break the same bonds, and be bitwise the same on 1 and 2 threads.
+"""
+from __future__ import annotations
+
+import numba
+import numpy as np
+import pytest
+
+import pdnet
+from pdnet import kernels as K
+from pdnet import scenes
+from pdnet.halfbonds import half_bond_forces, half_bonds
+from pdnet.scenes.mats import FibreProperties, fibre_mat
+
+UM = 1e-6
+
+
+def _plate():
+    """The plate of benchmarks/throughput.py, smaller: 150 x 150 x 5 um, delta = 15 um, band crack."""
+    body = scenes.plate(150 * UM, 150 * UM, 5 * UM, 5 * UM)
+    body.cracks.append(pdnet.BandCrack((75 * UM, 75 * UM), 30 * UM))
+    scenes.add_strips(body, 1, 15 * UM)
+    mat = pdnet.PMB(0.6819e27, 15 * UM, 0.00148, alpha=0.25, density=1250.0)
+    return pdnet.Simulation(body, mat, [pdnet.Velocity("bottom", (0, -1.0, 0)), pdnet.Velocity("top", (0, 1.0, 0))],
+                            dt=1e-9)
+
+
+def _mat():
+    m = fibre_mat((30e-6, 30e-6, 5e-6), FibreProperties(E=1.14e9, strength=55e6, G0=0.304), diameter=2e-6,
+                  arrangement="random2d", rng=5, grip_width=3e-6)
+    return pdnet.Simulation(m.body, m.material, [pdnet.Velocity("bottom", (0, -1.0, 0)),
+                                                 pdnet.Velocity("top", (0, 1.0, 0))], bonds=m.bonds, dt=1e-10)
+
+
+SCENES = {"plate": _plate, "mat": _mat}
+
+
+def _stretched(sim, strain, seed=0):
+    """x0 stretched along y by ``strain``, with a random jitter of 0.2 strain x spacing (breaks some bonds)."""
+    rng = np.random.default_rng(seed)
+    x = sim.x0.copy()
+    x[:, 1] *= 1.0 + strain
+    spacing = np.cbrt(np.median(sim.vol))
+    return x + rng.normal(0.0, 0.2 * strain * spacing, x.shape)
+
+
+def _full(sim, x, s0, code):
+    n = x.shape[0]
+    f = np.zeros((n, 3))
+    s0_new = np.empty(n)
+    nb = K.bond_forces(x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, code, sim.ctab, sim.stab, s0,
+                       s0_new, f, sim.horizon, sim.half_lc, sim.s00, sim.alpha, np.zeros(n, np.uint8),
+                       track_min=sim.alpha != 0.0)
+    return f, s0_new, nb
+
+
+def _half(sim, x, s0, half):
+    n = x.shape[0]
+    f = np.zeros((n, 3))
+    s0_new = np.empty(n)
+    nb = half_bond_forces(x, sim.x0, sim.vol, half, sim.ctab, sim.stab, s0, s0_new, f, sim.horizon, sim.half_lc,
+                          sim.s00, sim.alpha, np.zeros(n, np.uint8))
+    return f, s0_new, nb
+
+
+def test_half_list_holds_each_bond_once_within_neighbouring_slabs():
+    sim = _plate()
+    half = half_bonds(sim.bonds, sim.x0)
+    assert 2 * half.n_bonds == sim.bonds.n_directed
+    rows = np.repeat(np.arange(sim.body.n), np.diff(half.indptr))
+    pairs = np.sort(np.stack([rows, half.indices], axis=1), axis=1)
+    assert np.unique(pairs, axis=0).shape[0] == half.n_bonds           # no bond twice
+    slab = np.empty(sim.body.n, np.int64)
+    for s in range(half.n_slabs):
+        slab[half.slab_points[half.slab_ptr[s]:half.slab_ptr[s + 1]]] = s
+    d = slab[half.indices] - slab[rows]
+    assert half.n_slabs >= 4 and d.min() >= 0 and d.max() <= 1         # a row writes its slab and the next
+    with pytest.raises(ValueError, match="width"):
+        half_bonds(sim.bonds, sim.x0, width=0.5 * sim.horizon)
+
+
+@pytest.mark.parametrize("scene", sorted(SCENES))
+def test_forces_breaks_and_s0_equal_the_full_list(scene):
+    sim = SCENES[scene]()
+    strain = 1.05 * (sim.s00 if np.isfinite(sim.s00) else float(sim.stab[1:].min()))
+    x = _stretched(sim, strain)
+    half = half_bonds(sim.bonds, sim.x0)
+    code = sim.bonds.alive.copy()
+    s0 = np.full(sim.body.n, np.inf)
+    for call in range(3):          # the first call sets s0 (variable s0), the later ones break bonds
+        f_ref, s0_ref, nb_ref = _full(sim, x, s0, code)
+        f, s0_new, nb = _half(sim, x, s0, half)
+        scale = np.abs(f_ref).max()
+        assert scale > 0
+        np.testing.assert_allclose(f, f_ref, rtol=0, atol=1e-12 * scale)
+        np.testing.assert_allclose(s0_new, s0_ref, rtol=1e-13)
+        assert 2 * nb == nb_ref
+        mine = sim.bonds.copy()
+        half.write_codes(mine)
+        np.testing.assert_array_equal(mine.alive, code)
+        s0 = s0_ref
+        x = x + 0.3 * (x - sim.x0)           # stretch further: more bonds break on the next call
+    assert np.count_nonzero(code == 0) > 0.01 * code.size       # bonds did break
+
+
+def _verlet(sim, half, steps):
+    """Velocity Verlet with the half-list force (the step order of pdnet.Simulation, no contact)."""
+    x, v = sim.x0.copy(), sim.v.copy()
+    n = x.shape[0]
+    s0_scale = sim.s00 if np.isfinite(sim.s00) else float(sim.stab[1:].min())
+    # the two halves part at a speed that stretches the bonds across the middle to 3 s0 within the run
+    speed = 1.5 * s0_scale * sim.horizon / (steps * sim._dtk)
+    v[:, 1] = np.where(sim.x0[:, 1] > sim.x0[:, 1].mean(), speed, -speed)
+    f = np.zeros((n, 3))
+    s0, s0_new = np.full(n, np.inf), np.empty(n)
+    bad = np.zeros(n, np.uint8)
+    dt = sim._dtk
+    for _ in range(steps):
+        K.half_kick_drift(x, v, f, sim.rho, dt, sim.fixed, sim.vfix)
+        f[:] = 0.0
+        half_bond_forces(x, sim.x0, sim.vol, half, sim.ctab, sim.stab, s0, s0_new, f, sim.horizon, sim.half_lc,
+                         sim.s00, sim.alpha, bad)
+        s0, s0_new = s0_new, s0
+        K.half_kick(v, f, sim.rho, dt, sim.fixed, sim.vfix, np.inf, bad)
+    return x, v, f, half.code.copy()
+
+
+@pytest.mark.parametrize("scene", sorted(SCENES))
+def test_one_and_two_threads_bitwise_equal(scene):
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("needs 2 Numba threads")
+    sim = SCENES[scene]()
+    out = []
+    for threads in (1, 2):
+        numba.set_num_threads(threads)
+        try:
+            out.append(_verlet(sim, half_bonds(sim.bonds, sim.x0), 40))
+        finally:
+            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert np.count_nonzero(out[0][3] == 0) > 0         # bonds broke on the way
+    for a, b in zip(out[0], out[1]):
+        np.testing.assert_array_equal(a, b)
