@@ -31,10 +31,14 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange
+from llvmlite import ir
+from numba import carray, njit, prange, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from .bonds import Bonds
-from .kernels import _KEY_NONE, _nu_line, _pmb_bond, break_limit, from_order_key, order_key
+from .kernels import _BREAK_MARGIN, _KEY_NONE, _nu_line, _pmb_bond, bond_stretch, break_limit, from_order_key, \
+    order_key
 
 __all__ = ["HalfBonds", "half_bonds", "half_bond_forces"]
 
@@ -123,108 +127,193 @@ def half_bonds(bonds: Bonds, x0: np.ndarray, width: float | None = None) -> Half
                      full_slot)
 
 
-@njit(error_model="numpy", cache=True)
-def _slab_rows(q0, q1, points, x, x0, vol, indptr, indices, code, ctab, stab, s0, f, kmin,
-               horizon, half_lc, nu_slope, nu_offset):
-    """The rows of one slab in order: add each intact bond's force to both ends, keep the min stretch, break.
+# ---- the kernel ------------------------------------------------------------------------------
+#
+# Speed: a row is done in chunks of CHUNK bonds, each in two loops. The first gathers the
+# partners, evaluates the bond law and sums the force on i; it writes only to buffers on the
+# stack (the partner's share of each bond's force and its stretch), so LLVM vectorises it as it
+# does the full list's loop (it cannot prove that a store to an argument array leaves the
+# gathered arrays alone; an alloca it can). The second, scalar, adds the partners' shares to a
+# (N, 4) accumulator (fx, fy, fz, min stretch: one 32-byte row per point). As in
+# kernels.bond_forces, only the sums are reassociated and a bond is broken by an exact pass over
+# the rows with a stretch within _BREAK_MARGIN of its limit.
 
-    Each bond's stretch is that of :func:`pdnet.kernels.bond_forces` bitwise (same
-    operations; its force terms agree to round-off: ``c V nu s / r`` is grouped
-    so that the two ends share one division); it breaks if ``s > min(s0_i, s0_j, s0_b)`` with the s0
-    of the previous call, after its force is added (as there). Returns the count broken.
-    """
-    nbroken = 0
-    for q in range(q0, q1):
-        i = points[q]
-        xi = x[i, 0]
-        yi = x[i, 1]
-        zi = x[i, 2]
-        x0i = x0[i, 0]
-        y0i = x0[i, 1]
-        z0i = x0[i, 2]
-        vi = vol[i]
-        s0i = s0[i]
+CHUNK = 256
+
+
+@intrinsic
+def _stack_buffer(typingctx):
+    """A pointer to CHUNK doubles on the calling function's stack (allocated once, at its entry)."""
+    sig = types.CPointer(types.float64)()
+
+    def codegen(context, builder, signature, args):
+        return cgutils.alloca_once(builder, ir.DoubleType(), size=ir.Constant(ir.IntType(64), CHUNK))
+    return sig, codegen
+
+
+def _make_row(families: bool):
+    """The row loop: ``families`` reads c and s0 per bond from ctab / stab (else ctab[1], no family s0)."""
+
+    @njit(fastmath={"reassoc", "nsz"}, error_model="numpy", cache=True)
+    def row(k0, k1, xi, yi, zi, x0i, y0i, z0i, vi, s0i, x, x0, vol, indices, code, ctab, stab, s0, acc,
+            horizon, half_lc, nu_slope, nu_offset):
+        """Row i: add each bond's share to its partner's accumulator row; (fx, fy, fz, min-stretch key, candidates)."""
+        bx = carray(_stack_buffer(), CHUNK)
+        by = carray(_stack_buffer(), CHUNK)
+        bz = carray(_stack_buffer(), CHUNK)
+        bs = carray(_stack_buffer(), CHUNK)
         fx = 0.0
         fy = 0.0
         fz = 0.0
-        ki = kmin[i]
-        for k in range(indptr[i], indptr[i + 1]):
-            b = code[k]
-            if b == 0:
-                continue
-            j = indices[k]
-            delx = xi - x[j, 0]
-            dely = yi - x[j, 1]
-            delz = zi - x[j, 2]
-            c = ctab[b]
-            r, stretch, nus = _pmb_bond(delx, dely, delz, x0i - x0[j, 0], y0i - x0[j, 1], z0i - x0[j, 2],
-                                        1.0, horizon, half_lc, nu_slope, nu_offset)
-            if r > 0.0:
-                g = nus / r                    # nu s / r; the force density on i is -c V_j g del
+        kmin = _KEY_NONE
+        ncand = 0
+        c = ctab[1]
+        for c0 in range(k0, k1, CHUNK):
+            c1 = min(c0 + CHUNK, k1)
+            for k in range(c0, c1):
+                j = indices[k]
+                b = code[k]
+                intact = b != 0
+                delx = xi - x[j, 0]
+                dely = yi - x[j, 1]
+                delz = zi - x[j, 2]
+                r, stretch, nus = _pmb_bond(delx, dely, delz, x0i - x0[j, 0], y0i - x0[j, 1], z0i - x0[j, 2],
+                                            1.0, horizon, half_lc, nu_slope, nu_offset)
+                g = nus / r if (intact and r > 0.0) else 0.0      # nu s / r: f_i = -c V_j g del, f_j = +c V_i g del
+                if families:
+                    c = ctab[b]
+                    lim = break_limit(s0i, s0[j], stab[b])
+                else:
+                    s0j = s0[j]
+                    lim = s0i if s0i < s0j else s0j
                 fbi = -((c * vol[j]) * g)
                 fbj = -((c * vi) * g)
                 fx += delx * fbi
                 fy += dely * fbi
                 fz += delz * fbi
-                f[j, 0] -= delx * fbj
-                f[j, 1] -= dely * fbj
-                f[j, 2] -= delz * fbj
-            key = order_key(stretch)
-            ki = key if key < ki else ki
-            if key < kmin[j]:
-                kmin[j] = key
-            if stretch > break_limit(s0i, s0[j], stab[b]):
-                code[k] = 0
-                nbroken += 1
-        f[i, 0] += fx
-        f[i, 1] += fy
-        f[i, 2] += fz
-        kmin[i] = ki
-    return nbroken
+                bx[k - c0] = delx * fbj
+                by[k - c0] = dely * fbj
+                bz[k - c0] = delz * fbj
+                bs[k - c0] = stretch if intact else np.inf
+                key = order_key(stretch) if intact else _KEY_NONE
+                kmin = key if key < kmin else kmin
+                ncand += 1 if (intact and stretch > lim - _BREAK_MARGIN) else 0
+            for k in range(c0, c1):
+                j = indices[k]
+                acc[j, 0] -= bx[k - c0]
+                acc[j, 1] -= by[k - c0]
+                acc[j, 2] -= bz[k - c0]
+                sk = bs[k - c0]
+                sj = acc[j, 3]
+                acc[j, 3] = sk if sk < sj else sj
+        return fx, fy, fz, kmin, ncand
+    return row
+
+
+_row_single = _make_row(False)
+_row_families = _make_row(True)
+
+
+def _make_slab(row):
+    @njit(error_model="numpy", cache=True)
+    def slab(q0, q1, points, x, x0, vol, indptr, indices, code, ctab, stab, s0, acc, horizon, half_lc,
+             nu_slope, nu_offset):
+        """The rows of one slab in index order; the exact breaking pass over its candidate rows. Returns bonds broken."""
+        nbroken = 0
+        for q in range(q0, q1):
+            i = points[q]
+            k0 = indptr[i]
+            k1 = indptr[i + 1]
+            s0i = s0[i]
+            fx, fy, fz, kmin, ncand = row(k0, k1, x[i, 0], x[i, 1], x[i, 2], x0[i, 0], x0[i, 1], x0[i, 2], vol[i],
+                                          s0i, x, x0, vol, indices, code, ctab, stab, s0, acc, horizon, half_lc,
+                                          nu_slope, nu_offset)
+            acc[i, 0] += fx
+            acc[i, 1] += fy
+            acc[i, 2] += fz
+            si = np.inf if kmin == _KEY_NONE else from_order_key(kmin)
+            acc[i, 3] = si if si < acc[i, 3] else acc[i, 3]
+            if ncand == 0:
+                continue
+            for k in range(k0, k1):
+                b = code[k]
+                if b == 0:
+                    continue
+                j = indices[k]
+                if bond_stretch(i, j, x, x0) > break_limit(s0i, s0[j], stab[b]):
+                    code[k] = 0
+                    nbroken += 1
+        return nbroken
+    return slab
+
+
+def _make_phase(slab):
+    @njit(parallel=True, cache=True)
+    def phase(first, nslab, slab_ptr, points, x, x0, vol, indptr, indices, code, ctab, stab, s0, acc, horizon,
+              half_lc, nu_slope, nu_offset):
+        """Slabs first, first + 2, ... in parallel (their writes never meet); returns the bonds broken."""
+        nbroken = 0
+        for t in prange((nslab - first + 1) // 2):
+            s = first + 2 * t
+            nbroken += slab(slab_ptr[s], slab_ptr[s + 1], points, x, x0, vol, indptr, indices, code, ctab, stab,
+                            s0, acc, horizon, half_lc, nu_slope, nu_offset)
+        return nbroken
+    return phase
+
+
+_PHASE = {False: _make_phase(_make_slab(_row_single)), True: _make_phase(_make_slab(_row_families))}
 
 
 @njit(parallel=True, cache=True)
-def _phase(first, nslab, slab_ptr, points, x, x0, vol, indptr, indices, code, ctab, stab, s0, f, kmin,
-           horizon, half_lc, nu_slope, nu_offset):
-    """Slabs first, first + 2, ... in parallel (their writes never meet); returns the bonds broken."""
-    m = (nslab - first + 1) // 2
-    nbroken = 0
-    for t in prange(m):
-        s = first + 2 * t
-        nbroken += _slab_rows(slab_ptr[s], slab_ptr[s + 1], points, x, x0, vol, indptr, indices, code, ctab,
-                              stab, s0, f, kmin, horizon, half_lc, nu_slope, nu_offset)
-    return nbroken
-
-
-@njit(parallel=True, cache=True)
-def _finish(f, kmin, s0_new, s00, alpha, bad):
-    """s0_new from the min stretch keys (inf with no intact bond); flag non-finite forces."""
+def _finish(acc, f, s0_new, s00, alpha, bad):
+    """f += the accumulated forces; s0_new from the min stretch (inf: no intact bond); flag; clear acc."""
     for i in prange(f.shape[0]):
-        key = kmin[i]
-        s0_new[i] = np.inf if key == _KEY_NONE else s00 - alpha * from_order_key(key)
-        if not (math.isfinite(f[i, 0]) and math.isfinite(f[i, 1]) and math.isfinite(f[i, 2])):
+        fx = f[i, 0] + acc[i, 0]
+        fy = f[i, 1] + acc[i, 1]
+        fz = f[i, 2] + acc[i, 2]
+        f[i, 0] = fx
+        f[i, 1] = fy
+        f[i, 2] = fz
+        smin = acc[i, 3]
+        s0_new[i] = np.inf if smin == np.inf else s00 - alpha * smin
+        if not (math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)):
             bad[i] = 1
+        acc[i, 0] = 0.0
+        acc[i, 1] = 0.0
+        acc[i, 2] = 0.0
+        acc[i, 3] = np.inf
+
+
+def new_accumulator(n: int) -> np.ndarray:
+    """The (N, 4) scratch of :func:`half_bond_forces`, cleared (forces 0, min stretch inf)."""
+    acc = np.zeros((n, 4))
+    acc[:, 3] = np.inf
+    return acc
 
 
 def half_bond_forces(x, x0, vol, half: HalfBonds, ctab, stab, s0, s0_new, f, horizon, half_lc, s00, alpha, bad,
-                     kmin=None):
+                     acc=None):
     """:func:`pdnet.kernels.bond_forces` on a half list: add the force densities to ``f``, break, update s0.
 
     Same arguments and physics (PMB with LAMMPS' volume factor, per-bond
     families through ``ctab`` / ``stab``, ``s0_new_i = s00 - alpha min_j s_ij``
     over the bonds intact at the start of the call, ``inf`` with none; a bond
-    breaks if ``s > min(s0_i, s0_j, s0_b)`` with the s0 of the previous call).
-    One loop serves the constant and the variable critical stretch (alpha = 0
-    gives s0_new = s00). ``half.code`` is updated; returns the bonds broken.
-    ``kmin`` (N,) int64 is scratch (allocated when not given).
+    breaks if ``s > min(s0_i, s0_j, s0_b)`` with the s0 of the previous call,
+    its force of this call counted). One loop serves the constant and the
+    variable critical stretch (alpha = 0 gives s0_new = s00); a body whose
+    ``ctab`` has more than one family, or whose ``stab`` is finite, runs the
+    loop that reads both tables per bond. ``half.code`` is updated; returns the
+    bonds broken. ``acc`` is the (N, 4) scratch of :func:`new_accumulator`
+    (allocated when not given; left cleared).
     """
     n = x.shape[0]
-    if kmin is None:
-        kmin = np.empty(n, dtype=np.int64)
-    kmin[:] = _KEY_NONE
+    if acc is None:
+        acc = new_accumulator(n)
+    families = bool(ctab.shape[0] > 2 or np.isfinite(stab).any())
     nu_slope, nu_offset = _nu_line(horizon, half_lc)
-    args = (half.slab_ptr, half.slab_points, x, x0, vol, half.indptr, half.indices, half.code, ctab, stab, s0, f,
-            kmin, horizon, half_lc, nu_slope, nu_offset)
-    nbroken = _phase(0, half.n_slabs, *args) + _phase(1, half.n_slabs, *args)
-    _finish(f, kmin, s0_new, s00, alpha, bad)
+    phase = _PHASE[families]
+    args = (half.slab_ptr, half.slab_points, x, x0, vol, half.indptr, half.indices, half.code, ctab, stab, s0, acc,
+            horizon, half_lc, nu_slope, nu_offset)
+    nbroken = phase(0, half.n_slabs, *args) + phase(1, half.n_slabs, *args)
+    _finish(acc, f, s0_new, s00, alpha, bad)
     return nbroken
