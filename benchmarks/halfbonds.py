@@ -88,7 +88,7 @@ def measure(scene: str, rounds: int) -> None:
     print(f"  {scene}: {n} points, {b} directed bonds, {half.n_slabs} slabs; rounds {r + 1}, {reps} calls each; "
           f"half list built in {build:.2f} s")
     print(f"  bytes per directed bond: full {sim.bonds.nbytes / b:.2f}, half {half.nbytes / b:.2f} "
-          f"(+ {half.full_slot.nbytes / b:.2f} for the slots into the full list, not read by the kernel)")
+          f"(bond arrays and slabs; + 32 bytes per point of accumulator)")
     print(f"  |f_half - f_full| / max|f_full| = {err:.2e}")
     print(f"  RESULT {scene} threads={os.environ.get('NUMBA_NUM_THREADS')} full {b / best['full']:.4g} "
           f"half {b / best['half']:.4g} directed bond updates/s; ratio half/full {best['full'] / best['half']:.3f}")

@@ -6,7 +6,8 @@ bond once and adds its force to both points, with the same physics
 (``kernels._pmb_bond``, ``kernels.break_limit``, the variable critical stretch
 through ``kernels.order_key``).
 
-The reduction. Points are coloured into slabs along the body's longest axis,
+The reduction. Points are coloured into slabs along one axis (by default the one along which
+consecutive point indices change slab least often, so that each slab is read in long runs),
 each at least as wide as the longest bond, so a bond joins two points of one
 slab or of two neighbouring slabs. A bond is stored in the row of the end that
 comes first in (slab, index) order, so the rows of slab ``s`` write only to
@@ -57,9 +58,6 @@ class HalfBonds:
         Slab s holds ``slab_points[slab_ptr[s]:slab_ptr[s+1]]``.
     slab_points : (N,) int32
         The points of each slab in increasing index order.
-    full_slot : (H,) int64
-        The slot of each bond's copy i->j in the full :class:`Bonds` it was built
-        from (for writing breaks back, :meth:`write_codes`); not used by the kernel.
     """
 
     indptr: np.ndarray
@@ -67,7 +65,6 @@ class HalfBonds:
     code: np.ndarray
     slab_ptr: np.ndarray
     slab_points: np.ndarray
-    full_slot: np.ndarray
 
     @property
     def n_bonds(self) -> int:
@@ -79,22 +76,66 @@ class HalfBonds:
 
     @property
     def nbytes(self) -> int:
-        """Bytes the force kernel reads: the bond arrays and the slabs (not ``full_slot``)."""
+        """Bytes held: the bond arrays and the slabs."""
         return (self.indptr.nbytes + self.indices.nbytes + self.code.nbytes + self.slab_ptr.nbytes
                 + self.slab_points.nbytes)
 
+    def slabs(self) -> np.ndarray:
+        """(N,) the slab of each point."""
+        slab = np.empty(self.slab_points.shape[0], dtype=np.int64)
+        slab[self.slab_points] = np.repeat(np.arange(self.n_slabs), np.diff(self.slab_ptr))
+        return slab
+
     def write_codes(self, bonds: Bonds) -> None:
         """Copy the codes into both directed copies of each bond of the full list it was built from."""
-        bonds.alive[self.full_slot] = self.code
-        bonds.alive[bonds.mirror()[self.full_slot]] = self.code
+        slot = np.flatnonzero(_owned(bonds, self.slabs()))
+        bonds.alive[slot] = self.code
+        bonds.alive[bonds.mirror()[slot]] = self.code
 
 
-def half_bonds(bonds: Bonds, x0: np.ndarray, width: float | None = None) -> HalfBonds:
-    """The half list of ``bonds`` (every pair once) with its slabs along the longest axis of ``x0``.
+def _owned(bonds: Bonds, slab: np.ndarray) -> np.ndarray:
+    """(B,) bool: the directed bond i->j is the stored copy (i first in (slab, index) order)."""
+    n = bonds.n_points
+    key = slab * n + np.arange(n, dtype=np.int64)
+    return key[bonds.rows()] < key[bonds.indices]
+
+
+#: an axis with fewer slabs than this is not chosen while another has this many (2 slabs per thread, 2 threads)
+MIN_SLABS = 4
+
+
+def _slabs_along(x0: np.ndarray, axis: int, width: float) -> tuple[np.ndarray, int]:
+    """(slab of each point, number of slabs): the extent along ``axis`` cut evenly into slabs >= ``width``."""
+    n = x0.shape[0]
+    if n == 0:
+        return np.zeros(0, np.int64), 1
+    lo = float(x0[:, axis].min())
+    extent = float(np.ptp(x0[:, axis]))
+    nslab = max(1, int(extent // width)) if width > 0 else 1
+    w = max(extent / nslab, width) if width > 0 else 1.0
+    return np.minimum(((x0[:, axis] - lo) // w).astype(np.int64), nslab - 1), nslab
+
+
+def _best_axis(x0: np.ndarray, width: float) -> int:
+    """The axis whose slabs are the fewest runs of consecutive points (memory read in long streams).
+
+    Among the axes with at least MIN_SLABS slabs (or with the most, if none has that many).
+    """
+    cut = [_slabs_along(x0, a, width) for a in range(3)]
+    enough = min(MIN_SLABS, max(m for _, m in cut))
+    runs = [np.count_nonzero(np.diff(s)) if m >= enough else np.inf for s, m in cut]
+    return int(np.argmin(runs))
+
+
+def half_bonds(bonds: Bonds, x0: np.ndarray, width: float | None = None, axis: int | None = None) -> HalfBonds:
+    """The half list of ``bonds`` (every pair once) with its slabs along one axis of ``x0``.
 
     ``width`` (default: the longest reference bond) is the least slab width; it
     is raised so that the slabs tile the body's extent evenly. A width below
     the longest bond is refused (two threads could then write one point).
+    ``axis`` (default: among the axes with at least MIN_SLABS slabs, the one
+    along which consecutive points change slab least often; on a lattice, the
+    slowest-varying index) is the direction the slabs are stacked in.
     """
     n = bonds.n_points
     if x0.shape != (n, 3):
@@ -107,24 +148,20 @@ def half_bonds(bonds: Bonds, x0: np.ndarray, width: float | None = None) -> Half
     elif not (width >= longest):
         raise ValueError(f"width = {width!r} is below the longest bond ({longest!r}): slabs must be at least "
                          "as wide as any bond")
-    axis = int(np.argmax(np.ptp(x0, axis=0))) if n else 0
-    lo = float(x0[:, axis].min(initial=0.0))
-    extent = float(np.ptp(x0[:, axis])) if n else 0.0
-    nslab = max(1, int(extent // width)) if width > 0 else 1
-    w = max(extent / nslab, width) if width > 0 else 1.0
-    slab = np.minimum(((x0[:, axis] - lo) // w).astype(np.int64), nslab - 1) if n else np.zeros(0, np.int64)
+    if axis is not None and axis not in (0, 1, 2):
+        raise ValueError(f"axis must be 0, 1, 2 or None, got {axis!r}")
+    if axis is None:
+        axis = _best_axis(x0, width)
+    slab, nslab = _slabs_along(x0, axis, width)
     if bonds.n_directed and np.abs(slab[rows] - slab[cols]).max() > 1:
         raise AssertionError("a bond spans more than two slabs")      # cannot happen for w >= longest bond
-    key = slab * n + np.arange(n, dtype=np.int64)
-    own = key[rows] < key[cols]
-    full_slot = np.flatnonzero(own)
+    own = _owned(bonds, slab)
     indptr = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(np.bincount(rows[own], minlength=n), out=indptr[1:])
-    slab_points = np.argsort(key, kind="stable").astype(np.int32)
+    slab_points = np.lexsort((np.arange(n), slab)).astype(np.int32)
     slab_ptr = np.zeros(nslab + 1, dtype=np.int64)
     np.cumsum(np.bincount(slab, minlength=nslab), out=slab_ptr[1:])
-    return HalfBonds(indptr, bonds.indices[own].copy(), bonds.alive[own].copy(), slab_ptr, slab_points,
-                     full_slot)
+    return HalfBonds(indptr, bonds.indices[own], bonds.alive[own], slab_ptr, slab_points)
 
 
 # ---- the kernel ------------------------------------------------------------------------------
