@@ -4,9 +4,10 @@ The scene is the plate of benchmarks/throughput.py (500 x 500 x 5 um, 10 000 poi
 delta = 60 um, band pre-crack, 3.9 M directed bonds), run 20 steps so that the state is deformed;
 ``--big`` adds a 5 x 5 mm plate on the same grid with delta = 3 dx (1e6 points). For 1 and 2
 threads (a subprocess each, NUMBA_NUM_THREADS set), both force calls run alternately on the same
-positions until the best time of each is stable; the rate counts directed bonds (as throughput.py),
-so a ratio above 1 means the half list computes the same forces faster. The machine's load is
-printed before and after: on a shared machine only the ratios mean something.
+positions until the best time of each is stable (at least 8 rounds, the last 3 without a 2 % gain);
+the rate counts directed bonds (as throughput.py), so a ratio above 1 means the half list computes
+the same forces faster. The machine's load is printed before and after: on a shared machine only
+the ratios mean something, and those of 2 threads only while the load is below 1.
 
 Usage: python benchmarks/halfbonds.py [--big] [--rounds 12]
 """
@@ -76,7 +77,7 @@ def measure(scene: str, rounds: int) -> None:
                 fn()
             best[name] = min(best[name], (time.perf_counter() - t0) / reps)
         stable = stable + 1 if all(best[k] > 0.98 * old[k] for k in best) else 0
-        if stable >= 3:
+        if stable >= 3 and r + 1 >= min(rounds, 8):
             break
     f_full = np.zeros((n, 3))
     f[:] = 0.0
