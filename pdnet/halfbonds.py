@@ -24,7 +24,8 @@ Arrays (kernel units, as :mod:`pdnet.kernels`):
 * ``code``     (H,)   uint8 -- the bond's row in ``ctab`` / ``stab``; 0 once broken
 * ``slab_ptr`` (S+1,) int64 and ``slab_points`` (N,) int32 -- the points of slab s, by index
 
-That is 5 bytes per bond, 2.5 per directed bond, plus 12 bytes per point.
+That is 5 bytes per bond, 2.5 per directed bond, plus 12 bytes per point; the force call also
+uses an (N, 4) float64 accumulator (32 bytes per point, scratch: :func:`new_accumulator`).
 """
 from __future__ import annotations
 
@@ -41,7 +42,7 @@ from .bonds import Bonds
 from .kernels import _BREAK_MARGIN, _KEY_NONE, _nu_line, _pmb_bond, bond_stretch, break_limit, from_order_key, \
     order_key
 
-__all__ = ["HalfBonds", "half_bonds", "half_bond_forces"]
+__all__ = ["HalfBonds", "half_bonds", "half_bond_forces", "new_accumulator"]
 
 
 @dataclass
