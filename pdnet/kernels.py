@@ -103,11 +103,24 @@ def from_order_key(key):
 
 
 @njit(inline="always")
+def _pmb_rk(stretch, r0, cvj, horizon, half_lc, nu_slope, nu_offset, one):
+    """The PMB bond law, written once: ``rk = c V_j nu s`` of a bond of stretch s and length r0.
+
+    ``cvj`` = c V_j of the bond's family, ``nu`` LAMMPS' volume factor (the line
+    ``nu_slope r0 + nu_offset`` within ``half_lc`` of the horizon, else ``one``,
+    1 in the arithmetic's type); the force density on i is ``rk`` along the bond,
+    towards j.
+    """
+    nu = nu_slope * r0 + nu_offset if math.fabs(r0 - horizon) <= half_lc else one
+    return cvj * nu * stretch
+
+
+@njit(inline="always")
 def _pmb_bond(delx, dely, delz, delx0, dely0, delz0, cvj, horizon, half_lc, nu_slope, nu_offset):
-    """The PMB bond law, written once: (r, stretch, rk) of one bond.
+    """The PMB bond of float64 arithmetic: (r, stretch, rk) of one bond.
 
     ``del`` = x_i - x_j now, ``del0`` in the reference state, ``cvj`` = c V_j of
-    the bond's family; ``rk = c V_j nu s`` (the force density on i is
+    the bond's family; ``rk`` of :func:`_pmb_rk` (the force density on i is
     ``-rk del/r``). LAMMPS' exact operations and order (pair peri/pmb), so the
     stretch is bitwise the same from both ends.
     """
@@ -116,8 +129,7 @@ def _pmb_bond(delx, dely, delz, delx0, dely0, delz0, cvj, horizon, half_lc, nu_s
     dr = r - r0
     dr = 0.0 if math.fabs(dr) < NEAR_ZERO else dr
     stretch = dr / r0
-    nu = nu_slope * r0 + nu_offset if math.fabs(r0 - horizon) <= half_lc else 1.0
-    return r, stretch, cvj * nu * stretch
+    return r, stretch, _pmb_rk(stretch, r0, cvj, horizon, half_lc, nu_slope, nu_offset, 1.0)
 
 
 @njit(inline="always")
@@ -128,71 +140,154 @@ def _nu_line(horizon, half_lc):
     return 0.0, 1.0
 
 
-@njit(fastmath={"reassoc", "nsz"}, error_model="numpy", cache=True)
-def _row_forces(k0, k1, xi, yi, zi, x0i, y0i, z0i, x, x0, vol, indices, code, c, s0i, s0,
-                horizon, half_lc, nu_slope, nu_offset):
-    """One row, variable critical stretch: (fx, fy, fz, order key of the min stretch, break candidates).
+# ---- float32 bond arithmetic ------------------------------------------------------------------
+#
+# State mirrors in float32: the displacement u = x - x0 and x0 (the integrator
+# and every observer stay float64). The stretch is computed without the
+# cancellation of r - r0: s = (2 xi.eta + eta.eta)/(r0 (r + r0)), with
+# xi = x0_j - x0_i and eta = u_j - u_i (both negate exactly from the other end,
+# so the two copies of a bond see bitwise the same stretch). Only the bond sums
+# and the gathers are float32: half the bytes per gathered point.
 
-    The variable critical stretch belongs to a single-material body (PMB, LAMMPS' law): one
-    micromodulus c for every intact bond and no family s0, so this loop gathers no table.
+_BREAK_MARGIN32 = np.float32(1e-5)
+_KEY32_NONE = np.int32(0x7FFFFFFF)
+_SIGN_OFF32 = np.int32(0x7FFFFFFF)
+
+
+@intrinsic
+def _f32_bits(typingctx, x):
+    sig = types.int32(types.float32)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(32))
+    return sig, codegen
+
+
+@intrinsic
+def _bits_f32(typingctx, x):
+    sig = types.float32(types.int32)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.FloatType())
+    return sig, codegen
+
+
+@njit(inline="always")
+def _order_key32(v):
+    b = _f32_bits(v)
+    return b ^ ((b >> np.int32(31)) & _SIGN_OFF32)
+
+
+@njit(inline="always")
+def _from_order_key32(key):
+    return _bits_f32(key ^ ((key >> np.int32(31)) & _SIGN_OFF32))
+
+
+@njit(inline="always")
+def _stretch32(i, j, u, x0):
+    ex = x0[j, 0] - x0[i, 0]
+    ey = x0[j, 1] - x0[i, 1]
+    ez = x0[j, 2] - x0[i, 2]
+    hx = u[j, 0] - u[i, 0]
+    hy = u[j, 1] - u[i, 1]
+    hz = u[j, 2] - u[i, 2]
+    dx = ex + hx
+    dy = ey + hy
+    dz = ez + hz
+    r0 = math.sqrt(ex * ex + ey * ey + ez * ez)
+    r = math.sqrt(dx * dx + dy * dy + dz * dz)
+    num = np.float32(2.0) * (ex * hx + ey * hy + ez * hz) + (hx * hx + hy * hy + hz * hz)
+    return num / (r0 * (r + r0)), r, dx, dy, dz, r0
+
+
+# ---- the row loops, generated from one definition ---------------------------------------------
+
+def _row_loop(float32: bool, variable_s0: bool, family_tables: bool):
+    """The loop over the bonds of one row, for one arithmetic and breaking rule (a Numba kernel).
+
+    ``row(i, k0, k1, xs, xr, vol, indices, code, ctab, stab, s0i, s0, horizon, half_lc, nu_slope,
+    nu_offset)`` -> ``(fx, fy, fz, m, ncand)``: the bond force density on point i from bonds
+    ``k0:k1``, the count of break candidates (intact bonds within the margin of their limit; the
+    exact pass :func:`_break_row` decides) and ``m``: the order key of the row's minimum stretch
+    (``variable_s0``) or its number of intact bonds.
+
+    * ``float32``: ``xs`` = u = x - x0 and ``xr`` = x0 in float32, the stretch of
+      :func:`_stretch32`, float32 sums; else ``xs`` = x and ``xr`` = x0 in float64 and the
+      stretch of :func:`_pmb_bond` (LAMMPS' operations); both feed the law :func:`_pmb_rk`.
+    * ``variable_s0``: the limit takes s0 of the partner and the minimum stretch is kept.
+    * ``family_tables``: c and s0 of each bond from the tables by its code (else c = ``ctab[1]``
+      for every intact bond and no family s0: a single-material body).
+
+    The flags are constants of the generated kernel, so each variant compiles with only its own
+    branches: one vectorised loop per variant, as if written out (no stores, no branches inside).
     """
-    fx = 0.0
-    fy = 0.0
-    fz = 0.0
-    kmin = _KEY_NONE
-    ncand = 0
-    for k in range(k0, k1):
-        j = indices[k]
-        b = code[k]
-        intact = b != 0
-        delx = xi - x[j, 0]
-        dely = yi - x[j, 1]
-        delz = zi - x[j, 2]
-        r, stretch, rk = _pmb_bond(delx, dely, delz, x0i - x0[j, 0], y0i - x0[j, 1], z0i - x0[j, 2],
-                                   c * vol[j], horizon, half_lc, nu_slope, nu_offset)
-        fbond = -(rk / r) if (intact and r > 0.0) else 0.0
-        fx += delx * fbond
-        fy += dely * fbond
-        fz += delz * fbond
-        s0j = s0[j]
-        lim = s0i if s0i < s0j else s0j
-        ncand += 1 if (intact and stretch > lim - _BREAK_MARGIN) else 0
-        key = order_key(stretch) if intact else _KEY_NONE
-        kmin = key if key < kmin else kmin
-    return fx, fy, fz, kmin, ncand
+    if float32:
+        zero, one, margin, key_none = np.float32(0.0), np.float32(1.0), _BREAK_MARGIN32, _KEY32_NONE
+    else:
+        zero, one, margin, key_none = 0.0, 1.0, _BREAK_MARGIN, _KEY_NONE
+
+    @njit(fastmath={"reassoc", "nsz"}, error_model="numpy", cache=True)
+    def row(i, k0, k1, xs, xr, vol, indices, code, ctab, stab, s0i, s0, horizon, half_lc, nu_slope, nu_offset):
+        xi = xs[i, 0]
+        yi = xs[i, 1]
+        zi = xs[i, 2]
+        x0i = xr[i, 0]
+        y0i = xr[i, 1]
+        z0i = xr[i, 2]
+        c = ctab[1]
+        fx = zero
+        fy = zero
+        fz = zero
+        kmin = key_none
+        nalive = 0
+        ncand = 0
+        for k in range(k0, k1):
+            j = indices[k]
+            b = code[k]
+            intact = b != 0
+            cvj = (ctab[b] if family_tables else c) * vol[j]
+            if float32:
+                # towards j: del = x_j - x_i, f_i = +rk del/r
+                stretch, r, delx, dely, delz, r0 = _stretch32(i, j, xs, xr)
+                rk = _pmb_rk(stretch, r0, cvj, horizon, half_lc, nu_slope, nu_offset, one)
+                fbond = rk / r if (intact and r > zero) else zero
+            else:
+                # away from j: del = x_i - x_j, f_i = -rk del/r
+                delx = xi - xs[j, 0]
+                dely = yi - xs[j, 1]
+                delz = zi - xs[j, 2]
+                r, stretch, rk = _pmb_bond(delx, dely, delz, x0i - xr[j, 0], y0i - xr[j, 1], z0i - xr[j, 2],
+                                           cvj, horizon, half_lc, nu_slope, nu_offset)
+                fbond = -(rk / r) if (intact and r > zero) else zero
+            fx += delx * fbond
+            fy += dely * fbond
+            fz += delz * fbond
+            lim = s0i
+            if variable_s0:
+                s0j = s0[j]
+                lim = lim if lim < s0j else s0j
+            if family_tables:
+                sb = stab[b]
+                lim = sb if sb < lim else lim
+            ncand += 1 if (intact and stretch > lim - margin) else 0
+            if variable_s0:
+                if float32:
+                    key = _order_key32(stretch) if intact else key_none
+                else:
+                    key = order_key(stretch) if intact else key_none
+                kmin = key if key < kmin else kmin
+            else:
+                nalive += 1 if intact else 0
+        return fx, fy, fz, (kmin if variable_s0 else nalive), ncand
+    return row
 
 
-@njit(fastmath={"reassoc", "nsz"}, error_model="numpy", cache=True)
-def _row_forces_const(k0, k1, xi, yi, zi, x0i, y0i, z0i, x, x0, vol, indices, code, ctab, stab, s0i,
-                      horizon, half_lc, nu_slope, nu_offset):
-    """One row, constant critical stretch (alpha = 0): (fx, fy, fz, intact bonds, break candidates).
-
-    No s0 of the partners is gathered and no minimum kept: the limit of a bond
-    is min(s0_i, s0 of its family), s0_i = s00 while i has an intact bond.
-    """
-    fx = 0.0
-    fy = 0.0
-    fz = 0.0
-    nalive = 0
-    ncand = 0
-    for k in range(k0, k1):
-        j = indices[k]
-        b = code[k]
-        intact = b != 0
-        delx = xi - x[j, 0]
-        dely = yi - x[j, 1]
-        delz = zi - x[j, 2]
-        r, stretch, rk = _pmb_bond(delx, dely, delz, x0i - x0[j, 0], y0i - x0[j, 1], z0i - x0[j, 2],
-                                   ctab[b] * vol[j], horizon, half_lc, nu_slope, nu_offset)
-        fbond = -(rk / r) if (intact and r > 0.0) else 0.0
-        fx += delx * fbond
-        fy += dely * fbond
-        fz += delz * fbond
-        sb = stab[b]
-        lim = sb if sb < s0i else s0i
-        nalive += 1 if intact else 0
-        ncand += 1 if (intact and stretch > lim - _BREAK_MARGIN) else 0
-    return fx, fy, fz, nalive, ncand
+# float64, variable critical stretch (LAMMPS' law; a single-material body): m = key of the min stretch
+_row_forces = _row_loop(float32=False, variable_s0=True, family_tables=False)
+# float64, constant critical stretch (alpha = 0; any families): m = intact bonds
+_row_forces_const = _row_loop(float32=False, variable_s0=False, family_tables=True)
+# float32 (u = x - x0), variable critical stretch, c and s0 from the tables: m = key of the min stretch
+_row_forces32 = _row_loop(float32=True, variable_s0=True, family_tables=True)
 
 
 @njit(inline="always")
@@ -210,32 +305,46 @@ def bond_stretch(i, j, x, x0):
                      0.0, 0.0, -1.0, 0.0, 1.0)[1]
 
 
+@njit(inline="always")
+def _stretch32_of(i, j, u, x0):
+    """The stretch of bond i-j in float32 arithmetic (:func:`_stretch32`) as a double."""
+    return np.float64(_stretch32(i, j, u, x0)[0])
+
+
+@njit(inline="always")
+def _break_row(i, k0, k1, indices, code, stab, s0, slot, code_all, stretch_of, xs, xr):
+    """The breaking rule, written once: break every intact bond k0:k1 of row i with
+    ``stretch_of(i, j, xs, xr) > min(s0_i, s0_j, s0 of its family)``; returns the count.
+
+    ``stretch_of`` is :func:`bond_stretch` (xs = x, xr = x0; float64) or :func:`_stretch32_of`
+    (xs = u, xr = x0 in float32; compared with the float64 limits). A row writes only its own
+    codes and reads s0, never the codes, of others, so rows break in any order with the same result;
+    ``slot`` maps compacted rows into the full family ``code_all`` (empty: no mapping).
+    """
+    mapped = slot.shape[0] > 0
+    s0i = s0[i]
+    nbroken = 0
+    for k in range(k0, k1):
+        b = code[k]
+        if b == 0:
+            continue
+        j = indices[k]
+        if stretch_of(i, j, xs, xr) > break_limit(s0i, s0[j], stab[b]):
+            code[k] = 0
+            if mapped:
+                code_all[slot[k]] = 0
+            nbroken += 1
+    return nbroken
+
+
 @njit(parallel=True, cache=True)
 def _exact_break(x, x0, indptr, indices, code, stab, s0, cand, slot, code_all):
-    """Break every intact bond of the candidate rows with s > min(s0_i, s0_j, s0 of its family).
-
-    The one breaking rule of every float64 path. Each row writes only its own
-    slots (rows read s0, never the codes, of others); ``slot`` maps compacted
-    rows into the full family ``code_all`` (empty: no mapping). Returns the count.
-    """
-    n = x.shape[0]
-    mapped = slot.shape[0] > 0
+    """Break every intact bond of the candidate rows (``cand[i] > 0``) by :func:`_break_row`; returns the count."""
     nbroken = 0
-    for i in prange(n):
-        if cand[i] == 0:
-            continue
-        s0i = s0[i]
-        for k in range(indptr[i], indptr[i + 1]):
-            b = code[k]
-            if b == 0:
-                continue
-            j = indices[k]
-            lim = break_limit(s0i, s0[j], stab[b])
-            if bond_stretch(i, j, x, x0) > lim:
-                code[k] = 0
-                if mapped:
-                    code_all[slot[k]] = 0
-                nbroken += 1
+    for i in prange(x.shape[0]):
+        if cand[i] != 0:
+            nbroken += _break_row(i, indptr[i], indptr[i + 1], indices, code, stab, s0, slot, code_all,
+                                  bond_stretch, x, x0)
     return nbroken
 
 
@@ -247,15 +356,13 @@ def _forces_pass(x, x0, vol, indptr, indices, code, ctab, stab, s0, s0_new, f, h
     nu_slope, nu_offset = _nu_line(horizon, half_lc)
     for i in prange(n):
         if track_min:
-            fx, fy, fz, kmin, ncand = _row_forces(indptr[i], indptr[i + 1], x[i, 0], x[i, 1], x[i, 2],
-                                                  x0[i, 0], x0[i, 1], x0[i, 2], x, x0, vol, indices, code,
-                                                  ctab[1], s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
+            fx, fy, fz, kmin, ncand = _row_forces(i, indptr[i], indptr[i + 1], x, x0, vol, indices, code, ctab,
+                                                  stab, s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
             s0_new[i] = np.inf if kmin == _KEY_NONE else s00 - alpha * from_order_key(kmin)
         else:
-            fx, fy, fz, nalive, ncand = _row_forces_const(indptr[i], indptr[i + 1], x[i, 0], x[i, 1], x[i, 2],
-                                                          x0[i, 0], x0[i, 1], x0[i, 2], x, x0, vol, indices,
-                                                          code, ctab, stab, s0[i], horizon, half_lc,
-                                                          nu_slope, nu_offset)
+            fx, fy, fz, nalive, ncand = _row_forces_const(i, indptr[i], indptr[i + 1], x, x0, vol, indices, code,
+                                                          ctab, stab, s0[i], s0, horizon, half_lc, nu_slope,
+                                                          nu_offset)
             s0_new[i] = s00 if nalive > 0 else np.inf
         fx += f[i, 0]
         fy += f[i, 1]
@@ -586,92 +693,7 @@ def compact_rows(indptr, indices, alive, slot_in):
     return out_ptr, out_idx, out_code, out_slot
 
 
-# ---- float32 bond arithmetic ------------------------------------------------------------------
-#
-# State mirrors in float32: the displacement u = x - x0 and x0 (the integrator
-# and every observer stay float64). The stretch is computed without the
-# cancellation of r - r0: s = (2 xi.eta + eta.eta)/(r0 (r + r0)), with
-# xi = x0_j - x0_i and eta = u_j - u_i (both negate exactly from the other end,
-# so the two copies of a bond see bitwise the same stretch). Only the bond sums
-# and the gathers are float32: half the bytes per gathered point.
-
-_BREAK_MARGIN32 = np.float32(1e-5)
-_KEY32_NONE = np.int32(0x7FFFFFFF)
-_SIGN_OFF32 = np.int32(0x7FFFFFFF)
-
-
-@intrinsic
-def _f32_bits(typingctx, x):
-    sig = types.int32(types.float32)
-
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.IntType(32))
-    return sig, codegen
-
-
-@intrinsic
-def _bits_f32(typingctx, x):
-    sig = types.float32(types.int32)
-
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.FloatType())
-    return sig, codegen
-
-
-@njit(inline="always")
-def _order_key32(v):
-    b = _f32_bits(v)
-    return b ^ ((b >> np.int32(31)) & _SIGN_OFF32)
-
-
-@njit(inline="always")
-def _from_order_key32(key):
-    return _bits_f32(key ^ ((key >> np.int32(31)) & _SIGN_OFF32))
-
-
-@njit(inline="always")
-def _stretch32(i, j, u, x0):
-    ex = x0[j, 0] - x0[i, 0]
-    ey = x0[j, 1] - x0[i, 1]
-    ez = x0[j, 2] - x0[i, 2]
-    hx = u[j, 0] - u[i, 0]
-    hy = u[j, 1] - u[i, 1]
-    hz = u[j, 2] - u[i, 2]
-    dx = ex + hx
-    dy = ey + hy
-    dz = ez + hz
-    r0 = math.sqrt(ex * ex + ey * ey + ez * ez)
-    r = math.sqrt(dx * dx + dy * dy + dz * dz)
-    num = np.float32(2.0) * (ex * hx + ey * hy + ez * hz) + (hx * hx + hy * hy + hz * hz)
-    return num / (r0 * (r + r0)), r, dx, dy, dz, r0
-
-
-@njit(fastmath={"reassoc", "nsz"}, error_model="numpy", cache=True)
-def _row_forces32(i, k0, k1, u, x0, vol, indices, code, ctab, stab, s0i, s0, horizon, half_lc, nu_slope, nu_offset):
-    fx = np.float32(0.0)
-    fy = np.float32(0.0)
-    fz = np.float32(0.0)
-    zero = np.float32(0.0)
-    one = np.float32(1.0)
-    kmin = _KEY32_NONE
-    ncand = 0
-    for k in range(k0, k1):
-        j = indices[k]
-        b = code[k]
-        intact = b != 0
-        s, r, dx, dy, dz, r0 = _stretch32(i, j, u, x0)
-        nu = nu_slope * r0 + nu_offset if math.fabs(r0 - horizon) <= half_lc else one
-        rk = (ctab[b] * vol[j]) * nu * s
-        fbond = rk / r if (intact and r > zero) else zero
-        fx += dx * fbond
-        fy += dy * fbond
-        fz += dz * fbond
-        lim = break_limit(s0i, s0[j], stab[b])
-        ncand += 1 if (intact and s > lim - _BREAK_MARGIN32) else 0
-        key = _order_key32(s) if intact else _KEY32_NONE
-        kmin = key if key < kmin else kmin
-    return fx, fy, fz, kmin, ncand
-
+# ---- the float32 path ----------------------------------------------------------------------
 
 @njit(parallel=True, cache=True)
 def bond_forces32(u, x0, vol, indptr, indices, code, slot, code_all, ctab32, stab, s0, s0_32, s0_new, f,
@@ -682,12 +704,9 @@ def bond_forces32(u, x0, vol, indptr, indices, code, slot, code_all, ctab32, sta
     arithmetic against the float64 limits), writes s0_new; returns bonds broken.
     """
     n = u.shape[0]
-    if half_lc > 0.0:
-        nu_slope = np.float32(-1.0 / (2.0 * half_lc))
-        nu_offset = np.float32(1.0 + ((horizon - half_lc) / (2.0 * half_lc)))
-    else:
-        nu_slope = np.float32(0.0)
-        nu_offset = np.float32(1.0)
+    nu_slope, nu_offset = _nu_line(horizon, half_lc)
+    nu_slope = np.float32(nu_slope)
+    nu_offset = np.float32(nu_offset)
     stab32 = stab.astype(np.float32)
     h32 = np.float32(horizon)
     hl32 = np.float32(half_lc)
@@ -704,24 +723,11 @@ def bond_forces32(u, x0, vol, indptr, indices, code, slot, code_all, ctab32, sta
         cand[i] = ncand
         if not (math.isfinite(gx) and math.isfinite(gy) and math.isfinite(gz)):
             bad[i] = 1
-    mapped = slot.shape[0] > 0
     nbroken = 0
     for i in prange(n):
-        if cand[i] == 0:
-            continue
-        s0i = s0[i]
-        for k in range(indptr[i], indptr[i + 1]):
-            b = code[k]
-            if b == 0:
-                continue
-            j = indices[k]
-            lim = break_limit(s0i, s0[j], stab[b])
-            s = _stretch32(i, j, u, x0)[0]
-            if np.float64(s) > lim:
-                code[k] = 0
-                if mapped:
-                    code_all[slot[k]] = 0
-                nbroken += 1
+        if cand[i] != 0:
+            nbroken += _break_row(i, indptr[i], indptr[i + 1], indices, code, stab, s0, slot, code_all,
+                                  _stretch32_of, u, x0)
     return nbroken
 
 
@@ -919,13 +925,8 @@ def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce,
     nu_slope, nu_offset = _nu_line(horizon, half_lc)
     h32 = np.float32(horizon)
     hl32 = np.float32(half_lc)
-    if half_lc > 0.0:
-        nu_slope32 = np.float32(-1.0 / (2.0 * half_lc))
-        nu_offset32 = np.float32(1.0 + ((horizon - half_lc) / (2.0 * half_lc)))
-    else:
-        nu_slope32 = np.float32(0.0)
-        nu_offset32 = np.float32(1.0)
-    mapped = slot.shape[0] > 0
+    nu_slope32 = np.float32(nu_slope)
+    nu_offset32 = np.float32(nu_offset)
     for i in prange(n):
         if with_contact:
             cx, cy, cz = _contact_row(i, x, x0, vol, cptr, cidx, c, horizon, lc)
@@ -943,18 +944,15 @@ def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce,
             fz = cz + bz
             s0_new[i] = np.inf if kmin32 == _KEY32_NONE else s00 - alpha * np.float64(_from_order_key32(kmin32))
         elif track_min:
-            fx, fy, fz, kmin, ncand = _row_forces(k0, k1, x[i, 0], x[i, 1], x[i, 2], x0[i, 0], x0[i, 1],
-                                                  x0[i, 2], x, x0, vol, indices, code, ctab[1], s0[i], s0,
+            fx, fy, fz, kmin, ncand = _row_forces(i, k0, k1, x, x0, vol, indices, code, ctab, stab, s0[i], s0,
                                                   horizon, half_lc, nu_slope, nu_offset)
             s0_new[i] = np.inf if kmin == _KEY_NONE else s00 - alpha * from_order_key(kmin)
             fx += cx
             fy += cy
             fz += cz
         else:
-            fx, fy, fz, nalive, ncand = _row_forces_const(k0, k1, x[i, 0], x[i, 1], x[i, 2], x0[i, 0],
-                                                          x0[i, 1], x0[i, 2], x, x0, vol, indices, code,
-                                                          ctab, stab, s0[i], horizon, half_lc, nu_slope,
-                                                          nu_offset)
+            fx, fy, fz, nalive, ncand = _row_forces_const(i, k0, k1, x, x0, vol, indices, code, ctab, stab,
+                                                          s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
             s0_new[i] = s00 if nalive > 0 else np.inf
             fx += cx
             fy += cy
@@ -965,21 +963,10 @@ def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce,
         if not (math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)):
             bad[i] = 1
         if ncand > 0:
-            s0i = s0[i]
-            for k in range(k0, k1):
-                b = code[k]
-                if b == 0:
-                    continue
-                j = indices[k]
-                lim = break_limit(s0i, s0[j], stab[b])
-                if f32:
-                    broke = np.float64(_stretch32(i, j, u32, x032)[0]) > lim
-                else:
-                    broke = bond_stretch(i, j, x, x0) > lim
-                if broke:
-                    code[k] = 0
-                    if mapped:
-                        code_all[slot[k]] = 0
+            if f32:
+                _break_row(i, k0, k1, indices, code, stab, s0, slot, code_all, _stretch32_of, u32, x032)
+            else:
+                _break_row(i, k0, k1, indices, code, stab, s0, slot, code_all, bond_stretch, x, x0)
         if has_bforce:
             for d in range(3):
                 f[i, d] += bforce[i, d]
