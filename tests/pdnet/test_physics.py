@@ -191,9 +191,31 @@ def _reference_bond_forces(x, x0, vol, indptr, indices, code, s0, ctab, stab, ho
     return f, new_code, np.where(np.isfinite(smin), s00 - alpha * smin, np.inf)
 
 
-@pytest.mark.parametrize("variant", ["variable_s0", "constant_s0", "families", "families_float32"])
-def test_kernel_equals_plain_numpy_form(variant):
-    """Every bond-force variant (vectorised, two-pass breaking) against a plain NumPy form of the model."""
+def _fused_step(K, x, x0, vol, indptr, indices, code, slot, code_all, ctab, stab, s0, s0n, f, horizon, half_lc,
+                s00, alpha, track_min, f32, bad):
+    """One step of the fused loop :func:`pdnet.kernels.advance` at dt = 0 from rest, no groups, no contact:
+    it leaves x and v as they are and does the bond pass of its path (forces into f, breaking, s0 into s0n)."""
+    n = x.shape[0]
+    v = np.zeros_like(x)
+    z3 = np.zeros((n, 3))
+    out = K.advance(1, False, 0, 0.0, x, v, f, x0, vol, np.ones(n), 0.0, np.zeros((n, 3), np.uint8), z3, z3,
+                    False, np.zeros(1, np.int64), np.zeros(0, np.int64), np.zeros((0, 3)), 1e300, bad,
+                    indptr, indices, code, slot, code_all, ctab, stab, s0, s0n, horizon, half_lc, s00, alpha,
+                    track_min, f32, np.zeros((n, 3), np.float32), x0.astype(np.float32), vol.astype(np.float32),
+                    ctab.astype(np.float32), stab.astype(np.float32), np.empty(n, np.float32),
+                    False, False, False, 0, np.zeros(n + 1, np.int64), np.zeros(0, np.int32), 0.0, 0.0, x.copy(),
+                    1e300, np.empty(n), np.zeros(3 * n), np.zeros(0), np.zeros((64, 3), np.int64), np.zeros(64))
+    assert out[:3] == (K.STATUS_DONE, 1, -1) and out[6]     # one step; s0 and s0n swapped: the new s0 in s0n
+    np.testing.assert_array_equal(v, 0.0)
+
+
+@pytest.mark.parametrize("path", ["kernels", "advance"])
+@pytest.mark.parametrize("rows", ["full", "compact"])
+@pytest.mark.parametrize("variant", ["variable_s0", "constant_s0", "families", "float32", "families_float32"])
+def test_kernel_equals_plain_numpy_form(variant, rows, path):
+    """Every bond-force variant (float64 with variable / constant s0 / families, float32 with variable s0 /
+    families; full or compacted rows; the separate kernels and the fused step loop) against a plain NumPy
+    form of the model."""
     from pdnet import kernels as K
     sim = _pulled_plate()
     rng = np.random.default_rng(3)
@@ -202,7 +224,10 @@ def test_kernel_equals_plain_numpy_form(variant):
     code = sim.bonds.alive.copy()
     ctab, stab = sim.ctab.copy(), sim.stab.copy()
     alpha, half_lc, s00 = sim.alpha, sim.half_lc, sim.s00
-    if variant == "variable_s0":
+    assert half_lc > 0          # the volume factor is on (but for the families)
+    track_min = variant in ("variable_s0", "float32")
+    f32 = variant.endswith("float32")
+    if track_min:
         s0 = rng.uniform(0.002, 0.006, n)
     else:
         alpha = 0.0
@@ -218,29 +243,39 @@ def test_kernel_equals_plain_numpy_form(variant):
     code[rng.random(code.size) < 0.1] = 0          # some bonds broken already (one copy is enough here)
     f = np.zeros_like(x)
     s0n = np.empty(n)
-    got = code.copy()
+    got = code.copy()                              # the full codes (code_all of compacted rows)
     bad = np.zeros(n, np.uint8)
-    if variant == "families_float32":
-        u32 = (x - sim.x0).astype(np.float32)
-        K.bond_forces32(u32, sim.x0.astype(np.float32), sim.vol.astype(np.float32), sim.bonds.indptr,
-                        sim.bonds.indices, got, np.zeros(0, np.int64), got, ctab.astype(np.float32), stab, s0,
-                        s0.astype(np.float32), s0n, f, sim.horizon, half_lc, s00, alpha, bad,
-                        np.zeros(n, np.int32))
+    if rows == "compact":
+        indptr, indices, rcodes, slot = K.compact_rows(sim.bonds.indptr, sim.bonds.indices, got, np.zeros(0, np.int64))
+        assert rcodes.size < got.size
     else:
-        K.bond_forces(x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, got, ctab, stab, s0, s0n, f,
-                      sim.horizon, half_lc, s00, alpha, bad, track_min=variant == "variable_s0")
+        indptr, indices, rcodes, slot = sim.bonds.indptr, sim.bonds.indices, got, np.zeros(0, np.int64)
+    if path == "advance":
+        _fused_step(K, x, sim.x0, sim.vol, indptr, indices, rcodes, slot, got, ctab, stab, s0, s0n, f, sim.horizon,
+                    half_lc, s00, alpha, track_min, f32, bad)
+    elif f32:
+        K.bond_forces32((x - sim.x0).astype(np.float32), sim.x0.astype(np.float32), sim.vol.astype(np.float32),
+                        indptr, indices, rcodes, slot, got, ctab.astype(np.float32), stab, s0, s0.astype(np.float32),
+                        s0n, f, sim.horizon, half_lc, s00, alpha, bad, np.zeros(n, np.int32))
+    else:
+        K.bond_forces(x, sim.x0, sim.vol, indptr, indices, rcodes, ctab, stab, s0, s0n, f, sim.horizon, half_lc,
+                      s00, alpha, bad, slot=slot, code_all=got, track_min=track_min)
     rf, rcode, rs0 = _reference_bond_forces(x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, code, s0,
                                             ctab, stab, sim.horizon, half_lc, s00, alpha)
     assert (rcode == 0).sum() > (code == 0).sum()    # bonds broke in this call
     assert not bad.any()
-    if variant == "families_float32":
+    if rows == "compact":
+        np.testing.assert_array_equal(rcodes, got[slot])          # the rows' codes and the full ones agree
+    if f32:
         # float32 stretches: a bond within round-off (1e-6) of its limit may go either way
         assert np.mean(got != rcode) < 1e-3
         np.testing.assert_allclose(f, rf, rtol=0, atol=2e-5 * np.abs(rf).max())
+        if track_min:
+            np.testing.assert_allclose(s0n, rs0, rtol=1e-6)
         return
     np.testing.assert_array_equal(got, rcode)
     np.testing.assert_allclose(f, rf, rtol=1e-12, atol=1e-12 * np.abs(rf).max())
-    if variant == "variable_s0":
+    if track_min:
         np.testing.assert_allclose(s0n, rs0, rtol=1e-14)
     else:
         assert np.all(s0n[np.isfinite(rs0)] == s00)
