@@ -41,14 +41,22 @@ STATUS_REBUILD_CONTACT = 2
 
 
 @njit(inline="always")
+def _nu_line(horizon, half_lc):
+    """(slope, offset) of LAMMPS' volume factor nu = slope r0 + offset near the horizon."""
+    if half_lc > 0.0:
+        return -1.0 / (2.0 * half_lc), 1.0 + ((horizon - half_lc) / (2.0 * half_lc))
+    return 0.0, 1.0
+
+
+@njit(inline="always")
 def volume_factor(r0, horizon, half_lc):
     """LAMMPS' linear partial-volume factor: 1 inside, falling to 1/2 at r0 = delta.
 
-    Written with LAMMPS' exact operations so that compatibility mode agrees to round-off.
+    Written with LAMMPS' exact operations so that compatibility mode agrees to round-off (the
+    factor of the bond law :func:`_pmb_rk`, which takes the line of :func:`_nu_line` once per pass).
     """
-    if half_lc > 0.0 and math.fabs(r0 - horizon) <= half_lc:
-        return (-1.0 / (2.0 * half_lc)) * r0 + (1.0 + ((horizon - half_lc) / (2.0 * half_lc)))
-    return 1.0
+    nu_slope, nu_offset = _nu_line(horizon, half_lc)
+    return nu_slope * r0 + nu_offset if math.fabs(r0 - horizon) <= half_lc else 1.0
 
 
 # ---- the bond force kernel ------------------------------------------------------
@@ -130,14 +138,6 @@ def _pmb_bond(delx, dely, delz, delx0, dely0, delz0, cvj, horizon, half_lc, nu_s
     dr = 0.0 if math.fabs(dr) < NEAR_ZERO else dr
     stretch = dr / r0
     return r, stretch, _pmb_rk(stretch, r0, cvj, horizon, half_lc, nu_slope, nu_offset, 1.0)
-
-
-@njit(inline="always")
-def _nu_line(horizon, half_lc):
-    """(slope, offset) of LAMMPS' volume factor nu = slope r0 + offset near the horizon."""
-    if half_lc > 0.0:
-        return -1.0 / (2.0 * half_lc), 1.0 + ((horizon - half_lc) / (2.0 * half_lc))
-    return 0.0, 1.0
 
 
 # ---- float32 bond arithmetic ------------------------------------------------------------------
