@@ -43,7 +43,7 @@ class ContactList:
 
     def build(self, x, step: int):
         """Rebuild the list from positions ``x``; the auto check runs again at this step."""
-        pairs = pair_list(x, 1.35 * self.lc + self.skin)
+        pairs = pair_list(x, K.CONTACT_REACH * self.lc + self.skin)
         self.cptr, self.cidx = csr_from_pairs(x.shape[0], pairs)
         self.xbuild = x.copy()
         self.check_step = step
@@ -51,5 +51,5 @@ class ContactList:
 
 def contact_force_at(x, x0, vol, c, horizon, lc, f):
     """Set ``f`` to the contact force density at positions ``x`` (a list of its own, no skin)."""
-    cptr, cidx = csr_from_pairs(x.shape[0], pair_list(x, 1.35 * lc))
+    cptr, cidx = csr_from_pairs(x.shape[0], pair_list(x, K.CONTACT_REACH * lc))
     K.contact_forces(x, x0, vol, cptr, cidx, f, c, horizon, lc)

@@ -411,13 +411,17 @@ def bond_forces(x, x0, vol, indptr, indices, code, ctab, stab, s0, s0_new, f, ho
                         code if code_all is None else code_all)
 
 
+# no pair farther apart than CONTACT_REACH lc is in contact (the cap of the contact distance)
+CONTACT_REACH = 1.35
+
+
 @njit(inline="always")
 def contact_distance(i, j, x0, lc):
-    """LAMMPS' contact distance of a pair: d_ij = min(0.9 |x0_i - x0_j|, 1.35 lc)."""
+    """LAMMPS' contact distance of a pair: d_ij = min(0.9 |x0_i - x0_j|, 1.35 lc) (1.35: CONTACT_REACH)."""
     delx0 = x0[i, 0] - x0[j, 0]
     dely0 = x0[i, 1] - x0[j, 1]
     delz0 = x0[i, 2] - x0[j, 2]
-    return min(0.9 * math.sqrt(delx0 * delx0 + dely0 * dely0 + delz0 * delz0), 1.35 * lc)
+    return min(0.9 * math.sqrt(delx0 * delx0 + dely0 * dely0 + delz0 * delz0), CONTACT_REACH * lc)
 
 
 @njit(inline="always")
