@@ -235,7 +235,7 @@ class EnergyAudit(Observer):
             return
         allowed = self._E0 + max((sim.work_done_kernel - self._W0) * KU.energy, 0.0)
         if E > 0.0 and E > self.factor * allowed:
-            point = int(np.argmax(np.einsum("ij,ij->i", sim.v, sim.v)))
+            point = int(sim.body_index(np.argmax(np.einsum("ij,ij->i", sim.v, sim.v))))
             raise BlowUpError(
                 f"blow-up at step {sim.step} (t = {sim.time:.6g} s): the energy {E:.4g} J is "
                 f"{E / max(allowed, 1e-300):.3g} x the initial energy plus the work done on the body "

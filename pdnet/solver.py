@@ -44,6 +44,7 @@ from .bonds import Bonds, find_bonds
 from .boundary import BodyForce, Fixed, Velocity, boundary_arrays
 from .contact import ContactList, contact_force_at
 from .material import PMB, Families
+from .ordering import REORDERS, PointOrder, morton_order
 from .errors import BlowUpError, PDNetWarning
 from .io.hdf5 import RunWriter
 from .observers import (SERIES_KEYS, AnyOf, Checkpoint, EnergyAudit, Observer, Periodic, Progress, TimeSeries,
@@ -69,6 +70,10 @@ class RunResult:
     path: str | None
     wall_time: float
     steps: int
+
+
+#: the checkpoint arrays over points (mapped between the body's and the simulation's order)
+_POINT_ARRAYS = tuple(k for k in CHECKPOINT_ARRAYS if k != "internal")
 
 
 def _git_commit() -> str:
@@ -185,13 +190,28 @@ class Simulation:
         s0 of the partners (s0 = s00 is constant). Same results up to the
         reassociation of the force sums (3e-17 relative); compaction and float32
         use it by themselves when alpha = 0.
+    reorder : "morton" (default) or None
+        The order of the points inside the simulation. "morton": the Z-order of the
+        reference positions (:mod:`pdnet.ordering`), so that the bond loop's gathers of
+        the partners stay in cache on large bodies; the bonds, groups and contact list
+        are built in that order. None: the body's order. Everything a user sees is in the
+        body's order either way: ``positions``, ``displacements``, ``velocities``,
+        ``forces``, ``critical_stretch``, :meth:`damage`, :meth:`force_density_at`,
+        :meth:`strain_energy_at`, run-file fields, :meth:`get_state` / :meth:`set_state`
+        (checkpoints) and the point of a :class:`BlowUpError`; the reorder changes the
+        results by the round-off of the force sums' order only. The kernel-unit arrays
+        (``x``, ``v``, ``f``, ``x0``, ``vol``, ``s0``, ``fixed``, ``vfix``, ``bforce``,
+        ``bonds``, :attr:`state`) are in the simulation's order: :attr:`point_order` maps
+        them (``bonds`` given with ``reorder="morton"`` are copied in that order, so
+        breaking does not write into the caller's ``Bonds``).
     """
 
     def __init__(self, body: Body, material: PMB, boundary=(), *, initial_velocity=None,
                  dt: float | None = None, safety: float = 0.8, compat: str = "native",
                  contact: bool | None = None, volume_correction: bool | None = None,
                  setup_bonds: bool | None = None, seed: int | None = None, bonds: Bonds | None = None,
-                 precision: str = "float64", compact: bool = False, fast_alpha0: bool = False):
+                 precision: str = "float64", compact: bool = False, fast_alpha0: bool = False,
+                 reorder: str | None = "morton"):
         if not isinstance(body, Body):
             raise TypeError(f"body must be a pdnet.Body, got {type(body).__name__}")
         if not isinstance(material, (PMB, Families)):
@@ -206,6 +226,8 @@ class Simulation:
             raise ValueError(f"compat must be 'native' or 'lammps', got {compat!r}")
         if not (math.isfinite(safety) and 0 < safety <= 1.0):
             raise ValueError(f"safety must be in (0, 1], got {safety!r}")
+        if reorder not in REORDERS:
+            raise ValueError(f"reorder must be 'morton' or None, got {reorder!r}")
         self.body = body
         self.material = material
         self.compat = compat
@@ -243,7 +265,6 @@ class Simulation:
             self.s00 = np.inf
             self.alpha = 0.0
             self.bonds = bonds
-            self._codes0 = bonds.alive.copy()       # each bond's family, kept for broken_bond_energy()
             self.horizon = float(np.max(self.bonds.reference_lengths(self.x0), initial=0.0))
             if self.bonds.n_directed and int(self.bonds.alive.max()) > len(material.families):
                 raise ValueError(f"bonds: a bond code {int(self.bonds.alive.max())} names no family "
@@ -260,11 +281,9 @@ class Simulation:
         if self.bonds.n_points != n:
             raise ValueError("bonds do not belong to this body")
 
-        # ---- boundary conditions and the state ------------------------------------------
+        # ---- boundary conditions and the time step (in the body's order) -------------------
         bc = boundary_arrays(body, boundary)
         self.driven = bc.driven
-        self.gptr = bc.gptr
-        self.gidx = bc.gidx
         self.has_body_force = bool(np.any(bc.bforce))
         v = np.zeros((n, 3))
         if initial_velocity is not None:
@@ -273,15 +292,29 @@ class Simulation:
                 raise ValueError(f"initial_velocity must be a finite ({n}, 3) array [m/s]")
             v = cv.velocity(v0)
         v[bc.fixed == 1] = bc.vfix[bc.fixed == 1]
-        self.state = State(x=self.x0.copy(), v=v, f=np.zeros((n, 3)), s0=np.full(n, np.inf),
-                           s0_new=np.full(n, np.inf), internal=np.zeros((len(bc.driven), 3)), vfix=bc.vfix,
-                           fixed=bc.fixed, bforce=bc.bforce, indptr=self.bonds.indptr,
-                           indices=self.bonds.indices, alive=self.bonds.alive)
-
-        # ---- time step ------------------------------------------------------------
         ts = choose_time_step(dt, safety, self.x0, self.vol, self.rho, self.bonds, self.ctab, self.horizon,
                               self.half_lc)
         self.dt, self.dt_bound, self.dt_critical = ts.dt, ts.dt_bound, ts.dt_critical
+
+        # ---- the points' order inside the simulation, and the state -----------------------
+        self.point_order = None
+        fixed, vfix, bforce, gidx = bc.fixed, bc.vfix, bc.bforce, bc.gidx
+        if reorder == "morton" and n > 1:
+            po = PointOrder.from_order(morton_order(self.x0, self._morton_cell()))
+            self.point_order = po
+            self.x0, self.vol, self.rho = po.to_sim(self.x0), po.to_sim(self.vol), po.to_sim(self.rho)
+            self.bonds = po.permute_bonds(self.bonds)
+            fixed, vfix, bforce, v = po.to_sim(fixed), po.to_sim(vfix), po.to_sim(bforce), po.to_sim(v)
+            gidx = np.concatenate([po.indices_to_sim(gidx[a:b]) for a, b in zip(bc.gptr[:-1], bc.gptr[1:])]
+                                  + [np.zeros(0, np.int64)])
+        self.gptr = bc.gptr
+        self.gidx = gidx
+        if families:
+            self._codes0 = self.bonds.alive.copy()      # each bond's family, kept for broken_bond_energy()
+        self.state = State(x=self.x0.copy(), v=v, f=np.zeros((n, 3)), s0=np.full(n, np.inf),
+                           s0_new=np.full(n, np.inf), internal=np.zeros((len(bc.driven), 3)), vfix=vfix,
+                           fixed=fixed, bforce=bforce, indptr=self.bonds.indptr,
+                           indices=self.bonds.indices, alive=self.bonds.alive)
         self._dtk = cv.time(self.dt)
         if not families and material.dimension == 3:
             E = 1.5 * math.pi * self.c * self.horizon**4 / 18.0
@@ -328,15 +361,15 @@ class Simulation:
 
     # ------------------------------------------------------------------ state
     # the state's arrays, by their names (assigning to one writes into the state's array)
-    x = _state_array("x", "Positions (N, 3), kernel units [um].")
-    v = _state_array("v", "Velocities (N, 3), kernel units [um/us].")
-    f = _state_array("f", "Force densities (N, 3) of the last step, kernel units.")
-    s0 = _state_array("s0", "Critical stretch (N,) of each point for the next step.")
-    s0_new = _state_array("s0_new", "Where the next step writes s0 (N,).")
+    x = _state_array("x", "Positions (N, 3), kernel units [um] (the simulation's point order).")
+    v = _state_array("v", "Velocities (N, 3), kernel units [um/us] (the simulation's point order).")
+    f = _state_array("f", "Force densities (N, 3) of the last step, kernel units (the simulation's point order).")
+    s0 = _state_array("s0", "Critical stretch (N,) of each point for the next step (the simulation's point order).")
+    s0_new = _state_array("s0_new", "Where the next step writes s0 (N,) (the simulation's point order).")
     internal = _state_array("internal", "Internal force (G, 3) on each driven group, kernel units.")
-    vfix = _state_array("vfix", "Prescribed velocities (N, 3), kernel units.")
-    fixed = _state_array("fixed", "(N, 3) uint8: 1 where a component is prescribed.")
-    bforce = _state_array("bforce", "Body force densities (N, 3), kernel units.")
+    vfix = _state_array("vfix", "Prescribed velocities (N, 3), kernel units (the simulation's point order).")
+    fixed = _state_array("fixed", "(N, 3) uint8: 1 where a component is prescribed (the simulation's point order).")
+    bforce = _state_array("bforce", "Body force densities (N, 3), kernel units (the simulation's point order).")
 
     @property
     def step(self) -> int:
@@ -354,6 +387,25 @@ class Simulation:
     @_work.setter
     def _work(self, value: float):
         self.state.work = value
+
+    # ------------------------------------------------------------------ point order
+    def _morton_cell(self) -> float:
+        """The cell of the Morton key [um]: the point spacing (cube root of the median volume), at most
+        the horizon."""
+        spacing = float(np.median(self.vol)) ** (1.0 / 3.0)
+        return min(spacing, self.horizon) if self.horizon > 0 else spacing
+
+    def to_body_order(self, a: np.ndarray) -> np.ndarray:
+        """A per-point array from the simulation's order to the body's (``a`` itself without a reorder)."""
+        return a if self.point_order is None else self.point_order.to_body(a)
+
+    def to_sim_order(self, a: np.ndarray) -> np.ndarray:
+        """A per-point array from the body's order to the simulation's (``a`` itself without a reorder)."""
+        return a if self.point_order is None else self.point_order.to_sim(a)
+
+    def body_index(self, k):
+        """The body's index of the simulation's point(s) ``k`` (the same without a reorder)."""
+        return k if self.point_order is None else self.point_order.order[k]
 
     # ------------------------------------------------------------------ internals
     def _build_contact(self):
@@ -448,27 +500,27 @@ class Simulation:
     @property
     def positions(self) -> np.ndarray:
         """Current positions (N, 3) [m]."""
-        return self.x * KU.length
+        return self.to_body_order(self.x * KU.length)
 
     @property
     def displacements(self) -> np.ndarray:
         """u = x - X (N, 3) [m]."""
-        return (self.x - self.x0) * KU.length
+        return self.to_body_order((self.x - self.x0) * KU.length)
 
     @property
     def velocities(self) -> np.ndarray:
         """(N, 3) [m/s]."""
-        return self.v * KU.velocity
+        return self.to_body_order(self.v * KU.velocity)
 
     @property
     def forces(self) -> np.ndarray:
         """Force densities after the last step (N, 3) [N/m^3] (constrained components zeroed)."""
-        return self.f * KU.force_density
+        return self.to_body_order(self.f * KU.force_density)
 
     @property
     def critical_stretch(self) -> np.ndarray:
         """s0 of each point for the next step (inf for a point without intact bonds)."""
-        return self.s0.copy()
+        return self.s0.copy() if self.point_order is None else self.to_body_order(self.s0)
 
     def force_density_at(self, positions) -> np.ndarray:
         """Internal force density (N, 3) [N/m^3] at the given positions [m], state untouched.
@@ -479,6 +531,7 @@ class Simulation:
         xk = cv.length(np.asarray(positions, dtype=float)) if not isinstance(positions, str) else None
         if xk is None or xk.shape != self.x.shape:
             raise ValueError(f"positions must have shape {self.x.shape}")
+        xk = self.to_sim_order(xk)
         f = np.zeros_like(xk)
         if self.contact:
             contact_force_at(xk, self.x0, self.vol, self.c, self.horizon, self.lc, f)
@@ -487,23 +540,24 @@ class Simulation:
                       self.bonds.alive.copy(), self.ctab, np.full_like(self.stab, np.inf), inf,
                       np.empty(self.body.n), f, self.horizon, self.half_lc, self.s00, self.alpha,
                       np.zeros(self.body.n, np.uint8))
-        return f * KU.force_density
+        return self.to_body_order(f * KU.force_density)
 
     def strain_energy_at(self, positions) -> np.ndarray:
         """Strain energy density W_i (N,) [J/m^3] at the given positions [m], state untouched."""
         xk = cv.length(np.asarray(positions, dtype=float))
         if xk.shape != self.x.shape:
             raise ValueError(f"positions must have shape {self.x.shape}")
+        xk = self.to_sim_order(xk)
         w = np.empty(self.body.n)
         K.strain_energy_density(xk, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
                                       self.bonds.alive, self.ctab, self.horizon, self.half_lc, w)
-        return w * (KU.energy / KU.volume)
+        return self.to_body_order(w * (KU.energy / KU.volume))
 
     def damage(self) -> np.ndarray:
         """phi_i = 1 - sum_intact V_j / sum_all V_j, (N,)."""
         out = np.empty(self.body.n)
         K.damage(self.vol, self.bonds.indptr, self.bonds.indices, self.bonds.alive, out)
-        return out
+        return self.to_body_order(out)
 
     def reactions(self) -> np.ndarray:
         """(n_groups, 3) [N]: the force each driven group's driver applies (-internal force)."""
@@ -624,6 +678,7 @@ class Simulation:
                 for ob in observers:
                     ob.advanced(self, self.step - before)
                 if bad >= 0:
+                    bad = int(self.body_index(bad))
                     raise BlowUpError(
                         f"blow-up at step {self.step} (t = {self.time:.6g} s): point {bad} at "
                         f"{self.positions[bad].tolist()} m has a non-finite force or a speed "
@@ -704,13 +759,41 @@ class Simulation:
 
     def get_state(self) -> dict:
         """The full dynamic state (kernel units) as a dict of arrays + ``step`` (a copy; the checkpoint
-        layout of the run file, see :meth:`pdnet.state.State.checkpoint`)."""
-        return self.state.checkpoint()
+        layout of the run file, see :meth:`pdnet.state.State.checkpoint`), in the body's point order
+        (its bonds as the body's CSR), whatever the simulation's order."""
+        st = self.state.checkpoint()
+        po = self.point_order
+        if po is not None:
+            for k in _POINT_ARRAYS:
+                st[k] = po.to_body(st[k])
+            b = po.inverse().permute_bonds(Bonds(st["indptr"], st["indices"], st["alive"]))
+            st["indptr"], st["indices"], st["alive"] = b.indptr, b.indices, b.alive
+        return st
 
     def set_state(self, st):
-        """Restore a state from :meth:`get_state`, a run file's checkpoint or a :class:`State` (for the
-        same body, material and bonds)."""
-        self.state.restore(st.checkpoint() if isinstance(st, State) else st)
+        """Restore a state from :meth:`get_state` or a run file's checkpoint (the body's order), or a
+        :class:`State` (the simulation's order, e.g. another simulation's :attr:`state`), for the same
+        body, material, boundary conditions and bonds."""
+        if isinstance(st, State):
+            st = st.checkpoint()
+        elif self.point_order is not None:
+            po = self.point_order
+            st = dict(st)
+            for k in _POINT_ARRAYS:
+                a = np.asarray(st[k])
+                if a.shape[:1] != (self.body.n,):
+                    raise ValueError(f"state array {k!r} has shape {a.shape}, this simulation "
+                                     f"{getattr(self.state, k).shape}")
+                st[k] = po.to_sim(a)
+            if (np.shape(st["indices"]) != self.bonds.indices.shape
+                    or np.shape(st["indptr"]) != self.bonds.indptr.shape):
+                raise ValueError("the checkpoint's bond family does not match this simulation's")
+            b = po.permute_bonds(Bonds(np.asarray(st["indptr"], dtype=np.int64), np.asarray(st["indices"]),
+                                       np.asarray(st["alive"], dtype=np.uint8)))
+            if not (np.array_equal(b.indptr, self.bonds.indptr) and np.array_equal(b.indices, self.bonds.indices)):
+                raise ValueError("the checkpoint's bonds are not this simulation's (another body or horizon)")
+            st["indptr"], st["indices"], st["alive"] = b.indptr, b.indices, b.alive
+        self.state.restore(st)
         self.has_body_force = bool(np.any(self.bforce))
         if self.contact:
             self._build_contact()

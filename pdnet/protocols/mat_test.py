@@ -199,9 +199,12 @@ def break_quasi_static(mat, *, max_strain: float, steps: int, start_strain: floa
         raise ValueError(f"event_window must be in [0, 1), got {event_window!r}")
     du = 0.5 * (max_strain - start_strain) / steps * gauge / KU_LENGTH
     du0 = 0.5 * start_strain * gauge / KU_LENGTH
-    sign = np.where(np.isin(np.arange(body.n), top), 1.0, -1.0)
+    # the simulation's arrays are in its own point order: the grips as masks in that order
+    is_top = sim.to_sim_order(np.isin(np.arange(body.n), top))
+    is_bot = sim.to_sim_order(np.isin(np.arange(body.n), bot))
+    sign = np.where(is_top, 1.0, -1.0)
     gauge_k = gauge / KU_LENGTH
-    y_mid = 0.5 * (sim.x0[top, 1].min() + sim.x0[bot, 1].max())
+    y_mid = 0.5 * (sim.x0[is_top, 1].min() + sim.x0[is_bot, 1].max())
     strain, force, broken = [], [], []
     converged, peak = True, 0.0
     f = np.zeros((body.n, 3))
