@@ -299,8 +299,9 @@ class Simulation:
         # ---- the points' order inside the simulation, and the state -----------------------
         self.point_order = None
         fixed, vfix, bforce, gidx = bc.fixed, bc.vfix, bc.bforce, bc.gidx
-        if reorder == "morton" and n > 1:
-            po = PointOrder.from_order(morton_order(self.x0, self._morton_cell()))
+        order = morton_order(self.x0, self._morton_cell()) if reorder == "morton" else None
+        if order is not None and np.any(order != np.arange(n)):      # (a body already in Z-order stays as is)
+            po = PointOrder.from_order(order)
             self.point_order = po
             self.x0, self.vol, self.rho = po.to_sim(self.x0), po.to_sim(self.vol), po.to_sim(self.rho)
             self.bonds = po.permute_bonds(self.bonds)
@@ -406,6 +407,12 @@ class Simulation:
     def body_index(self, k):
         """The body's index of the simulation's point(s) ``k`` (the same without a reorder)."""
         return k if self.point_order is None else self.point_order.order[k]
+
+    def _first_bad_point(self, bad: int) -> int:
+        """The body's index of the first (in the body's order) point the step loop flagged bad."""
+        if self.point_order is None:
+            return int(bad)
+        return int(self.body_index(np.flatnonzero(self.bad) if self.bad[bad] else np.array([bad])).min())
 
     # ------------------------------------------------------------------ internals
     def _build_contact(self):
@@ -678,7 +685,7 @@ class Simulation:
                 for ob in observers:
                     ob.advanced(self, self.step - before)
                 if bad >= 0:
-                    bad = int(self.body_index(bad))
+                    bad = self._first_bad_point(bad)
                     raise BlowUpError(
                         f"blow-up at step {self.step} (t = {self.time:.6g} s): point {bad} at "
                         f"{self.positions[bad].tolist()} m has a non-finite force or a speed "

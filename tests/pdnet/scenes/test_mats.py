@@ -151,8 +151,8 @@ def test_mat_threads_bitwise_equal():
             r = pull_mat(m, strain_rate=5e5, max_strain=0.07, every=20)
         finally:
             numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-        out.append((r.series["reaction"], m.bonds.alive.copy()))
-    assert out[0][1].size > np.count_nonzero(out[0][1])        # bonds broke
+        out.append((r.series["reaction"], r.snapshots[-1]))
+    assert out[0][1].max() > 0                                   # bonds broke (damage)
     for a, b in zip(out[0], out[1]):
         np.testing.assert_array_equal(a, b)
 

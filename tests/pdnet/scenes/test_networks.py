@@ -124,8 +124,8 @@ def test_no_bond_of_a_cracked_network_crosses_the_crack():
     body.cracks.append(crack)
     mat = pdnet.PMB(0.6819e27, 20e-6, 0.00148, density=1250.0)
     sim = pdnet.Simulation(body, mat, (), volume_correction=False)
-    rows = sim.bonds.rows()
-    xi, xj = body.positions[rows], body.positions[sim.bonds.indices]
+    rows = sim.body_index(sim.bonds.rows())                      # the bonds in the simulation's point order
+    xi, xj = body.positions[rows], body.positions[sim.body_index(sim.bonds.indices)]
     assert not crack.cuts(xi, xj).any()
     uncut = pdnet.Simulation(scenes.random_network(BOX, 12, 5e-6, rng=3)[0], mat, (), volume_correction=False)
     assert uncut.bonds.n_directed > sim.bonds.n_directed        # the crack did remove bonds
