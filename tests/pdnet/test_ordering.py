@@ -78,7 +78,8 @@ def test_pulled_plate_is_the_same_in_z_order(kw):
                                atol=1e-9 * np.abs(ra.series["reaction"]).max())
     fin = np.isfinite(a.critical_stretch)
     np.testing.assert_array_equal(np.isfinite(b.critical_stretch), fin)
-    np.testing.assert_allclose(b.critical_stretch[fin], a.critical_stretch[fin], rtol=1e-10)   # s00 - alpha s_min: s = (r - r0)/r0 cancels
+    # s0 = s00 - alpha s_min, and s = (r - r0) / r0 cancels: round-off of 1e-16 in r is 1e-11 in s0
+    np.testing.assert_allclose(b.critical_stretch[fin], a.critical_stretch[fin], rtol=1e-10)
     f = a.force_density_at(a.positions)
     np.testing.assert_allclose(b.force_density_at(a.positions), f, rtol=0, atol=1e-9 * np.abs(f).max())
     w = a.strain_energy_at(a.positions)
