@@ -1,10 +1,15 @@
-"""The order of the points inside a simulation: Z-order (Morton) of the reference positions.
+"""The order of the points inside a simulation: Z-order (Morton) of tiles of the reference positions.
 
-The bond loop gathers the positions of every point's partners; at 1e6 points those gathers miss
-the cache when neighbours in space are far apart in memory (a grid ordered x fastest, a network
-ordered fibre by fibre). :class:`pdnet.Simulation` therefore keeps its points in the Z-order of
-their reference positions (``reorder="morton"``, the default) and maps everything a user sees
-back to the body's order.
+The bond loop gathers the positions of every point's partners; those gathers miss the cache when
+neighbours in space are far apart in memory (a body assembled in no spatial order: an imported
+point cloud, a mat built fibre by fibre). :class:`pdnet.Simulation` therefore keeps its points in
+a spatial order of their reference positions (``reorder="morton"``, the default) and maps
+everything a user sees back to the body's order. The order: cells of the point spacing, grouped
+in tiles of :data:`TILE` cells per edge; the tiles in Z-order (the Morton key of their index),
+the cells inside a tile row by row (x fastest). The rows keep each point's partners in contiguous
+runs (what the vectorised gathers want: a plain Z-order of single cells measured 0.75 x the
+speed of grid order on a cube of 2e5 points), the tiles keep a neighbourhood within a core's
+cache whatever the body's own order.
 
 A :class:`PointOrder` holds the permutation: ``order[k]`` is the body index of the simulation's
 point ``k``, ``rank[i]`` the simulation index of the body's point ``i``. An array over points in
@@ -24,8 +29,14 @@ __all__ = ["PointOrder", "morton_order", "REORDERS"]
 #: the values of ``Simulation(reorder=...)``
 REORDERS = ("morton", None)
 
-#: bits of the Morton key per dimension (3 x 21 = 63 bits in a uint64)
-_BITS = 21
+#: cells along each edge of a tile (a power of 2): rows of at least 2 m + 1 points for horizons up
+#: to m = 15 spacings; on a cube of 2e5 points (m = 3) 32 measured as fast as grid order, 16 and 8
+#: 0.96 and 0.87 x, single cells 0.74 x; on plates of 1e6 points all the same within 4 %
+TILE = 32
+
+
+#: bits of a cell's index per dimension (3 x 20 = 60 bits of the uint64 key, 3 x 4 of them inside a tile)
+_CELL_BITS = 20
 
 
 def _spread(v: np.ndarray) -> np.ndarray:
@@ -37,19 +48,28 @@ def _spread(v: np.ndarray) -> np.ndarray:
     return v
 
 
-def morton_order(x: np.ndarray, cell: float) -> np.ndarray:
-    """(N,) int64: the points ``x`` (N, 3) sorted by the Morton key of cells of size ``cell``.
+def morton_order(x: np.ndarray, cell: float, tile: int = TILE) -> np.ndarray:
+    """(N,) int64: the points ``x`` (N, 3) in Z-order of tiles, row by row inside each tile.
 
-    The positions are quantised to ``floor((x - min) / cell)`` per axis (the cell is enlarged if
-    the body spans more than 2**21 cells along an axis); the sort is stable, so points in the
-    same cell keep their order.
+    The positions are quantised to cells of size ``cell``, ``q = floor((x - min) / cell)`` per axis
+    (the cell is enlarged if the body spans more than 2**20 cells along an axis); the tiles of
+    ``tile`` x ``tile`` x ``tile`` cells (a power of 2) are sorted by the Morton key of their
+    index, and the cells inside a tile x fastest, then y, then z. ``tile=1`` is the plain Z-order
+    of the cells. The sort is stable: points in one cell keep their order.
     """
+    if tile < 1 or tile & (tile - 1):
+        raise ValueError(f"morton_order: tile must be a power of 2, got {tile!r}")
     x = np.asarray(x, dtype=np.float64)
     lo = x.min(axis=0)
     span = float((x.max(axis=0) - lo).max())
-    cell = max(float(cell), span / (2**_BITS - 1), np.finfo(float).tiny)
+    cell = max(float(cell), span / (2**_CELL_BITS - 1), np.finfo(float).tiny)
     q = np.floor((x - lo) / cell).astype(np.uint64)
-    key = _spread(q[:, 0]) | (_spread(q[:, 1]) << np.uint64(1)) | (_spread(q[:, 2]) << np.uint64(2))
+    bits = tile.bit_length() - 1
+    t = q >> np.uint64(bits)
+    inner = q & np.uint64(tile - 1)
+    key = _spread(t[:, 0]) | (_spread(t[:, 1]) << np.uint64(1)) | (_spread(t[:, 2]) << np.uint64(2))
+    key = (key << np.uint64(3 * bits)) | (inner[:, 2] << np.uint64(2 * bits)) | (inner[:, 1] << np.uint64(bits)) \
+        | inner[:, 0]
     return np.argsort(key, kind="stable").astype(np.int64)
 
 

@@ -22,9 +22,24 @@ def test_morton_order_of_a_grid_is_the_z_curve():
     ij = np.array([(i, j) for j in range(4) for i in range(4)], float)      # index = i + 4 j
     x = np.column_stack([ij, np.zeros(16)])
     expected = [0, 1, 4, 5, 2, 3, 6, 7, 8, 9, 12, 13, 10, 11, 14, 15]
-    np.testing.assert_array_equal(morton_order(x, 1.0), expected)
+    np.testing.assert_array_equal(morton_order(x, 1.0, tile=1), expected)
     # points in one cell keep their order (stable)
-    np.testing.assert_array_equal(morton_order(x, 8.0), np.arange(16))
+    np.testing.assert_array_equal(morton_order(x, 8.0, tile=1), np.arange(16))
+    with pytest.raises(ValueError, match="power of 2"):
+        morton_order(x, 1.0, tile=3)
+
+
+def test_tiled_order_is_z_over_tiles_and_rows_inside():
+    """An 8 x 8 grid given in a random order, tiles of 4 x 4: the tiles in Z (lower left, lower right,
+    upper left, upper right), each tile row by row, x fastest."""
+    rng = np.random.default_rng(0)
+    ij = np.array([(i, j) for j in range(8) for i in range(8)], float)
+    perm = rng.permutation(64)
+    x = np.column_stack([ij[perm], np.zeros(64)])
+    expected = [(4 * ti + i, 4 * tj + j) for tj, ti in ((0, 0), (0, 1), (1, 0), (1, 1))
+                for j in range(4) for i in range(4)]
+    got = [tuple(int(v) for v in p) for p in x[morton_order(x, 1.0, tile=4), :2]]
+    assert got == expected
 
 
 def test_point_order_round_trip_and_bonds():
