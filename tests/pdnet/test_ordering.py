@@ -145,3 +145,33 @@ def test_blow_up_names_a_point_of_the_body():
     flagged = sim.body_index(np.flatnonzero(sim.bad))
     assert k == flagged.min()
     assert str(sim.positions[k].tolist()) in str(e.value)
+
+
+def test_z_order_one_and_two_threads_are_bitwise_equal():
+    """A plate given in a random order (so that the Z-order is not the body's): 1 and 2 threads agree
+    bitwise, and the run agrees with the body's order to round-off."""
+    import numba
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("needs 2 Numba threads")
+    dx = 5 * UM
+    grid = scenes.block((40 * dx, 30 * dx, dx), dx)
+    perm = np.random.default_rng(4).permutation(grid.n)
+    results = []
+    for threads, reorder in ((1, "morton"), (2, "morton"), (1, None)):
+        body = pdnet.Body(grid.positions[perm], grid.volumes[perm], lattice_constant=dx)
+        scenes.add_strips(body, 1, 10 * UM)
+        mat = pdnet.PMB(0.6819e27, 3 * dx, 0.004, alpha=0.25, density=1250.0)
+        numba.set_num_threads(threads)
+        try:
+            sim = pdnet.Simulation(body, mat, [pdnet.Velocity("bottom", (0, -2.0, 0)),
+                                               pdnet.Velocity("top", (0, 2.0, 0))],
+                                   initial_velocity=scenes.linear_profile(body, 1, 2.0, 10 * UM), reorder=reorder)
+            res = sim.run(steps=300, every=50)
+        finally:
+            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+        results.append((sim.positions, sim.velocities, sim.damage(), res.series["reaction"]))
+    assert results[0][2].max() > 0                                  # bonds broke
+    for a, b in zip(results[0], results[1]):
+        np.testing.assert_array_equal(a, b)
+    scale = np.abs(results[2][0]).max()
+    np.testing.assert_allclose(results[0][0], results[2][0], rtol=0, atol=1e-12 * scale)
