@@ -16,7 +16,7 @@ machine than the wall time) and from the wall time. The ratio morton / None is t
 quote; the load average is printed before and after.
 
 Usage: NUMBA_NUM_THREADS=1 python benchmarks/reorder.py [--points 1e5,1e6,2e6] [--repeat 3]
-       [--layout grid|shuffled|cube]
+       [--layout grid|shuffled|cube] [--tile 32]
 """
 from __future__ import annotations
 
@@ -58,14 +58,19 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--points", default="1e5,1e6,2e6", help="comma-separated plate sizes (points)")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--tile", type=int, default=None,
+                    help="cells per tile edge of the Z-order (pdnet.ordering.TILE; 1: plain Z-order of cells)")
     ap.add_argument("--layout", choices=("grid", "shuffled", "cube"), default="grid",
                     help="the body's own order: the plate as built, shuffled, or a cube")
     ap.add_argument("--target", type=float, default=1.0, help="seconds per timing at 1e8 updates/s")
     args = ap.parse_args(argv)
     import numba
     import numpy as np
+    import pdnet.ordering
+    if args.tile is not None:
+        pdnet.ordering.TILE = args.tile
     print(f"load average before {os.getloadavg()}, {numba.get_num_threads()} Numba thread(s), "
-          f"layout {args.layout}", flush=True)
+          f"layout {args.layout}, tile {pdnet.ordering.TILE}", flush=True)
     for npts in (float(p) for p in args.points.split(",")):
         t0 = time.perf_counter()
         sims = {r: build(npts, r, args.layout) for r in (None, "morton")}

@@ -7,7 +7,7 @@ a spatial order of their reference positions (``reorder="morton"``, the default)
 everything a user sees back to the body's order. The order: cells of the point spacing, grouped
 in tiles of :data:`TILE` cells per edge; the tiles in Z-order (the Morton key of their index),
 the cells inside a tile row by row (x fastest). The rows keep each point's partners in contiguous
-runs (what the vectorised gathers want: a plain Z-order of single cells measured 0.75 x the
+runs (what the vectorised gathers want: a plain Z-order of single cells measured 0.74-0.78 x the
 speed of grid order on a cube of 2e5 points), the tiles keep a neighbourhood within a core's
 cache whatever the body's own order.
 
@@ -31,7 +31,8 @@ REORDERS = ("morton", None)
 
 #: cells along each edge of a tile (a power of 2): rows of at least 2 m + 1 points for horizons up
 #: to m = 15 spacings; on a cube of 2e5 points (m = 3) 32 measured as fast as grid order, 16 and 8
-#: 0.96 and 0.87 x, single cells 0.74 x; on plates of 1e6 points all the same within 4 %
+#: 0.96 and 0.87 x, single cells 0.74-0.78 x; on plates of 1e6 points all the same within 4 %
+#: (``benchmarks/reorder.py --tile``)
 TILE = 32
 
 
@@ -48,15 +49,16 @@ def _spread(v: np.ndarray) -> np.ndarray:
     return v
 
 
-def morton_order(x: np.ndarray, cell: float, tile: int = TILE) -> np.ndarray:
+def morton_order(x: np.ndarray, cell: float, tile: int | None = None) -> np.ndarray:
     """(N,) int64: the points ``x`` (N, 3) in Z-order of tiles, row by row inside each tile.
 
     The positions are quantised to cells of size ``cell``, ``q = floor((x - min) / cell)`` per axis
     (the cell is enlarged if the body spans more than 2**20 cells along an axis); the tiles of
     ``tile`` x ``tile`` x ``tile`` cells (a power of 2) are sorted by the Morton key of their
     index, and the cells inside a tile x fastest, then y, then z. ``tile=1`` is the plain Z-order
-    of the cells. The sort is stable: points in one cell keep their order.
+    of the cells; None: :data:`TILE`. The sort is stable: points in one cell keep their order.
     """
+    tile = TILE if tile is None else int(tile)
     if tile < 1 or tile & (tile - 1):
         raise ValueError(f"morton_order: tile must be a power of 2, got {tile!r}")
     x = np.asarray(x, dtype=np.float64)
