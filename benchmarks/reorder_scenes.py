@@ -4,7 +4,6 @@ One thread (run it with NUMBA_NUM_THREADS=1), the two simulations alternating, b
 Usage: NUMBA_NUM_THREADS=1 python benchmarks/reorder_scenes.py
 """
 import os, time, sys
-import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 import pdnet
 from pdnet import scenes

@@ -8,7 +8,7 @@ Each row of the trade table (``trades``) is the scene and setting of ``benchmark
 on one Numba thread, best of 3 (``run_case``'s rule: repeated while a run takes under 2 s), and
 writes its wall time into ``wall_s_quiet`` (two settings in one row: ``a / b``). Quasi-static rows keep
 what they have. A time is only written when the machine was quiet: the 1-minute load average below
-``--max-load`` (default 0.3) before the row, and below 1.3 after it (this process counts for 1).
+``--max-load`` (default 0.3) plus 1 (this process, one busy thread) before and after the row.
 Otherwise the row keeps its old value and the script says which rows it skipped. The physics of a
 row (peak, E, K_IC, damage, steps) is not touched here: those are ``tradeoffs.py``'s; the script
 checks that the step count it ran is the row's and stops if not. Then run
@@ -84,7 +84,8 @@ def fmt(t: float) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--dry-run", action="store_true", help="print only, do not write the data file")
-    ap.add_argument("--max-load", type=float, default=0.3, help="1-minute load average allowed before a row")
+    ap.add_argument("--max-load", type=float, default=0.3,
+                    help="load average allowed besides this process (before and after each row)")
     ap.add_argument("--only", default="", help="comma-separated scenes (default: all)")
     a = ap.parse_args(argv)
     import numba
@@ -118,13 +119,18 @@ def main(argv=None) -> int:
                 raise SystemExit(f"tradeoffs_time: {scene} / {setting}: ran {steps} steps, the row says "
                                  f"{row['steps']}: the row's settings are not these")
         after = os.getloadavg()[0]
-        quiet = before < a.max_load and after < a.max_load + 1.0
+        quiet = before < a.max_load + 1.0 and after < a.max_load + 1.0
         value = " / ".join(fmt(w) for w in walls)
         print(f"{scene:8s} {setting[:60]:60s} {value:>14s} s  load {before:.2f} -> {after:.2f}"
               f"{'' if quiet else '  (not quiet: not written)'}", flush=True)
         if quiet:
             row["wall_s_quiet"] = value
             written += 1
+            # a window row's estimate of the whole run: the window's time per step x the run's steps
+            m = re.match(r"full run ([0-9.e+]+) steps, ~[0-9.]+ s est\.", row["note"])
+            if m and len(walls) == 1:
+                est = walls[0] / int(row["steps"]) * float(m.group(1))
+                row["note"] = f"full run {m.group(1)} steps, ~{est:.0f} s est."
         else:
             skipped.append(f"{scene} / {setting}")
     print(f"load average after: {os.getloadavg()}")
@@ -133,7 +139,7 @@ def main(argv=None) -> int:
     if not a.dry_run and written:
         data.setdefault("timing", {})["trades"] = (
             f"wall times of the dynamic rows on one Numba thread, best of 3 under 2 s, 1-minute load average "
-            f"< {a.max_load} before each row ({time.strftime('%Y-%m-%d')}, benchmarks/tradeoffs_time.py)")
+            f"< {a.max_load} + 1 (this process) before and after each row ({time.strftime('%Y-%m-%d')}, benchmarks/tradeoffs_time.py)")
         tmp = DATA.with_suffix(".json.part")
         tmp.write_text(json.dumps(data, indent=1) + "\n")
         os.replace(tmp, DATA)
