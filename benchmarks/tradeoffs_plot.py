@@ -121,7 +121,7 @@ def main():
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.axhline(0.01, color="k", lw=0.6, ls=":")
-        ax.set_xlabel("wall time / the same run's reference wall time (loaded rows: +-50 %)")
+        ax.set_xlabel("wall time / the same run's reference wall time (one thread)")
         ax.set_ylabel(f"|relative error| (floored at {floor:g})")
         ax.set_title(f"{sc}: error vs cost per knob (reference dt = 1e-4 us)")
         ax.legend(fontsize=7, loc="lower left")
