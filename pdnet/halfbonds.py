@@ -39,8 +39,8 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from .bonds import Bonds
-from .kernels import _BREAK_MARGIN, _KEY_NONE, _nu_line, _pmb_bond, bond_stretch, break_limit, from_order_key, \
-    order_key
+from .kernels import (_BREAK_MARGIN, _KEY_NONE, _break_row, _nu_line, _pmb_bond, bond_stretch, break_limit,
+                      from_order_key, order_key)
 
 __all__ = ["HalfBonds", "half_bonds", "half_bond_forces", "new_accumulator"]
 
@@ -252,6 +252,9 @@ _row_single = _make_row(False)
 _row_families = _make_row(True)
 
 
+_NO_SLOT = np.zeros(0, dtype=np.int64)
+
+
 def _make_slab(row):
     @njit(error_model="numpy", cache=True)
     def slab(q0, q1, points, x, x0, vol, indptr, indices, code, ctab, stab, s0, acc, horizon, half_lc,
@@ -273,14 +276,8 @@ def _make_slab(row):
             acc[i, 3] = si if si < acc[i, 3] else acc[i, 3]
             if ncand == 0:
                 continue
-            for k in range(k0, k1):
-                b = code[k]
-                if b == 0:
-                    continue
-                j = indices[k]
-                if bond_stretch(i, j, x, x0) > break_limit(s0i, s0[j], stab[b]):
-                    code[k] = 0
-                    nbroken += 1
+            # the engine's one breaking rule (no compacted rows: no slot map)
+            nbroken += _break_row(i, k0, k1, indices, code, stab, s0, _NO_SLOT, code, bond_stretch, x, x0)
         return nbroken
     return slab
 

@@ -77,24 +77,19 @@ _KEY_NONE = np.int64(0x7FFFFFFFFFFFFFFF)
 _BREAK_MARGIN = 1e-12
 
 
-@intrinsic
-def _f64_bits(typingctx, x):
-    """The IEEE-754 bit pattern of a double as int64 (an LLVM bitcast)."""
-    sig = types.int64(types.float64)
+def _bitcast(result, argument, llvm_type, doc):
+    """A Numba intrinsic that reinterprets the bits of an ``argument`` value as a ``result`` (an LLVM
+    bitcast: same width, no conversion)."""
+    def cast(typingctx, x):
+        def codegen(context, builder, signature, args):
+            return builder.bitcast(args[0], llvm_type)
+        return result(argument), codegen
+    cast.__doc__ = doc
+    return intrinsic(cast)
 
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.IntType(64))
-    return sig, codegen
 
-
-@intrinsic
-def _bits_f64(typingctx, x):
-    """The double with the given IEEE-754 bit pattern (an LLVM bitcast)."""
-    sig = types.float64(types.int64)
-
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.DoubleType())
-    return sig, codegen
+_f64_bits = _bitcast(types.int64, types.float64, ir.IntType(64), "The IEEE-754 bit pattern of a double as int64.")
+_bits_f64 = _bitcast(types.float64, types.int64, ir.DoubleType(), "The double with the given IEEE-754 bit pattern.")
 
 
 @njit(inline="always")
@@ -154,22 +149,8 @@ _KEY32_NONE = np.int32(0x7FFFFFFF)
 _SIGN_OFF32 = np.int32(0x7FFFFFFF)
 
 
-@intrinsic
-def _f32_bits(typingctx, x):
-    sig = types.int32(types.float32)
-
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.IntType(32))
-    return sig, codegen
-
-
-@intrinsic
-def _bits_f32(typingctx, x):
-    sig = types.float32(types.int32)
-
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.FloatType())
-    return sig, codegen
+_f32_bits = _bitcast(types.int32, types.float32, ir.IntType(32), "The IEEE-754 bit pattern of a float as int32.")
+_bits_f32 = _bitcast(types.float32, types.int32, ir.FloatType(), "The float with the given IEEE-754 bit pattern.")
 
 
 @njit(inline="always")
