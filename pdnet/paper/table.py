@@ -163,7 +163,8 @@ def _not_grown(row, name, intact):
     ext = ", ".join(f"{e * 1e6:.0f}" for e in row.get("tip_extension", []))
     why = f"the {name} pre-crack did not grow from its tips (tip growth {ext} um; needs {row['growth_criterion']})"
     if row.get("shattered"):
-        why += f": the mat shattered, {row['breaks_per_broken_fibre']:.1f} breaks per broken fibre"
+        why += (f": the mat shattered, {row['breaks_per_broken_fibre']:.1f} breaks per broken fibre (a brittle "
+                "fibre that snaps in a dynamic run breaks again where its release wave returns: docs/fibre_model.md)")
     if intact and row.get("unbreakable_grips"):
         why += (f"; its peak stress is {row['peak_stress'] / intact['peak_stress']:.3f} x the intact mat's: the "
                 "peak is that of the mat failing around the crack, not of a crack growing from its tips")
