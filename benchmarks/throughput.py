@@ -6,7 +6,8 @@ at +-1 um/us (3.9 M directed bonds). LAMMPS (PyPI build, one MPI rank, one
 thread) runs ``--lammps-steps`` steps; its loop time divided by steps x bonds
 is the cost of one directed bond update (contact and neighbour work included,
 which is what LAMMPS costs). pdnet runs the same scene in its native mode (no
-contact force, the default) and in LAMMPS mode (contact on, as LAMMPS).
+contact force, the default), natively with each bond evaluated once (``bond_list="half"``) and
+in LAMMPS mode (contact on, as LAMMPS).
 
 Prints bytes per directed bond, peak RSS, neighbour-list build time and Numba
 compile time (cold cache vs warm cache, in subprocesses), and as its last line
@@ -33,7 +34,7 @@ SHARED = REPO.parent / "shared"
 UM = 1e-6
 
 
-def plate_simulation(compat="native"):
+def plate_simulation(compat="native", bond_list="full"):
     import pdnet
     from pdnet import scenes
     body = scenes.plate(500 * UM, 500 * UM, 5 * UM, 5 * UM)
@@ -43,7 +44,7 @@ def plate_simulation(compat="native"):
     v0 = scenes.linear_profile(body, 1, 1.0, 50 * UM)
     return pdnet.Simulation(body, mat, [pdnet.Velocity("bottom", (0, -1.0, 0)), pdnet.Velocity("top", (0, 1.0, 0))],
                             initial_velocity=v0, dt=1e-3 * 1e-6, compat=compat,
-                            setup_bonds=True if compat == "lammps" else None)
+                            setup_bonds=True if compat == "lammps" else None, bond_list=bond_list)
 
 
 def run_lammps(steps: int):
@@ -101,12 +102,12 @@ def main():
               f"{lmp['seconds']:.2f} s -> {lmp['rate']:.3g} bond updates/s, peak RSS {lmp['rss_mb']:.0f} MB, "
               f"{lmp['seconds'] / lmp['steps'] * 1e3:.1f} ms/step")
     rates = {}
-    for compat in ("native", "lammps"):
+    for compat in ("native", "native half", "lammps"):
         for threads in (1, 2):
             if threads > numba.config.NUMBA_NUM_THREADS:
                 continue
             numba.set_num_threads(threads)
-            sim = plate_simulation(compat)
+            sim = plate_simulation(compat.split()[0], "half" if compat.endswith("half") else "full")
             sim.run(steps=5, every=5)                       # warm (loads the cached kernels)
             t0 = time.perf_counter()
             sim.run(steps=args.steps, every=args.steps)
@@ -114,9 +115,11 @@ def main():
             rate = sim.bonds.n_directed * args.steps / dt
             rates[(compat, threads)] = rate
             ratio = f", {rate / lmp['rate']:.2f}x lammps" if lmp else ""
-            print(f"pdnet {compat:6s} {threads} thread(s): {sim.bonds.n_directed} directed bonds, "
+            print(f"pdnet {compat:11s} {threads} thread(s): {sim.bonds.n_directed} directed bonds, "
                   f"{args.steps} steps in {dt:.2f} s -> {rate:.3g} bond updates/s "
                   f"({dt / args.steps * 1e3:.1f} ms/step{ratio}); broken bonds {sim.broken_bonds()}")
+    half = plate_simulation("native", "half")._half
+    print(f"half list (bond_list='half'): {half.nbytes / sim.bonds.n_directed:.2f} bytes per directed bond")
     print(f"bond arrays: {sim.bonds.nbytes / sim.bonds.n_directed:.2f} bytes per directed bond "
           f"(int32 partner 4 + uint8 state 1 + int64 row pointer per point; reference lengths recomputed)")
     print(f"neighbour list (cKDTree + CSR): {sim.neighbour_time:.2f} s for {sim.body.n} points")

@@ -87,6 +87,10 @@ class HalfBonds:
         slab[self.slab_points] = np.repeat(np.arange(self.n_slabs), np.diff(self.slab_ptr))
         return slab
 
+    def owned(self, bonds: Bonds) -> np.ndarray:
+        """(n_directed,) bool: the directed bonds of the full list that this half list holds."""
+        return _owned(bonds, self.slabs())
+
     def write_codes(self, bonds: Bonds) -> None:
         """Copy the codes into both directed copies of each bond of the full list it was built from."""
         slot = np.flatnonzero(_owned(bonds, self.slabs()))

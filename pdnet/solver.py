@@ -43,6 +43,7 @@ from . import kernels as K
 from .bonds import Bonds, find_bonds
 from .boundary import BodyForce, Fixed, Velocity, boundary_arrays
 from .contact import ContactList, contact_force_at
+from .halfbonds import half_bond_forces, half_bonds, new_accumulator
 from .material import PMB, Families
 from .ordering import REORDERS, PointOrder, morton_order
 from .errors import BlowUpError, PDNetWarning
@@ -204,6 +205,13 @@ class Simulation:
         ``bonds``, :attr:`state`) are in the simulation's order: :attr:`point_order` maps
         them (``bonds`` given with ``reorder="morton"`` are copied in that order, so
         breaking does not write into the caller's ``Bonds``).
+    bond_list : "full" (default) or "half"
+        "half": each bond evaluated once (:mod:`pdnet.halfbonds`: the pairs stored once, a
+        slab-coloured reduction whose order does not depend on the thread count), about 1.35x the
+        bond throughput where rows are long (~200 bonds), 1.04x at 14 (docs/engine.md); a step loop
+        in Python instead of the fused one, the bonds' codes copied back to ``bonds`` whenever the
+        loop returns (for observers). Native float64 runs without contact or compaction only.
+        Results agree with "full" to the round-off of the force sums' order.
     """
 
     def __init__(self, body: Body, material: PMB, boundary=(), *, initial_velocity=None,
@@ -211,7 +219,7 @@ class Simulation:
                  contact: bool | None = None, volume_correction: bool | None = None,
                  setup_bonds: bool | None = None, seed: int | None = None, bonds: Bonds | None = None,
                  precision: str = "float64", compact: bool = False, fast_alpha0: bool = False,
-                 reorder: str | None = "morton"):
+                 reorder: str | None = "morton", bond_list: str = "full"):
         if not isinstance(body, Body):
             raise TypeError(f"body must be a pdnet.Body, got {type(body).__name__}")
         if not isinstance(material, (PMB, Families)):
@@ -228,6 +236,10 @@ class Simulation:
             raise ValueError(f"safety must be in (0, 1], got {safety!r}")
         if reorder not in REORDERS:
             raise ValueError(f"reorder must be 'morton' or None, got {reorder!r}")
+        if bond_list not in ("full", "half"):
+            raise ValueError(f"bond_list must be 'full' or 'half', got {bond_list!r}")
+        if bond_list == "half" and (compat != "native" or contact or precision != "float64" or compact):
+            raise ValueError("bond_list='half' runs natively in float64, without contact or compaction")
         self.body = body
         self.material = material
         self.compat = compat
@@ -336,6 +348,10 @@ class Simulation:
         self._track_min = not self._opt or self.alpha != 0.0
         self._slot = np.zeros(0, dtype=np.int64)
         self._rows = self.bonds                 # the rows the force loop runs over
+        self.bond_list = bond_list
+        self._half = None
+        if bond_list == "half":
+            self._build_half()
         self._dead_in_rows = 0
         if self.compact:
             self._recompact()
@@ -460,12 +476,53 @@ class Simulation:
             K.add_body_force(st.f, st.bforce)
         K.group_sums(st.f, self.vol, st.fixed, self.gptr, self.gidx, st.internal)
 
+    def _build_half(self):
+        """The half list of the bonds as they are now (set-up, and after a state is restored)."""
+        self._half = half_bonds(self.bonds, self.x0)
+        slot = np.flatnonzero(self._half.owned(self.bonds))
+        self._half_slots = (slot, self.bonds.mirror()[slot])
+        self._acc = new_accumulator(self.body.n)
+
+    def _advance_half(self, nsteps: int) -> int:
+        """Advance up to nsteps with the half list (``bond_list="half"``): the step of the fused loop
+        (half kick and drift, bond forces and breaking, body force, group sums, the drivers' power,
+        half kick), one kernel after the other; the codes go back to ``bonds`` at the end."""
+        st = self.state
+        dt = self._dtk
+        first = self.gidx[self.gptr[:-1]]
+        bad = -1
+        for _ in range(nsteps):
+            K.half_kick_drift(st.x, st.v, st.f, self.rho, dt, st.fixed, st.vfix)
+            st.f[:] = 0.0
+            half_bond_forces(st.x, self.x0, self.vol, self._half, self.ctab, self.stab, st.s0, st.s0_new, st.f,
+                             self.horizon, self.half_lc, self.s00, self.alpha, self.bad, self._acc)
+            st.s0, st.s0_new = st.s0_new, st.s0
+            if self.has_body_force:
+                K.add_body_force(st.f, st.bforce)
+            K.group_sums(st.f, self.vol, st.fixed, self.gptr, self.gidx, st.internal)
+            p = -float(np.sum(st.internal * st.vfix[first] * st.fixed[first]))
+            if self.has_body_force:
+                p += float(np.sum(self.vol[:, None] * st.bforce * st.v))
+            st.work += dt * p
+            K.half_kick(st.v, st.f, self.rho, dt, st.fixed, st.vfix, self.speed_limit, self.bad)
+            st.step += 1
+            hit = np.flatnonzero(self.bad)
+            if hit.size:
+                bad = int(hit[0])
+                break
+        slot, mirror = self._half_slots
+        self.bonds.alive[slot] = self._half.code
+        self.bonds.alive[mirror] = self._half.code
+        return bad
+
     def _advance(self, nsteps: int) -> int:
         """Advance up to nsteps in the fused loop (:func:`pdnet.kernels.advance`); returns the first bad point (or -1).
 
         The loop comes back to Python only to rebuild the contact list (a cKDTree query), then goes on
         with the same step.
         """
+        if self._half is not None:
+            return self._advance_half(nsteps)
         if self.compact and (np.count_nonzero(self.bonds.alive) != self._alive_total - self._dead_in_rows
                              or self._dead_in_rows > 0.05 * max(self._alive_total, 1)):
             self._recompact()        # 5 % of the rows' bonds broken, or the state was restored
@@ -804,6 +861,8 @@ class Simulation:
         self.has_body_force = bool(np.any(self.bforce))
         if self.contact:
             self._build_contact()
+        if self._half is not None:
+            self._build_half()
 
     @property
     def work_done_kernel(self) -> float:

@@ -144,3 +144,59 @@ def test_one_and_two_threads_bitwise_equal(scene):
     assert np.count_nonzero(out[0][3] == 0) > 0         # bonds broke on the way
     for a, b in zip(out[0], out[1]):
         np.testing.assert_array_equal(a, b)
+
+
+def _pulled_plate(bond_list, **kw):
+    """A cracked plate pulled apart until its crack runs (the strips at +-20 m/s)."""
+    body = scenes.plate(150 * UM, 150 * UM, 5 * UM, 5 * UM)
+    body.cracks.append(pdnet.BandCrack((75 * UM, 75 * UM), 30 * UM))
+    scenes.add_strips(body, 1, 15 * UM)
+    mat = pdnet.PMB(0.6819e27 * 16, 15 * UM, 0.00148, alpha=0.25, density=1250.0)
+    v0 = scenes.linear_profile(body, 1, 20.0, 15 * UM)
+    return pdnet.Simulation(body, mat, [pdnet.Velocity("bottom", (0, -20.0, 0)), pdnet.Velocity("top", (0, 20.0, 0))],
+                            initial_velocity=v0, bond_list=bond_list, **kw)
+
+
+def test_simulation_with_the_half_list_runs_the_full_lists_physics():
+    """Simulation(bond_list="half") against the default full list: the same bonds break, positions agree
+    to 1e-12 of the largest displacement, the kinetic energy series to 1e-10."""
+    full, half = _pulled_plate("full"), _pulled_plate("half")
+    rf = full.run(steps=400, every=50)
+    rh = half.run(steps=400, every=50)
+    assert full.broken_bonds() > 1000
+    assert half.broken_bonds() == full.broken_bonds()
+    np.testing.assert_array_equal(half.damage(), full.damage())
+    u = np.abs(full.displacements).max()
+    assert np.abs(half.positions - full.positions).max() < 1e-12 * u
+    np.testing.assert_allclose(rh.series["kinetic_energy"], rf.series["kinetic_energy"], rtol=1e-10)
+
+
+def test_half_list_simulation_resumes_bitwise_and_is_thread_independent():
+    """A half-list run stopped, its state taken and restored into a new simulation, continues bit for
+    bit as the run that was not stopped; on 2 threads it is bitwise the 1-thread run."""
+    ref = _pulled_plate("half")
+    ref.run(steps=300, every=50)
+    a = _pulled_plate("half")
+    a.run(steps=150, every=50)
+    b = _pulled_plate("half")
+    b.set_state(a.get_state())
+    b.run(steps=150, every=50)
+    np.testing.assert_array_equal(b.positions, ref.positions)
+    np.testing.assert_array_equal(b.damage(), ref.damage())
+    if numba.config.NUMBA_NUM_THREADS >= 2:
+        numba.set_num_threads(1)
+        try:
+            one = _pulled_plate("half")
+            one.run(steps=300, every=50)
+        finally:
+            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+        np.testing.assert_array_equal(one.positions, ref.positions)
+
+
+def test_half_list_refuses_what_it_does_not_run():
+    with pytest.raises(ValueError, match="bond_list='half'"):
+        _pulled_plate("half", contact=True)
+    with pytest.raises(ValueError, match="bond_list='half'"):
+        _pulled_plate("half", compact=True)
+    with pytest.raises(ValueError, match="bond_list must be"):
+        _pulled_plate("both")
