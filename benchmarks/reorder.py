@@ -10,7 +10,7 @@ simulations are built in this process, warmed, then timed in turn (None, morton,
 ...; ``--repeat`` rounds, best of each), on the Numba threads the environment gives
 (``NUMBA_NUM_THREADS=1`` for the per-core figure).
 
-Throughput = directed bonds x steps / time of ``sim.run`` (the loop only), from the process's CPU
+Throughput = directed bonds x steps / time of ``sim.run(observers=[])`` (the loop only), from the process's CPU
 time (with one thread the cost of the work itself, less disturbed by other jobs on a shared
 machine than the wall time) and from the wall time. The ratio morton / None is the figure to
 quote; the load average is printed before and after.
@@ -86,7 +86,7 @@ def main(argv=None) -> int:
         for _ in range(args.repeat):
             for r, s in sims.items():
                 t1, c1 = time.perf_counter(), time.process_time()
-                s.run(steps=steps, every=steps)
+                s.run(steps=steps, observers=[])         # the step loop alone: no output
                 wall[r] = min(wall[r], time.perf_counter() - t1)
                 cpu[r] = min(cpu[r], time.process_time() - c1)
         # the same motion whatever the order (round-off of the force sums' order only)

@@ -16,7 +16,8 @@ Three sweeps, each point measured in its own subprocess (so that its peak RSS is
   with ``compact=True`` and ``compact=False`` against the intact plate.
 
 Throughput = directed bond updates per second = (directed bonds in the body) x steps / wall time of
-``sim.run`` (the loop only; built and warmed first). Each figure is the best of ``--repeat`` timings
+``sim.run(observers=[])`` (the step loop only, no output: an output of observables costs about one
+step more, 0.25 s at 1e6 points; built and warmed first). Each figure is the best of ``--repeat`` timings
 (the VM is shared and loaded; the best is the least disturbed). The same is printed from the
 process's CPU time (``time.process_time``; "CPU"): with one thread it is the cost of the work itself,
 much less disturbed by other jobs taking the cores than the wall time (cache and memory bandwidth
@@ -104,14 +105,14 @@ def measure_one(nx: int, ny: int, m: float, compact: bool, fraction: float, repe
     t_build = time.perf_counter() - t0
     nb = sim.bonds.n_directed
     hit = break_band(sim, fraction)
-    intact = np.count_nonzero(sim.bonds.alive)
+    intact = int(np.count_nonzero(sim.bonds.alive))
     sim.run(steps=2, every=2)                          # warm: loads the kernels, compacts if asked
     # steps per timing: about `target` seconds at 2e8 updates/s, at least 3
     steps = max(3, int(target * 2e8 / max(nb, 1)))
     times, cpus = [], []
     for _ in range(repeat):
         t1, c1 = time.perf_counter(), time.process_time()
-        sim.run(steps=steps, every=steps)
+        sim.run(steps=steps, observers=[])               # the step loop alone: no output
         times.append((time.perf_counter() - t1) / steps)
         cpus.append((time.process_time() - c1) / steps)
     best = min(times)
