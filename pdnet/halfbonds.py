@@ -87,15 +87,17 @@ class HalfBonds:
         slab[self.slab_points] = np.repeat(np.arange(self.n_slabs), np.diff(self.slab_ptr))
         return slab
 
-    def owned(self, bonds: Bonds) -> np.ndarray:
-        """(n_directed,) bool: the directed bonds of the full list that this half list holds."""
-        return _owned(bonds, self.slabs())
-
-    def write_codes(self, bonds: Bonds) -> None:
-        """Copy the codes into both directed copies of each bond of the full list it was built from."""
+    def code_slots(self, bonds: Bonds) -> tuple[np.ndarray, np.ndarray]:
+        """(slot, mirror): where each half-list bond's two directed copies sit in the full list ``bonds``."""
         slot = np.flatnonzero(_owned(bonds, self.slabs()))
+        return slot, bonds.mirror()[slot]
+
+    def write_codes(self, bonds: Bonds, slots: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        """Copy the codes into both directed copies of each bond of the full list it was built from
+        (``slots``: :meth:`code_slots` of ``bonds``, found here when not given)."""
+        slot, mirror = self.code_slots(bonds) if slots is None else slots
         bonds.alive[slot] = self.code
-        bonds.alive[bonds.mirror()[slot]] = self.code
+        bonds.alive[mirror] = self.code
 
 
 def _owned(bonds: Bonds, slab: np.ndarray) -> np.ndarray:

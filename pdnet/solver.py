@@ -479,8 +479,7 @@ class Simulation:
     def _build_half(self):
         """The half list of the bonds as they are now (set-up, and after a state is restored)."""
         self._half = half_bonds(self.bonds, self.x0)
-        slot = np.flatnonzero(self._half.owned(self.bonds))
-        self._half_slots = (slot, self.bonds.mirror()[slot])
+        self._half_slots = self._half.code_slots(self.bonds)
         self._acc = new_accumulator(self.body.n)
 
     def _advance_half(self, nsteps: int) -> int:
@@ -510,9 +509,7 @@ class Simulation:
             if hit.size:
                 bad = int(hit[0])
                 break
-        slot, mirror = self._half_slots
-        self.bonds.alive[slot] = self._half.code
-        self.bonds.alive[mirror] = self._half.code
+        self._half.write_codes(self.bonds, self._half_slots)
         return bad
 
     def _advance(self, nsteps: int) -> int:
