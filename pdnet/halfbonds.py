@@ -39,8 +39,8 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from .bonds import Bonds
-from .kernels import (_BREAK_MARGIN, _KEY_NONE, _break_row, _nu_line, _pmb_bond, bond_stretch, break_limit,
-                      from_order_key, order_key)
+from .kernels import (_BREAK_MARGIN, _KEY_NONE, NO_LENGTHS, _break_row, _nu_line, _pmb_bond, _pmb_bond_r0,
+                      bond_stretch, break_limit, from_order_key, order_key)
 
 __all__ = ["HalfBonds", "half_bonds", "half_bond_forces", "new_accumulator"]
 
@@ -195,11 +195,12 @@ def _stack_buffer(typingctx):
     return sig, codegen
 
 
-def _make_row(families: bool):
-    """The row loop: ``families`` reads c and s0 per bond from ctab / stab (else ctab[1], no family s0)."""
+def _make_row(families: bool, lengths: bool):
+    """The row loop: ``families`` reads c and s0 per bond from ctab / stab (else ctab[1], no family s0);
+    ``lengths`` reads each bond's reference length from the bond table's column ``rtab``."""
 
     @njit(fastmath={"reassoc", "nsz"}, error_model="numpy", cache=True)
-    def row(k0, k1, xi, yi, zi, x0i, y0i, z0i, vi, s0i, x, x0, vol, indices, code, ctab, stab, s0, acc,
+    def row(k0, k1, xi, yi, zi, x0i, y0i, z0i, vi, s0i, x, x0, vol, indices, code, ctab, stab, rtab, s0, acc,
             horizon, half_lc, nu_slope, nu_offset):
         """Row i: add each bond's share to its partner's accumulator row; (fx, fy, fz, min-stretch key, candidates)."""
         bx = carray(_stack_buffer(), CHUNK)
@@ -221,8 +222,12 @@ def _make_row(families: bool):
                 delx = xi - x[j, 0]
                 dely = yi - x[j, 1]
                 delz = zi - x[j, 2]
-                r, stretch, nus = _pmb_bond(delx, dely, delz, x0i - x0[j, 0], y0i - x0[j, 1], z0i - x0[j, 2],
-                                            1.0, horizon, half_lc, nu_slope, nu_offset)
+                if lengths:
+                    r, stretch, nus = _pmb_bond_r0(delx, dely, delz, rtab[b], 1.0, horizon, half_lc, nu_slope,
+                                                   nu_offset)
+                else:
+                    r, stretch, nus = _pmb_bond(delx, dely, delz, x0i - x0[j, 0], y0i - x0[j, 1], z0i - x0[j, 2],
+                                                1.0, horizon, half_lc, nu_slope, nu_offset)
                 g = nus / r if (intact and r > 0.0) else 0.0      # nu s / r: f_i = -c V_j g del, f_j = +c V_i g del
                 if families:
                     c = ctab[b]
@@ -254,8 +259,6 @@ def _make_row(families: bool):
     return row
 
 
-_row_single = _make_row(False)
-_row_families = _make_row(True)
 
 
 _NO_SLOT = np.zeros(0, dtype=np.int64)
@@ -263,7 +266,7 @@ _NO_SLOT = np.zeros(0, dtype=np.int64)
 
 def _make_slab(row):
     @njit(error_model="numpy", cache=True)
-    def slab(q0, q1, points, x, x0, vol, indptr, indices, code, ctab, stab, s0, acc, horizon, half_lc,
+    def slab(q0, q1, points, x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, acc, horizon, half_lc,
              nu_slope, nu_offset):
         """The rows of one slab in index order; the exact breaking pass over its candidate rows. Returns bonds broken."""
         nbroken = 0
@@ -273,7 +276,7 @@ def _make_slab(row):
             k1 = indptr[i + 1]
             s0i = s0[i]
             fx, fy, fz, kmin, ncand = row(k0, k1, x[i, 0], x[i, 1], x[i, 2], x0[i, 0], x0[i, 1], x0[i, 2], vol[i],
-                                          s0i, x, x0, vol, indices, code, ctab, stab, s0, acc, horizon, half_lc,
+                                          s0i, x, x0, vol, indices, code, ctab, stab, rtab, s0, acc, horizon, half_lc,
                                           nu_slope, nu_offset)
             acc[i, 0] += fx
             acc[i, 1] += fy
@@ -290,19 +293,21 @@ def _make_slab(row):
 
 def _make_phase(slab):
     @njit(parallel=True, cache=True)
-    def phase(first, nslab, slab_ptr, points, x, x0, vol, indptr, indices, code, ctab, stab, s0, acc, horizon,
-              half_lc, nu_slope, nu_offset):
+    def phase(first, nslab, slab_ptr, points, x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, acc,
+              horizon, half_lc, nu_slope, nu_offset):
         """Slabs first, first + 2, ... in parallel (their writes never meet); returns the bonds broken."""
         nbroken = 0
         for t in prange((nslab - first + 1) // 2):
             s = first + 2 * t
             nbroken += slab(slab_ptr[s], slab_ptr[s + 1], points, x, x0, vol, indptr, indices, code, ctab, stab,
-                            s0, acc, horizon, half_lc, nu_slope, nu_offset)
+                            rtab, s0, acc, horizon, half_lc, nu_slope, nu_offset)
         return nbroken
     return phase
 
 
-_PHASE = {False: _make_phase(_make_slab(_row_single)), True: _make_phase(_make_slab(_row_families))}
+# (families, lengths) -> the phase kernel
+_PHASE = {(fam, lengths): _make_phase(_make_slab(_make_row(fam, lengths)))
+          for fam in (False, True) for lengths in (False, True)}
 
 
 @njit(parallel=True, cache=True)
@@ -333,7 +338,7 @@ def new_accumulator(n: int) -> np.ndarray:
 
 
 def half_bond_forces(x, x0, vol, half: HalfBonds, ctab, stab, s0, s0_new, f, horizon, half_lc, s00, alpha, bad,
-                     acc=None):
+                     acc=None, rtab=NO_LENGTHS):
     """:func:`pdnet.kernels.bond_forces` on a half list: add the force densities to ``f``, break, update s0.
 
     Same arguments and physics (PMB with LAMMPS' volume factor, per-bond
@@ -342,19 +347,19 @@ def half_bond_forces(x, x0, vol, half: HalfBonds, ctab, stab, s0, s0_new, f, hor
     breaks if ``s > min(s0_i, s0_j, s0_b)`` with the s0 of the previous call,
     its force of this call counted). One loop serves the constant and the
     variable critical stretch (alpha = 0 gives s0_new = s00); a body whose
-    ``ctab`` has more than one family, or whose ``stab`` is finite, runs the
-    loop that reads both tables per bond. ``half.code`` is updated; returns the
+    ``ctab`` rows differ, or whose ``stab`` is finite, runs the loop that reads
+    both tables per bond; ``rtab`` (not empty) is the bond table's length column. ``half.code`` is updated; returns the
     bonds broken. ``acc`` is the (N, 4) scratch of :func:`new_accumulator`
     (allocated when not given; left cleared).
     """
     n = x.shape[0]
     if acc is None:
         acc = new_accumulator(n)
-    families = bool(ctab.shape[0] > 2 or np.isfinite(stab).any())
+    families = bool(np.any(ctab[1:] != ctab[1]) or np.isfinite(stab).any())
     nu_slope, nu_offset = _nu_line(horizon, half_lc)
-    phase = _PHASE[families]
-    args = (half.slab_ptr, half.slab_points, x, x0, vol, half.indptr, half.indices, half.code, ctab, stab, s0, acc,
-            horizon, half_lc, nu_slope, nu_offset)
+    phase = _PHASE[families, bool(rtab.shape[0] > 0)]
+    args = (half.slab_ptr, half.slab_points, x, x0, vol, half.indptr, half.indices, half.code, ctab, stab, rtab, s0,
+            acc, horizon, half_lc, nu_slope, nu_offset)
     nbroken = phase(0, half.n_slabs, *args) + phase(1, half.n_slabs, *args)
     _finish(acc, f, s0_new, s00, alpha, bad)
     return nbroken

@@ -30,6 +30,8 @@ import math
 import numpy as np
 from llvmlite import ir
 from numba import njit, prange, types
+
+from . import _target  # noqa: F401  (Numba's vector width, before any kernel compiles)
 from numba.extending import intrinsic
 
 # LAMMPS' NEAR_ZERO in pair_peri_pmb.cpp (a stretch below it is taken as zero)
@@ -127,8 +129,20 @@ def _pmb_bond(delx, dely, delz, delx0, dely0, delz0, cvj, horizon, half_lc, nu_s
     ``-rk del/r``). LAMMPS' exact operations and order (pair peri/pmb), so the
     stretch is bitwise the same from both ends.
     """
+    return _pmb_bond_r0(delx, dely, delz, reference_length(delx0, dely0, delz0), cvj, horizon, half_lc,
+                        nu_slope, nu_offset)
+
+
+@njit(inline="always")
+def reference_length(delx0, dely0, delz0):
+    """|X_i - X_j| of a bond from its reference vector, in LAMMPS' operations and order."""
+    return math.sqrt(delx0 * delx0 + dely0 * dely0 + delz0 * delz0)
+
+
+@njit(inline="always")
+def _pmb_bond_r0(delx, dely, delz, r0, cvj, horizon, half_lc, nu_slope, nu_offset):
+    """:func:`_pmb_bond` of a bond whose reference length r0 is given (a bond table's column)."""
     r = math.sqrt(delx * delx + dely * dely + delz * delz)
-    r0 = math.sqrt(delx0 * delx0 + dely0 * dely0 + delz0 * delz0)
     dr = r - r0
     dr = 0.0 if math.fabs(dr) < NEAR_ZERO else dr
     stretch = dr / r0
@@ -183,10 +197,10 @@ def _stretch32(i, j, u, x0):
 
 # ---- the row loops, generated from one definition ---------------------------------------------
 
-def _row_loop(float32: bool, variable_s0: bool, family_tables: bool):
+def _row_loop(float32: bool, variable_s0: bool, family_tables: bool, length_table: bool = False):
     """The loop over the bonds of one row, for one arithmetic and breaking rule (a Numba kernel).
 
-    ``row(i, k0, k1, xs, xr, vol, indices, code, ctab, stab, s0i, s0, horizon, half_lc, nu_slope,
+    ``row(i, k0, k1, xs, xr, vol, indices, code, ctab, stab, rtab, s0i, s0, horizon, half_lc, nu_slope,
     nu_offset)`` -> ``(fx, fy, fz, m, ncand)``: the bond force density on point i from bonds
     ``k0:k1``, the count of break candidates (intact bonds within the margin of their limit; the
     exact pass :func:`_break_row` decides) and ``m``: the order key of the row's minimum stretch
@@ -198,6 +212,10 @@ def _row_loop(float32: bool, variable_s0: bool, family_tables: bool):
     * ``variable_s0``: the limit takes s0 of the partner and the minimum stretch is kept.
     * ``family_tables``: c and s0 of each bond from the tables by its code (else c = ``ctab[1]``
       for every intact bond and no family s0: a single-material body).
+    * ``length_table`` (float64 only): the reference length of each bond is ``rtab[code]``, the
+      bond table's length column (:func:`bond_table_rows`), instead of ``|xr_i - xr_j|``: no
+      gathers of the partners' reference positions and one square root less per bond, bitwise
+      the same value.
 
     The flags are constants of the generated kernel, so each variant compiles with only its own
     branches: one vectorised loop per variant, as if written out (no stores, no branches inside).
@@ -208,7 +226,8 @@ def _row_loop(float32: bool, variable_s0: bool, family_tables: bool):
         zero, one, margin, key_none = 0.0, 1.0, _BREAK_MARGIN, _KEY_NONE
 
     @njit(fastmath={"reassoc", "nsz"}, error_model="numpy", cache=True)
-    def row(i, k0, k1, xs, xr, vol, indices, code, ctab, stab, s0i, s0, horizon, half_lc, nu_slope, nu_offset):
+    def row(i, k0, k1, xs, xr, vol, indices, code, ctab, stab, rtab, s0i, s0, horizon, half_lc, nu_slope,
+            nu_offset):
         xi = xs[i, 0]
         yi = xs[i, 1]
         zi = xs[i, 2]
@@ -237,8 +256,12 @@ def _row_loop(float32: bool, variable_s0: bool, family_tables: bool):
                 delx = xi - xs[j, 0]
                 dely = yi - xs[j, 1]
                 delz = zi - xs[j, 2]
-                r, stretch, rk = _pmb_bond(delx, dely, delz, x0i - xr[j, 0], y0i - xr[j, 1], z0i - xr[j, 2],
-                                           cvj, horizon, half_lc, nu_slope, nu_offset)
+                if length_table:
+                    r, stretch, rk = _pmb_bond_r0(delx, dely, delz, rtab[b], cvj, horizon, half_lc, nu_slope,
+                                                  nu_offset)
+                else:
+                    r, stretch, rk = _pmb_bond(delx, dely, delz, x0i - xr[j, 0], y0i - xr[j, 1], z0i - xr[j, 2],
+                                               cvj, horizon, half_lc, nu_slope, nu_offset)
                 fbond = -(rk / r) if (intact and r > zero) else zero
             fx += delx * fbond
             fy += dely * fbond
@@ -269,6 +292,9 @@ _row_forces = _row_loop(float32=False, variable_s0=True, family_tables=False)
 _row_forces_const = _row_loop(float32=False, variable_s0=False, family_tables=True)
 # float32 (u = x - x0), variable critical stretch, c and s0 from the tables: m = key of the min stretch
 _row_forces32 = _row_loop(float32=True, variable_s0=True, family_tables=True)
+# the two float64 loops with the reference length from the bond table's length column
+_row_forces_r = _row_loop(float32=False, variable_s0=True, family_tables=False, length_table=True)
+_row_forces_const_r = _row_loop(float32=False, variable_s0=False, family_tables=True, length_table=True)
 
 
 @njit(inline="always")
@@ -330,20 +356,32 @@ def _exact_break(x, x0, indptr, indices, code, stab, s0, cand, slot, code_all):
 
 
 @njit(parallel=True, cache=True)
-def _forces_pass(x, x0, vol, indptr, indices, code, ctab, stab, s0, s0_new, f, horizon, half_lc, s00, alpha,
+def _forces_pass(x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, s0_new, f, horizon, half_lc, s00, alpha,
                  track_min, bad, cand):
     """Add the bond force densities to f and write the new critical stretch; count break candidates."""
     n = x.shape[0]
     nu_slope, nu_offset = _nu_line(horizon, half_lc)
+    lengths = rtab.shape[0] > 0
     for i in prange(n):
+        k0 = indptr[i]
+        k1 = indptr[i + 1]
         if track_min:
-            fx, fy, fz, kmin, ncand = _row_forces(i, indptr[i], indptr[i + 1], x, x0, vol, indices, code, ctab,
-                                                  stab, s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
+            if lengths:
+                fx, fy, fz, kmin, ncand = _row_forces_r(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
+                                                        s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
+            else:
+                fx, fy, fz, kmin, ncand = _row_forces(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
+                                                      s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
             s0_new[i] = np.inf if kmin == _KEY_NONE else s00 - alpha * from_order_key(kmin)
         else:
-            fx, fy, fz, nalive, ncand = _row_forces_const(i, indptr[i], indptr[i + 1], x, x0, vol, indices, code,
-                                                          ctab, stab, s0[i], s0, horizon, half_lc, nu_slope,
-                                                          nu_offset)
+            if lengths:
+                fx, fy, fz, nalive, ncand = _row_forces_const_r(i, k0, k1, x, x0, vol, indices, code, ctab, stab,
+                                                                rtab, s0[i], s0, horizon, half_lc, nu_slope,
+                                                                nu_offset)
+            else:
+                fx, fy, fz, nalive, ncand = _row_forces_const(i, k0, k1, x, x0, vol, indices, code, ctab, stab,
+                                                              rtab, s0[i], s0, horizon, half_lc, nu_slope,
+                                                              nu_offset)
             s0_new[i] = s00 if nalive > 0 else np.inf
         fx += f[i, 0]
         fy += f[i, 1]
@@ -357,10 +395,11 @@ def _forces_pass(x, x0, vol, indptr, indices, code, ctab, stab, s0, s0_new, f, h
 
 
 _NO_SLOT = np.zeros(0, dtype=np.int64)
+NO_LENGTHS = np.zeros(0)
 
 
 def bond_forces(x, x0, vol, indptr, indices, code, ctab, stab, s0, s0_new, f, horizon, half_lc, s00, alpha,
-                bad, cand=None, slot=_NO_SLOT, code_all=None, track_min=None):
+                bad, cand=None, slot=_NO_SLOT, code_all=None, track_min=None, rtab=NO_LENGTHS):
     """Add PMB bond force densities to ``f``, break bonds, update the critical stretch; returns bonds broken.
 
     For each point i and intact bond i-j of family b (LAMMPS pair peri/pmb,
@@ -379,17 +418,91 @@ def bond_forces(x, x0, vol, indptr, indices, code, ctab, stab, s0, s0_new, f, ho
     variable-s0 loop (``track_min``) is that of a single-material body: it
     takes ``ctab[1]`` for every intact bond and no family s0 (a body with
     several families runs the constant-s0 loop; :class:`pdnet.Simulation`
-    sees to it).
+    sees to it). ``rtab``, when not empty, is the bond table's length column
+    (:func:`bond_table_rows`): each bond's reference length is ``rtab[code]``.
     """
     n = x.shape[0]
     if cand is None:
         cand = np.zeros(n, dtype=np.int32)
     if track_min is None:
         track_min = alpha != 0.0
-    _forces_pass(x, x0, vol, indptr, indices, code, ctab, stab, s0, s0_new, f, horizon, half_lc, s00, alpha,
+    _forces_pass(x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, s0_new, f, horizon, half_lc, s00, alpha,
                  track_min, bad, cand)
     return _exact_break(x, x0, indptr, indices, code, stab, s0, cand, slot,
                         code if code_all is None else code_all)
+
+
+# ---- the bond table's length column (pdnet.bondtable) -----------------------------------------
+
+_TABLE_SLOTS = 4096         # open-addressing slots of bond_lengths_found (a power of 2, > 4 x 255)
+
+
+@njit(cache=True)
+def bond_lengths_found(x0, indptr, indices, code, max_rows, fam_out, r0_out):
+    """The distinct (code, reference length) pairs of the intact bonds, at most ``max_rows``.
+
+    Writes them to ``fam_out`` / ``r0_out`` (each at least ``max_rows`` long) in the order found
+    and returns their count, or -1 as soon as there are more than ``max_rows`` (a body whose
+    bonds have many lengths, e.g. a point cloud). The length is :func:`reference_length`
+    (LAMMPS' operations); two lengths are the same pair only when bitwise equal.
+    """
+    mask = _TABLE_SLOTS - 1
+    slot_fam = np.zeros(_TABLE_SLOTS, dtype=np.int64)          # 0: empty (codes of intact bonds are >= 1)
+    slot_r0 = np.zeros(_TABLE_SLOTS)
+    m = 0
+    for i in range(indptr.shape[0] - 1):
+        for k in range(indptr[i], indptr[i + 1]):
+            b = np.int64(code[k])
+            if b == 0:
+                continue
+            j = indices[k]
+            r0 = reference_length(x0[i, 0] - x0[j, 0], x0[i, 1] - x0[j, 1], x0[i, 2] - x0[j, 2])
+            h = (_f64_bits(r0) * np.int64(-7046029254386353131) + b * np.int64(40503)) >> 20
+            h = h & mask
+            while True:
+                if slot_fam[h] == 0:
+                    if m == max_rows:
+                        return -1
+                    slot_fam[h] = b
+                    slot_r0[h] = r0
+                    fam_out[m] = b
+                    r0_out[m] = r0
+                    m += 1
+                    break
+                if slot_fam[h] == b and slot_r0[h] == r0:
+                    break
+                h = (h + 1) & mask
+    return m
+
+
+@njit(parallel=True, cache=True)
+def bond_table_rows(x0, indptr, indices, family, fptr, rtab, out):
+    """Each bond's row of the bond table: ``out[k]`` = the row of (family, reference length) of
+    bond k (0 where ``family[k]`` is 0, broken). The rows of family f are ``fptr[f]:fptr[f+1]``,
+    sorted by length. Returns the number of intact bonds whose pair is not in the table."""
+    missing = 0
+    for i in prange(indptr.shape[0] - 1):
+        for k in range(indptr[i], indptr[i + 1]):
+            b = family[k]
+            if b == 0:
+                out[k] = 0
+                continue
+            j = indices[k]
+            r0 = reference_length(x0[i, 0] - x0[j, 0], x0[i, 1] - x0[j, 1], x0[i, 2] - x0[j, 2])
+            lo = fptr[b]
+            hi = fptr[b + 1]
+            while lo < hi:                       # first row of the family with rtab >= r0
+                mid = (lo + hi) // 2
+                if rtab[mid] < r0:
+                    lo = mid + 1
+                else:
+                    hi = mid
+            if lo < fptr[b + 1] and rtab[lo] == r0:
+                out[k] = lo
+            else:
+                out[k] = 0
+                missing += 1
+    return missing
 
 
 # no pair farther apart than CONTACT_REACH lc is in contact (the cap of the contact distance)
@@ -697,7 +810,7 @@ def bond_forces32(u, x0, vol, indptr, indices, code, slot, code_all, ctab32, sta
     hl32 = np.float32(half_lc)
     for i in prange(n):
         fx, fy, fz, kmin, ncand = _row_forces32(i, indptr[i], indptr[i + 1], u, x0, vol, indices, code,
-                                                ctab32, stab32, s0_32[i], s0_32, h32, hl32, nu_slope, nu_offset)
+                                                ctab32, stab32, NO_LENGTHS, s0_32[i], s0_32, h32, hl32, nu_slope, nu_offset)
         gx = f[i, 0] + fx
         gy = f[i, 1] + fy
         gz = f[i, 2] + fz
@@ -897,8 +1010,8 @@ def _gap_pass(x, x0, cptr, cidx, lc, rowbuf):
 
 @njit(parallel=True, cache=True)
 def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce, speed_limit, bad,
-                     indptr, indices, code, slot, code_all, ctab, stab, s0, s0_new, horizon, half_lc, s00, alpha,
-                     track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
+                     indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0_new, horizon, half_lc, s00,
+                     alpha, track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
                      with_contact, cptr, cidx, c, lc, pbuf):
     """Step part 2, row by row: contact force (``with_contact``), bond force of the chosen path, the
     row's exact breaking pass, body force and its power share (mid-step v, into ``pbuf``), second half
@@ -912,6 +1025,7 @@ def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce,
     hl32 = np.float32(half_lc)
     nu_slope32 = np.float32(nu_slope)
     nu_offset32 = np.float32(nu_offset)
+    lengths = rtab.shape[0] > 0
     for i in prange(n):
         if with_contact:
             cx, cy, cz = _contact_row(i, x, x0, vol, cptr, cidx, c, horizon, lc)
@@ -923,20 +1037,31 @@ def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce,
         k1 = indptr[i + 1]
         if f32:
             bx, by, bz, kmin32, ncand = _row_forces32(i, k0, k1, u32, x032, vol32, indices, code, ctab32,
-                                                      stab32, s032[i], s032, h32, hl32, nu_slope32, nu_offset32)
+                                                      stab32, rtab, s032[i], s032, h32, hl32, nu_slope32, nu_offset32)
             fx = cx + bx
             fy = cy + by
             fz = cz + bz
             s0_new[i] = np.inf if kmin32 == _KEY32_NONE else s00 - alpha * np.float64(_from_order_key32(kmin32))
         elif track_min:
-            fx, fy, fz, kmin, ncand = _row_forces(i, k0, k1, x, x0, vol, indices, code, ctab, stab, s0[i], s0,
-                                                  horizon, half_lc, nu_slope, nu_offset)
+            if lengths:
+                fx, fy, fz, kmin, ncand = _row_forces_r(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
+                                                        s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
+            else:
+                fx, fy, fz, kmin, ncand = _row_forces(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
+                                                      s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
             s0_new[i] = np.inf if kmin == _KEY_NONE else s00 - alpha * from_order_key(kmin)
             fx += cx
             fy += cy
             fz += cz
+        elif lengths:
+            fx, fy, fz, nalive, ncand = _row_forces_const_r(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
+                                                            s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
+            s0_new[i] = s00 if nalive > 0 else np.inf
+            fx += cx
+            fy += cy
+            fz += cz
         else:
-            fx, fy, fz, nalive, ncand = _row_forces_const(i, k0, k1, x, x0, vol, indices, code, ctab, stab,
+            fx, fy, fz, nalive, ncand = _row_forces_const(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
                                                           s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
             s0_new[i] = s00 if nalive > 0 else np.inf
             fx += cx
@@ -965,7 +1090,7 @@ def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce,
 @njit(cache=True)
 def advance(nsteps, mid, step0, work,
             x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce, gptr, gidx, internal, speed_limit, bad,
-            indptr, indices, code, slot, code_all, ctab, stab, s0, s0_new, horizon, half_lc, s00, alpha,
+            indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0_new, horizon, half_lc, s00, alpha,
             track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
             contact, contact_auto, contact_on, check_step, cptr, cidx, c, lc, xbuild, rebuild_sq,
             rowbuf, pbuf, gbuf, frames, vals):
@@ -1014,7 +1139,7 @@ def advance(nsteps, mid, step0, work,
             check_step = step + (1 if contact_on else min(safe // 4, 50))
         with_contact = contact and contact_on       # (no control flow inside a call of > 30 arguments)
         _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce, speed_limit, bad,
-                                    indptr, indices, code, slot, code_all, ctab, stab, s0, s0_new, horizon,
+                                    indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0_new, horizon,
                                     half_lc, s00, alpha, track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
                                     with_contact, cptr, cidx, c, lc, pbuf)
         group_sums(f, vol, fixed, gptr, gidx, internal)

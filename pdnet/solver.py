@@ -41,6 +41,7 @@ from . import _convert as cv
 from .body import Body
 from . import kernels as K
 from .bonds import Bonds, find_bonds
+from .bondtable import length_table as bond_length_table
 from .boundary import BodyForce, Fixed, Velocity, boundary_arrays
 from .contact import ContactList, contact_force_at
 from .halfbonds import half_bond_forces, half_bonds, new_accumulator
@@ -212,6 +213,14 @@ class Simulation:
         in Python instead of the fused one, the bonds' codes copied back to ``bonds`` whenever the
         loop returns (for observers). Native float64 runs without contact or compaction only.
         Results agree with "full" to the round-off of the force sums' order.
+    length_table : bool or None
+        None (default): where the bonds have at most 255 distinct (family, reference length)
+        pairs (a lattice), each pair gets a row of the bond table (:mod:`pdnet.bondtable`) and the
+        float64 force loops read a bond's reference length from it instead of recomputing it
+        from both ends' reference positions (bitwise the same length: the same results, faster).
+        False: always recompute. True: require the table (an error where it cannot be built).
+        The bonds' codes in :attr:`bonds` are then table rows; :meth:`get_state`, run files and
+        checkpoints hold the families as always (:attr:`bond_table` maps them).
     """
 
     def __init__(self, body: Body, material: PMB, boundary=(), *, initial_velocity=None,
@@ -219,7 +228,7 @@ class Simulation:
                  contact: bool | None = None, volume_correction: bool | None = None,
                  setup_bonds: bool | None = None, seed: int | None = None, bonds: Bonds | None = None,
                  precision: str = "float64", compact: bool = False, fast_alpha0: bool = False,
-                 reorder: str | None = "morton", bond_list: str = "full"):
+                 reorder: str | None = "morton", bond_list: str = "full", length_table: bool | None = None):
         if not isinstance(body, Body):
             raise TypeError(f"body must be a pdnet.Body, got {type(body).__name__}")
         if not isinstance(material, (PMB, Families)):
@@ -322,6 +331,22 @@ class Simulation:
                                   + [np.zeros(0, np.int64)])
         self.gptr = bc.gptr
         self.gidx = gidx
+
+        # ---- the bond table: a row per (family, reference length) where the lengths are few ----
+        self.bond_table = None
+        if length_table is None or length_table:
+            table = bond_length_table(self.x0, self.bonds, self.ctab, self.stab) \
+                if self.precision == "float64" else None
+            if table is None and length_table:
+                raise ValueError("length_table=True: the bonds have more than 255 (family, reference length) "
+                                 "pairs, or precision is float32 (the table serves the float64 loops)")
+            if table is not None:
+                if self.bonds is bonds:
+                    self.bonds = bonds.copy()            # the caller's bonds keep their family codes
+                self.bonds.alive[...] = table.rows(self.x0, self.bonds, self.bonds.alive)
+                self.ctab, self.stab = table.ctab, table.stab
+                self.bond_table = table
+        self.rtab = K.NO_LENGTHS if self.bond_table is None else self.bond_table.rtab
         if families:
             self._codes0 = self.bonds.alive.copy()      # each bond's family, kept for broken_bond_energy()
         self.state = State(x=self.x0.copy(), v=v, f=np.zeros((n, 3)), s0=np.full(n, np.inf),
@@ -455,7 +480,8 @@ class Simulation:
         if bonds and not self._opt:
             K.bond_forces(st.x, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
                           self.bonds.alive, self.ctab, self.stab, st.s0, st.s0_new, st.f, self.horizon,
-                          self.half_lc, self.s00, self.alpha, self.bad, self._cand, track_min=True)
+                          self.half_lc, self.s00, self.alpha, self.bad, self._cand, track_min=True,
+                          rtab=self.rtab)
             st.s0, st.s0_new = st.s0_new, st.s0
         elif bonds:
             rows = self._rows
@@ -469,7 +495,8 @@ class Simulation:
             else:
                 nb = K.bond_forces(st.x, self.x0, self.vol, rows.indptr, rows.indices, rows.alive,
                                    self.ctab, self.stab, st.s0, st.s0_new, st.f, self.horizon, self.half_lc,
-                                   self.s00, self.alpha, self.bad, self._cand, self._slot, self.bonds.alive)
+                                   self.s00, self.alpha, self.bad, self._cand, self._slot, self.bonds.alive,
+                                   rtab=self.rtab)
             self._dead_in_rows += nb
             st.s0, st.s0_new = st.s0_new, st.s0
         if self.has_body_force:
@@ -494,7 +521,7 @@ class Simulation:
             K.half_kick_drift(st.x, st.v, st.f, self.rho, dt, st.fixed, st.vfix)
             st.f[:] = 0.0
             half_bond_forces(st.x, self.x0, self.vol, self._half, self.ctab, self.stab, st.s0, st.s0_new, st.f,
-                             self.horizon, self.half_lc, self.s00, self.alpha, self.bad, self._acc)
+                             self.horizon, self.half_lc, self.s00, self.alpha, self.bad, self._acc, self.rtab)
             st.s0, st.s0_new = st.s0_new, st.s0
             if self.has_body_force:
                 K.add_body_force(st.f, st.bforce)
@@ -535,7 +562,7 @@ class Simulation:
                 st.x, st.v, st.f, self.x0, self.vol, self.rho, self._dtk, st.fixed, st.vfix,
                 st.bforce, self.has_body_force, self.gptr, self.gidx, st.internal, self.speed_limit, self.bad,
                 rows.indptr, rows.indices, rows.alive, self._slot, self.bonds.alive, self.ctab, self.stab,
-                st.s0, st.s0_new, self.horizon, self.half_lc, self.s00, self.alpha, self._track_min,
+                self.rtab, st.s0, st.s0_new, self.horizon, self.half_lc, self.s00, self.alpha, self._track_min,
                 f32, self._u32, self._x032, self._vol32, self._ctab32, self._stab32, self._s032,
                 self.contact, ct.auto, ct.on, ct.check_step, ct.cptr, ct.cidx, self.c, self.lc, ct.xbuild,
                 ct.rebuild_sq, self._rowbuf, self._pbuf, self._gbuf, self._frames, self._vals)
@@ -823,6 +850,8 @@ class Simulation:
         layout of the run file, see :meth:`pdnet.state.State.checkpoint`), in the body's point order
         (its bonds as the body's CSR), whatever the simulation's order."""
         st = self.state.checkpoint()
+        if self.bond_table is not None:
+            st["alive"] = self.bond_table.families(st["alive"])
         po = self.point_order
         if po is not None:
             for k in _POINT_ARRAYS:
@@ -835,7 +864,8 @@ class Simulation:
         """Restore a state from :meth:`get_state` or a run file's checkpoint (the body's order), or a
         :class:`State` (the simulation's order, e.g. another simulation's :attr:`state`), for the same
         body, material, boundary conditions and bonds."""
-        if isinstance(st, State):
+        from_state = isinstance(st, State)
+        if from_state:
             st = st.checkpoint()
         elif self.point_order is not None:
             po = self.point_order
@@ -854,6 +884,13 @@ class Simulation:
             if not (np.array_equal(b.indptr, self.bonds.indptr) and np.array_equal(b.indices, self.bonds.indices)):
                 raise ValueError("the checkpoint's bonds are not this simulation's (another body or horizon)")
             st["indptr"], st["indices"], st["alive"] = b.indptr, b.indices, b.alive
+        if self.bond_table is not None and not from_state:
+            if np.shape(st["indices"]) != self.bonds.indices.shape:
+                raise ValueError("the checkpoint's bond family does not match this simulation's")
+            st = dict(st)
+            st["alive"] = self.bond_table.rows(self.x0, Bonds(np.asarray(st["indptr"], dtype=np.int64),
+                                                             np.asarray(st["indices"]), np.asarray(st["alive"])),
+                                               np.asarray(st["alive"], dtype=np.uint8))
         self.state.restore(st)
         self.has_body_force = bool(np.any(self.bforce))
         if self.contact:

@@ -8,6 +8,7 @@ import pytest
 
 import pdnet
 from pdnet import scenes
+from pdnet.bonds import Bonds
 
 UM = 1e-6
 PLA = dict(c=0.6819e27, horizon=15 * UM, s00=0.00148, alpha=0.25, density=1250.0)
@@ -151,7 +152,7 @@ def test_breaking_is_symmetric_irreversible_and_damage_in_unit_interval():
     # reverse the grips: compression does not heal anything
     sim.vfix *= -1
     sim.run(steps=200, every=50)
-    assert not np.any(broken_before & (sim.bonds.alive == 1))
+    assert not np.any(broken_before & (sim.bonds.alive != 0))
 
 
 def test_isolated_point_stays_finite():
@@ -191,8 +192,8 @@ def _reference_bond_forces(x, x0, vol, indptr, indices, code, s0, ctab, stab, ho
     return f, new_code, np.where(np.isfinite(smin), s00 - alpha * smin, np.inf)
 
 
-def _fused_step(K, x, x0, vol, indptr, indices, code, slot, code_all, ctab, stab, s0, s0n, f, horizon, half_lc,
-                s00, alpha, track_min, f32, bad):
+def _fused_step(K, x, x0, vol, indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0n, f, horizon,
+                half_lc, s00, alpha, track_min, f32, bad):
     """One step of the fused loop :func:`pdnet.kernels.advance` at dt = 0 from rest, no groups, no contact:
     it leaves x and v as they are and does the bond pass of its path (forces into f, breaking, s0 into s0n)."""
     n = x.shape[0]
@@ -200,7 +201,7 @@ def _fused_step(K, x, x0, vol, indptr, indices, code, slot, code_all, ctab, stab
     z3 = np.zeros((n, 3))
     out = K.advance(1, False, 0, 0.0, x, v, f, x0, vol, np.ones(n), 0.0, np.zeros((n, 3), np.uint8), z3, z3,
                     False, np.zeros(1, np.int64), np.zeros(0, np.int64), np.zeros((0, 3)), 1e300, bad,
-                    indptr, indices, code, slot, code_all, ctab, stab, s0, s0n, horizon, half_lc, s00, alpha,
+                    indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0n, horizon, half_lc, s00, alpha,
                     track_min, f32, np.zeros((n, 3), np.float32), x0.astype(np.float32), vol.astype(np.float32),
                     ctab.astype(np.float32), stab.astype(np.float32), np.empty(n, np.float32),
                     False, False, False, 0, np.zeros(n + 1, np.int64), np.zeros(0, np.int32), 0.0, 0.0, x.copy(),
@@ -211,18 +212,23 @@ def _fused_step(K, x, x0, vol, indptr, indices, code, slot, code_all, ctab, stab
 
 @pytest.mark.parametrize("path", ["kernels", "advance"])
 @pytest.mark.parametrize("rows", ["full", "compact"])
-@pytest.mark.parametrize("variant", ["variable_s0", "constant_s0", "families", "float32", "families_float32"])
+@pytest.mark.parametrize("variant", ["variable_s0", "constant_s0", "families", "float32", "families_float32",
+                                     "variable_s0_lengths", "constant_s0_lengths", "families_lengths"])
 def test_kernel_equals_plain_numpy_form(variant, rows, path):
-    """Every bond-force variant (float64 with variable / constant s0 / families, float32 with variable s0 /
-    families; full or compacted rows; the separate kernels and the fused step loop) against a plain NumPy
-    form of the model."""
+    """Every bond-force variant (float64 with variable / constant s0 / families, each with the reference
+    length recomputed or read from the bond table; float32 with variable s0 / families; full or
+    compacted rows; the separate kernels and the fused step loop) against a plain NumPy form of the
+    model."""
     from pdnet import kernels as K
+    from pdnet.bondtable import length_table
     sim = _pulled_plate()
     rng = np.random.default_rng(3)
     x = sim.x0 + rng.normal(0, 0.02, sim.x0.shape)
     n = sim.body.n
-    code = sim.bonds.alive.copy()
-    ctab, stab = sim.ctab.copy(), sim.stab.copy()
+    code = (sim.bonds.alive != 0).astype(np.uint8)          # one material: family 1
+    ctab, stab = np.array([0.0, sim.c]), np.array([np.inf, np.inf])
+    lengths = variant.endswith("_lengths")
+    variant = variant.removesuffix("_lengths")
     alpha, half_lc, s00 = sim.alpha, sim.half_lc, sim.s00
     assert half_lc > 0          # the volume factor is on (but for the families)
     track_min = variant in ("variable_s0", "float32")
@@ -240,6 +246,13 @@ def test_kernel_equals_plain_numpy_form(variant, rows, path):
         stab = np.array([np.inf, 0.003, 0.005, np.inf])
         s0 = np.full(n, np.inf)
         s00, half_lc = np.inf, 0.0
+    rtab = K.NO_LENGTHS
+    if lengths:
+        # each (family, reference length) its own row, the length in the table's column
+        table = length_table(sim.x0, Bonds(sim.bonds.indptr, sim.bonds.indices, code), ctab, stab)
+        assert table is not None and table.n_rows > len(ctab) - 1
+        code = table.rows(sim.x0, sim.bonds, code)
+        ctab, stab, rtab = table.ctab, table.stab, table.rtab
     code[rng.random(code.size) < 0.1] = 0          # some bonds broken already (one copy is enough here)
     f = np.zeros_like(x)
     s0n = np.empty(n)
@@ -251,15 +264,15 @@ def test_kernel_equals_plain_numpy_form(variant, rows, path):
     else:
         indptr, indices, rcodes, slot = sim.bonds.indptr, sim.bonds.indices, got, np.zeros(0, np.int64)
     if path == "advance":
-        _fused_step(K, x, sim.x0, sim.vol, indptr, indices, rcodes, slot, got, ctab, stab, s0, s0n, f, sim.horizon,
-                    half_lc, s00, alpha, track_min, f32, bad)
+        _fused_step(K, x, sim.x0, sim.vol, indptr, indices, rcodes, slot, got, ctab, stab, rtab, s0, s0n, f,
+                    sim.horizon, half_lc, s00, alpha, track_min, f32, bad)
     elif f32:
         K.bond_forces32((x - sim.x0).astype(np.float32), sim.x0.astype(np.float32), sim.vol.astype(np.float32),
                         indptr, indices, rcodes, slot, got, ctab.astype(np.float32), stab, s0, s0.astype(np.float32),
                         s0n, f, sim.horizon, half_lc, s00, alpha, bad, np.zeros(n, np.int32))
     else:
         K.bond_forces(x, sim.x0, sim.vol, indptr, indices, rcodes, ctab, stab, s0, s0n, f, sim.horizon, half_lc,
-                      s00, alpha, bad, slot=slot, code_all=got, track_min=track_min)
+                      s00, alpha, bad, slot=slot, code_all=got, track_min=track_min, rtab=rtab)
     rf, rcode, rs0 = _reference_bond_forces(x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, code, s0,
                                             ctab, stab, sim.horizon, half_lc, s00, alpha)
     assert (rcode == 0).sum() > (code == 0).sum()    # bonds broke in this call
@@ -294,7 +307,7 @@ def test_one_and_two_threads_are_bitwise_equal():
         finally:
             numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
         results.append((sim.x.copy(), sim.v.copy(), sim.bonds.alive.copy(), res.series["reaction"]))
-    assert results[0][2].sum() < results[0][2].size     # cracks grew
+    assert np.count_nonzero(results[0][2]) < results[0][2].size     # cracks grew
     for a, b in zip(results[0], results[1]):
         np.testing.assert_array_equal(a, b)
 
