@@ -3,7 +3,7 @@
 :func:`pdnet.kernels.bond_forces` evaluates every bond from both of its ends
 (each point gathers its own row: no shared writes). This module stores each
 bond once and adds its force to both points, with the same physics
-(``kernels._pmb_bond``, ``kernels.break_limit``, the variable critical stretch
+(``kernels._pmb_bond``, ``kernels._break_row``, the variable critical stretch
 through ``kernels.order_key``).
 
 The reduction. Points are coloured into slabs along one axis (by default the one along which
@@ -40,7 +40,7 @@ from numba.extending import intrinsic
 
 from .bonds import Bonds
 from .kernels import (_BREAK_MARGIN, _KEY_NONE, NO_LENGTHS, _break_row, _nu_line, _pmb_bond, _pmb_bond_r0,
-                      bond_stretch, break_limit, from_order_key, order_key)
+                      bond_stretch, from_order_key, order_key)
 
 __all__ = ["HalfBonds", "half_bonds", "half_bond_forces", "new_accumulator"]
 
@@ -197,10 +197,10 @@ def _stack_buffer(typingctx):
 
 def _make_row(families: bool, lengths: bool):
     """The row loop: ``families`` reads c and s0 per bond from ctab / stab (else ctab[1], no family s0);
-    ``lengths`` reads each bond's reference length from the bond table's column ``rtab``."""
+    ``lengths`` reads each bond's reference length and c V from the bond table's columns ``rtab``."""
 
     @njit(fastmath={"reassoc", "nsz"}, error_model="numpy", cache=True)
-    def row(k0, k1, xi, yi, zi, x0i, y0i, z0i, vi, s0i, x, x0, vol, indices, code, ctab, stab, rtab, s0, acc,
+    def row(k0, k1, xi, yi, zi, x0i, y0i, z0i, vi, s0i, x, x0, vol, indices, code, ctab, stab, rtab, acc,
             horizon, half_lc, nu_slope, nu_offset):
         """Row i: add each bond's share to its partner's accumulator row; (fx, fy, fz, min-stretch key, candidates)."""
         bx = carray(_stack_buffer(), CHUNK)
@@ -213,6 +213,7 @@ def _make_row(families: bool, lengths: bool):
         kmin = _KEY_NONE
         ncand = 0
         c = ctab[1]
+        cv1 = rtab[1, 1] if lengths else 0.0              # one material's c V (every row's)
         for c0 in range(k0, k1, CHUNK):
             c1 = min(c0 + CHUNK, k1)
             for k in range(c0, c1):
@@ -223,7 +224,7 @@ def _make_row(families: bool, lengths: bool):
                 dely = yi - x[j, 1]
                 delz = zi - x[j, 2]
                 if lengths:
-                    r, stretch, nus = _pmb_bond_r0(delx, dely, delz, rtab[b], 1.0, horizon, half_lc, nu_slope,
+                    r, stretch, nus = _pmb_bond_r0(delx, dely, delz, rtab[b, 0], 1.0, horizon, half_lc, nu_slope,
                                                    nu_offset)
                 else:
                     r, stretch, nus = _pmb_bond(delx, dely, delz, x0i - x0[j, 0], y0i - x0[j, 1], z0i - x0[j, 2],
@@ -231,12 +232,16 @@ def _make_row(families: bool, lengths: bool):
                 g = nus / r if (intact and r > 0.0) else 0.0      # nu s / r: f_i = -c V_j g del, f_j = +c V_i g del
                 if families:
                     c = ctab[b]
-                    lim = break_limit(s0i, s0[j], stab[b])
+                    sb = stab[b]
+                    lim = sb if sb < s0i else s0i
                 else:
-                    s0j = s0[j]
-                    lim = s0i if s0i < s0j else s0j
-                fbi = -((c * vol[j]) * g)
-                fbj = -((c * vi) * g)
+                    lim = s0i
+                if lengths:                                       # uniform volumes: c V_j = c V_i
+                    fbi = -((rtab[b, 1] if families else cv1) * g)
+                    fbj = fbi
+                else:
+                    fbi = -((c * vol[j]) * g)
+                    fbj = -((c * vi) * g)
                 fx += delx * fbi
                 fy += dely * fbi
                 fz += delz * fbi
@@ -266,7 +271,7 @@ _NO_SLOT = np.zeros(0, dtype=np.int64)
 
 def _make_slab(row):
     @njit(error_model="numpy", cache=True)
-    def slab(q0, q1, points, x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, acc, horizon, half_lc,
+    def slab(q0, q1, points, x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, s0lo, acc, horizon, half_lc,
              nu_slope, nu_offset):
         """The rows of one slab in index order; the exact breaking pass over its candidate rows. Returns bonds broken."""
         nbroken = 0
@@ -274,9 +279,9 @@ def _make_slab(row):
             i = points[q]
             k0 = indptr[i]
             k1 = indptr[i + 1]
-            s0i = s0[i]
+            s0i = s0[i] if s0[i] < s0lo else s0lo      # a lower bound of min(s0_i, s0_j): no s0_j gathered
             fx, fy, fz, kmin, ncand = row(k0, k1, x[i, 0], x[i, 1], x[i, 2], x0[i, 0], x0[i, 1], x0[i, 2], vol[i],
-                                          s0i, x, x0, vol, indices, code, ctab, stab, rtab, s0, acc, horizon, half_lc,
+                                          s0i, x, x0, vol, indices, code, ctab, stab, rtab, acc, horizon, half_lc,
                                           nu_slope, nu_offset)
             acc[i, 0] += fx
             acc[i, 1] += fy
@@ -293,14 +298,14 @@ def _make_slab(row):
 
 def _make_phase(slab):
     @njit(parallel=True, cache=True)
-    def phase(first, nslab, slab_ptr, points, x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, acc,
+    def phase(first, nslab, slab_ptr, points, x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, s0lo, acc,
               horizon, half_lc, nu_slope, nu_offset):
         """Slabs first, first + 2, ... in parallel (their writes never meet); returns the bonds broken."""
         nbroken = 0
         for t in prange((nslab - first + 1) // 2):
             s = first + 2 * t
             nbroken += slab(slab_ptr[s], slab_ptr[s + 1], points, x, x0, vol, indptr, indices, code, ctab, stab,
-                            rtab, s0, acc, horizon, half_lc, nu_slope, nu_offset)
+                            rtab, s0, s0lo, acc, horizon, half_lc, nu_slope, nu_offset)
         return nbroken
     return phase
 
@@ -358,8 +363,9 @@ def half_bond_forces(x, x0, vol, half: HalfBonds, ctab, stab, s0, s0_new, f, hor
     families = bool(np.any(ctab[1:] != ctab[1]) or np.isfinite(stab).any())
     nu_slope, nu_offset = _nu_line(horizon, half_lc)
     phase = _PHASE[families, bool(rtab.shape[0] > 0)]
+    s0lo = float(s0.min(initial=np.inf))
     args = (half.slab_ptr, half.slab_points, x, x0, vol, half.indptr, half.indices, half.code, ctab, stab, rtab, s0,
-            acc, horizon, half_lc, nu_slope, nu_offset)
+            s0lo, acc, horizon, half_lc, nu_slope, nu_offset)
     nbroken = phase(0, half.n_slabs, *args) + phase(1, half.n_slabs, *args)
     _finish(acc, f, s0_new, s00, alpha, bad)
     return nbroken

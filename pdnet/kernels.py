@@ -200,7 +200,7 @@ def _stretch32(i, j, u, x0):
 def _row_loop(float32: bool, variable_s0: bool, family_tables: bool, length_table: bool = False):
     """The loop over the bonds of one row, for one arithmetic and breaking rule (a Numba kernel).
 
-    ``row(i, k0, k1, xs, xr, vol, indices, code, ctab, stab, rtab, s0i, s0, horizon, half_lc, nu_slope,
+    ``row(i, k0, k1, xs, xr, vol, indices, code, ctab, stab, rtab, s0i, horizon, half_lc, nu_slope,
     nu_offset)`` -> ``(fx, fy, fz, m, ncand)``: the bond force density on point i from bonds
     ``k0:k1``, the count of break candidates (intact bonds within the margin of their limit; the
     exact pass :func:`_break_row` decides) and ``m``: the order key of the row's minimum stretch
@@ -209,13 +209,16 @@ def _row_loop(float32: bool, variable_s0: bool, family_tables: bool, length_tabl
     * ``float32``: ``xs`` = u = x - x0 and ``xr`` = x0 in float32, the stretch of
       :func:`_stretch32`, float32 sums; else ``xs`` = x and ``xr`` = x0 in float64 and the
       stretch of :func:`_pmb_bond` (LAMMPS' operations); both feed the law :func:`_pmb_rk`.
-    * ``variable_s0``: the limit takes s0 of the partner and the minimum stretch is kept.
+    * ``variable_s0``: the minimum stretch is kept. The candidates are found against ``s0i``,
+      which the caller passes as ``min(s0_i, min over all points of s0)`` (:func:`s0_floor`): a
+      lower bound of ``min(s0_i, s0_j)`` for every partner, so no partner's s0 is gathered;
+      the exact pass then applies the rule with the partners' own s0 (the same breaks).
     * ``family_tables``: c and s0 of each bond from the tables by its code (else c = ``ctab[1]``
       for every intact bond and no family s0: a single-material body).
-    * ``length_table`` (float64 only): the reference length of each bond is ``rtab[code]``, the
-      bond table's length column (:func:`bond_table_rows`), instead of ``|xr_i - xr_j|``: no
-      gathers of the partners' reference positions and one square root less per bond, bitwise
-      the same value.
+    * ``length_table`` (float64 only): the reference length of each bond is ``rtab[code, 0]`` and
+      its c V_j is ``rtab[code, 1]``, the bond table's columns (:mod:`pdnet.bondtable`, a body of
+      uniform volumes), instead of ``|xr_i - xr_j|`` and ``c vol[j]``: no gathers of the partners'
+      reference positions and volumes and one square root less per bond, bitwise the same values.
 
     The flags are constants of the generated kernel, so each variant compiles with only its own
     branches: one vectorised loop per variant, as if written out (no stores, no branches inside).
@@ -226,8 +229,7 @@ def _row_loop(float32: bool, variable_s0: bool, family_tables: bool, length_tabl
         zero, one, margin, key_none = 0.0, 1.0, _BREAK_MARGIN, _KEY_NONE
 
     @njit(fastmath={"reassoc", "nsz"}, error_model="numpy", cache=True)
-    def row(i, k0, k1, xs, xr, vol, indices, code, ctab, stab, rtab, s0i, s0, horizon, half_lc, nu_slope,
-            nu_offset):
+    def row(i, k0, k1, xs, xr, vol, indices, code, ctab, stab, rtab, s0i, horizon, half_lc, nu_slope, nu_offset):
         xi = xs[i, 0]
         yi = xs[i, 1]
         zi = xs[i, 2]
@@ -235,6 +237,7 @@ def _row_loop(float32: bool, variable_s0: bool, family_tables: bool, length_tabl
         y0i = xr[i, 1]
         z0i = xr[i, 2]
         c = ctab[1]
+        cv1 = rtab[1, 1] if length_table else zero
         fx = zero
         fy = zero
         fz = zero
@@ -245,7 +248,10 @@ def _row_loop(float32: bool, variable_s0: bool, family_tables: bool, length_tabl
             j = indices[k]
             b = code[k]
             intact = b != 0
-            cvj = (ctab[b] if family_tables else c) * vol[j]
+            if length_table:
+                cvj = rtab[b, 1] if family_tables else cv1      # one material: every row's c V is c V
+            else:
+                cvj = (ctab[b] if family_tables else c) * vol[j]
             if float32:
                 # towards j: del = x_j - x_i, f_i = +rk del/r
                 stretch, r, delx, dely, delz, r0 = _stretch32(i, j, xs, xr)
@@ -257,7 +263,7 @@ def _row_loop(float32: bool, variable_s0: bool, family_tables: bool, length_tabl
                 dely = yi - xs[j, 1]
                 delz = zi - xs[j, 2]
                 if length_table:
-                    r, stretch, rk = _pmb_bond_r0(delx, dely, delz, rtab[b], cvj, horizon, half_lc, nu_slope,
+                    r, stretch, rk = _pmb_bond_r0(delx, dely, delz, rtab[b, 0], cvj, horizon, half_lc, nu_slope,
                                                   nu_offset)
                 else:
                     r, stretch, rk = _pmb_bond(delx, dely, delz, x0i - xr[j, 0], y0i - xr[j, 1], z0i - xr[j, 2],
@@ -267,9 +273,6 @@ def _row_loop(float32: bool, variable_s0: bool, family_tables: bool, length_tabl
             fy += dely * fbond
             fz += delz * fbond
             lim = s0i
-            if variable_s0:
-                s0j = s0[j]
-                lim = lim if lim < s0j else s0j
             if family_tables:
                 sb = stab[b]
                 lim = sb if sb < lim else lim
@@ -355,6 +358,15 @@ def _exact_break(x, x0, indptr, indices, code, stab, s0, cand, slot, code_all):
     return nbroken
 
 
+@njit(inline="always")
+def s0_floor(s0):
+    """min over all points of s0 (inf for none): the row loops' lower bound of a partner's s0."""
+    lo = np.inf
+    for i in range(s0.shape[0]):
+        lo = s0[i] if s0[i] < lo else lo
+    return lo
+
+
 @njit(parallel=True, cache=True)
 def _forces_pass(x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, s0_new, f, horizon, half_lc, s00, alpha,
                  track_min, bad, cand):
@@ -362,26 +374,26 @@ def _forces_pass(x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, s0_new
     n = x.shape[0]
     nu_slope, nu_offset = _nu_line(horizon, half_lc)
     lengths = rtab.shape[0] > 0
+    s0lo = s0_floor(s0)
     for i in prange(n):
         k0 = indptr[i]
         k1 = indptr[i + 1]
         if track_min:
+            s0i = min(s0[i], s0lo)
             if lengths:
                 fx, fy, fz, kmin, ncand = _row_forces_r(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
-                                                        s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
+                                                        s0i, horizon, half_lc, nu_slope, nu_offset)
             else:
                 fx, fy, fz, kmin, ncand = _row_forces(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
-                                                      s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
+                                                      s0i, horizon, half_lc, nu_slope, nu_offset)
             s0_new[i] = np.inf if kmin == _KEY_NONE else s00 - alpha * from_order_key(kmin)
         else:
             if lengths:
                 fx, fy, fz, nalive, ncand = _row_forces_const_r(i, k0, k1, x, x0, vol, indices, code, ctab, stab,
-                                                                rtab, s0[i], s0, horizon, half_lc, nu_slope,
-                                                                nu_offset)
+                                                                rtab, s0[i], horizon, half_lc, nu_slope, nu_offset)
             else:
                 fx, fy, fz, nalive, ncand = _row_forces_const(i, k0, k1, x, x0, vol, indices, code, ctab, stab,
-                                                              rtab, s0[i], s0, horizon, half_lc, nu_slope,
-                                                              nu_offset)
+                                                              rtab, s0[i], horizon, half_lc, nu_slope, nu_offset)
             s0_new[i] = s00 if nalive > 0 else np.inf
         fx += f[i, 0]
         fy += f[i, 1]
@@ -395,7 +407,7 @@ def _forces_pass(x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, s0_new
 
 
 _NO_SLOT = np.zeros(0, dtype=np.int64)
-NO_LENGTHS = np.zeros(0)
+NO_LENGTHS = np.zeros((0, 2))      # no bond table: lengths recomputed (see pdnet.bondtable)
 
 
 def bond_forces(x, x0, vol, indptr, indices, code, ctab, stab, s0, s0_new, f, horizon, half_lc, s00, alpha,
@@ -419,7 +431,8 @@ def bond_forces(x, x0, vol, indptr, indices, code, ctab, stab, s0, s0_new, f, ho
     takes ``ctab[1]`` for every intact bond and no family s0 (a body with
     several families runs the constant-s0 loop; :class:`pdnet.Simulation`
     sees to it). ``rtab``, when not empty, is the bond table's length column
-    (:func:`bond_table_rows`): each bond's reference length is ``rtab[code]``.
+    (:mod:`pdnet.bondtable`): each bond's reference length is ``rtab[code, 0]``, its c V_j
+    ``rtab[code, 1]``.
     """
     n = x.shape[0]
     if cand is None:
@@ -808,9 +821,11 @@ def bond_forces32(u, x0, vol, indptr, indices, code, slot, code_all, ctab32, sta
     stab32 = stab.astype(np.float32)
     h32 = np.float32(horizon)
     hl32 = np.float32(half_lc)
+    s0lo = np.float32(s0_floor(s0_32))
     for i in prange(n):
+        s0i = min(s0_32[i], s0lo)
         fx, fy, fz, kmin, ncand = _row_forces32(i, indptr[i], indptr[i + 1], u, x0, vol, indices, code,
-                                                ctab32, stab32, NO_LENGTHS, s0_32[i], s0_32, h32, hl32, nu_slope, nu_offset)
+                                                ctab32, stab32, NO_LENGTHS, s0i, h32, hl32, nu_slope, nu_offset)
         gx = f[i, 0] + fx
         gy = f[i, 1] + fy
         gz = f[i, 2] + fz
@@ -1010,8 +1025,8 @@ def _gap_pass(x, x0, cptr, cidx, lc, rowbuf):
 
 @njit(parallel=True, cache=True)
 def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce, speed_limit, bad,
-                     indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0_new, horizon, half_lc, s00,
-                     alpha, track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
+                     indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0lo, s0_new, horizon, half_lc,
+                     s00, alpha, track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
                      with_contact, cptr, cidx, c, lc, pbuf):
     """Step part 2, row by row: contact force (``with_contact``), bond force of the chosen path, the
     row's exact breaking pass, body force and its power share (mid-step v, into ``pbuf``), second half
@@ -1026,6 +1041,7 @@ def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce,
     nu_slope32 = np.float32(nu_slope)
     nu_offset32 = np.float32(nu_offset)
     lengths = rtab.shape[0] > 0
+    s0lo32 = np.float32(s0lo)           # (rounding keeps the order: the floor of the float32 mirror)
     for i in prange(n):
         if with_contact:
             cx, cy, cz = _contact_row(i, x, x0, vol, cptr, cidx, c, horizon, lc)
@@ -1037,32 +1053,34 @@ def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce,
         k1 = indptr[i + 1]
         if f32:
             bx, by, bz, kmin32, ncand = _row_forces32(i, k0, k1, u32, x032, vol32, indices, code, ctab32,
-                                                      stab32, rtab, s032[i], s032, h32, hl32, nu_slope32, nu_offset32)
+                                                      stab32, rtab, min(s032[i], s0lo32), h32, hl32, nu_slope32,
+                                                      nu_offset32)
             fx = cx + bx
             fy = cy + by
             fz = cz + bz
             s0_new[i] = np.inf if kmin32 == _KEY32_NONE else s00 - alpha * np.float64(_from_order_key32(kmin32))
         elif track_min:
+            s0i = min(s0[i], s0lo)
             if lengths:
                 fx, fy, fz, kmin, ncand = _row_forces_r(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
-                                                        s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
+                                                        s0i, horizon, half_lc, nu_slope, nu_offset)
             else:
                 fx, fy, fz, kmin, ncand = _row_forces(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
-                                                      s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
+                                                      s0i, horizon, half_lc, nu_slope, nu_offset)
             s0_new[i] = np.inf if kmin == _KEY_NONE else s00 - alpha * from_order_key(kmin)
             fx += cx
             fy += cy
             fz += cz
         elif lengths:
             fx, fy, fz, nalive, ncand = _row_forces_const_r(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
-                                                            s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
+                                                            s0[i], horizon, half_lc, nu_slope, nu_offset)
             s0_new[i] = s00 if nalive > 0 else np.inf
             fx += cx
             fy += cy
             fz += cz
         else:
             fx, fy, fz, nalive, ncand = _row_forces_const(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
-                                                          s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
+                                                          s0[i], horizon, half_lc, nu_slope, nu_offset)
             s0_new[i] = s00 if nalive > 0 else np.inf
             fx += cx
             fy += cy
@@ -1138,8 +1156,9 @@ def advance(nsteps, mid, step0, work,
             contact_on = safe < 4
             check_step = step + (1 if contact_on else min(safe // 4, 50))
         with_contact = contact and contact_on       # (no control flow inside a call of > 30 arguments)
+        s0lo = s0_floor(s0)
         _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce, speed_limit, bad,
-                                    indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0_new, horizon,
+                                    indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0lo, s0_new, horizon,
                                     half_lc, s00, alpha, track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
                                     with_contact, cptr, cidx, c, lc, pbuf)
         group_sums(f, vol, fixed, gptr, gidx, internal)

@@ -335,11 +335,12 @@ class Simulation:
         # ---- the bond table: a row per (family, reference length) where the lengths are few ----
         self.bond_table = None
         if length_table is None or length_table:
-            table = bond_length_table(self.x0, self.bonds, self.ctab, self.stab) \
+            table = bond_length_table(self.x0, self.vol, self.bonds, self.ctab, self.stab) \
                 if self.precision == "float64" else None
             if table is None and length_table:
                 raise ValueError("length_table=True: the bonds have more than 255 (family, reference length) "
-                                 "pairs, or precision is float32 (the table serves the float64 loops)")
+                                 "pairs, the points' volumes differ, or precision is float32 (the table "
+                                 "serves the float64 loops)")
             if table is not None:
                 if self.bonds is bonds:
                     self.bonds = bonds.copy()            # the caller's bonds keep their family codes

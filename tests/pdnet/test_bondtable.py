@@ -1,9 +1,10 @@
 """The bond table's length column (pdnet.bondtable): the same simulation with and without it.
 
 Reference: the engine that recomputes each bond's reference length from the reference positions
-(``length_table=False``, the path LAMMPS' cross-check tests hold to round-off). Reading the
-length from the table must change nothing: the same positions and broken bonds bitwise, states
-and checkpoints in family codes that either engine resumes.
+(``length_table=False``, the path LAMMPS' cross-check tests hold to round-off). The table holds
+each bond's length bitwise, so reading it changes the physics in nothing: the same bonds break,
+and positions agree to the round-off of the force sums (the two loops vectorise their sums in
+their own order); states and checkpoints are in family codes that either engine resumes.
 """
 from __future__ import annotations
 
@@ -33,9 +34,10 @@ def _plate(compat="native", **kw):
 def _aligned_mat(**kw):
     m = fibre_mat((30e-6, 30e-6, 5e-6), FibreProperties(E=1.14e9, strength=55e6, G0=0.304), diameter=2e-6,
                   arrangement="aligned", rng=5, grip_width=3e-6)
-    return m, pdnet.Simulation(m.body, m.material, [pdnet.Velocity("bottom", (0, -2.0, 0)),
-                                                    pdnet.Velocity("top", (0, 2.0, 0))], bonds=m.bonds, dt=1e-10,
-                               **kw)
+    v0 = scenes.linear_profile(m.body, 1, 20.0, 3e-6)
+    return m, pdnet.Simulation(m.body, m.material, [pdnet.Velocity("bottom", (0, -20.0, 0)),
+                                                    pdnet.Velocity("top", (0, 20.0, 0))], bonds=m.bonds, dt=1e-10,
+                               initial_velocity=v0, **kw)
 
 
 @pytest.mark.parametrize("compat", ["native", "lammps"])
@@ -47,15 +49,23 @@ def test_table_changes_nothing(compat, bond_list):
     b = _plate(compat, bond_list=bond_list)
     assert a.bond_table is None and b.bond_table is not None
     assert b.bond_table.n_rows > 1          # the plate has several bond lengths
-    a.run(steps=300, every=100)
-    b.run(steps=300, every=100)
+    ra = a.run(steps=300, every=100)
+    rb = b.run(steps=300, every=100)
     assert a.broken_bonds() > 100           # the crack grew
-    np.testing.assert_array_equal(a.positions, b.positions)
-    np.testing.assert_array_equal(a.reactions(), b.reactions())
+    _same_to_round_off(a, b, ra, rb)
     sa, sb = a.get_state(), b.get_state()
-    for k in sa:
-        np.testing.assert_array_equal(sa[k], sb[k], err_msg=k)
+    np.testing.assert_array_equal(sa["alive"], sb["alive"])       # the same bonds broke
     assert set(np.unique(sb["alive"])) == {0, 1}      # a state holds families, not table rows
+
+
+def _same_to_round_off(a, b, ra=None, rb=None):
+    scale = np.abs(a.positions).max()
+    np.testing.assert_allclose(b.positions, a.positions, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(b.velocities, a.velocities, rtol=0, atol=1e-9 * np.abs(a.velocities).max())
+    np.testing.assert_array_equal(b.damage(), a.damage())
+    if ra is not None:
+        r = ra.series["reaction"]
+        np.testing.assert_allclose(rb.series["reaction"], r, rtol=1e-9, atol=1e-9 * np.abs(r).max())
 
 
 def test_states_move_between_engines_with_and_without_table():
@@ -65,10 +75,10 @@ def test_states_move_between_engines_with_and_without_table():
     b = _plate()
     b.set_state(st)                          # families -> this table's rows
     assert b.broken_bonds() == a.broken_bonds()
+    np.testing.assert_array_equal(b.positions, a.positions)      # restored bitwise
     a.run(steps=150, every=150)
     b.run(steps=150, every=150)
-    np.testing.assert_array_equal(a.positions, b.positions)
-    np.testing.assert_array_equal(a.damage(), b.damage())
+    _same_to_round_off(a, b)
     c = _plate(length_table=False)
     c.set_state(b.get_state())
     np.testing.assert_array_equal(c.bonds.alive, a.bonds.alive)
@@ -82,9 +92,10 @@ def test_families_map_back_and_callers_bonds_keep_their_codes():
     np.testing.assert_array_equal(m.bonds.alive, codes)           # not rewritten with table rows
     np.testing.assert_array_equal(b.bond_table.families(b.bonds.alive), m.bonds.alive)
     for sim in (a, b):
-        sim.run(steps=400, every=400)
-    np.testing.assert_array_equal(a.positions, b.positions)
-    assert a.broken_bond_energy() == b.broken_bond_energy()
+        sim.run(steps=1200, every=400)
+    assert a.broken_bonds() > 0                # fibres broke
+    _same_to_round_off(a, b)
+    assert a.broken_bond_energy() == pytest.approx(b.broken_bond_energy(), rel=1e-12)
     np.testing.assert_array_equal(a.get_state()["alive"], b.get_state()["alive"])
 
 
@@ -98,14 +109,25 @@ def test_many_lengths_fall_back_to_recomputing():
         pdnet.Simulation(body, mat, length_table=True)
 
 
+def test_points_of_different_volumes_recompute():
+    body = scenes.plate(40 * UM, 40 * UM, 5 * UM, 5 * UM)
+    vol = body.volumes.copy()
+    vol[0] *= 1.5
+    other = pdnet.Body(body.positions, vol, lattice_constant=5 * UM)
+    mat = pdnet.PMB(0.6819e27, 15 * UM, 0.00148, density=1250.0)
+    assert pdnet.Simulation(body, mat).bond_table is not None
+    assert pdnet.Simulation(other, mat).bond_table is None
+
+
 def test_table_rows_are_exact_lengths():
     """Each bond's row holds its own reference length bitwise, and both copies of a bond share a row."""
     sim = _plate(reorder=None)
     t = sim.bond_table
     L = sim.bonds.reference_lengths(sim.x0)
     intact = sim.bonds.alive != 0
-    np.testing.assert_array_equal(t.rtab[sim.bonds.alive[intact]], L[intact])
+    np.testing.assert_array_equal(t.rtab[sim.bonds.alive[intact], 0], L[intact])
+    np.testing.assert_array_equal(t.rtab[sim.bonds.alive[intact], 1], sim.c * sim.vol[0])
     np.testing.assert_array_equal(sim.bonds.alive, sim.bonds.alive[sim.bonds.mirror()])
     families = Bonds(sim.bonds.indptr, sim.bonds.indices, t.families(sim.bonds.alive))
-    again = length_table(sim.x0, families, np.array([0.0, sim.c]), np.array([np.inf, np.inf]))
+    again = length_table(sim.x0, sim.vol, families, np.array([0.0, sim.c]), np.array([np.inf, np.inf]))
     np.testing.assert_array_equal(again.rtab, t.rtab)

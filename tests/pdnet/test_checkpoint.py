@@ -75,7 +75,7 @@ def test_killed_run_resumes_bitwise(tmp_path):
             try:
                 state, _ = last_checkpoint(run)
                 written = pdnet.read_run(run)["series"]["step"].size
-            except (ValueError, OSError, KeyError):
+            except (ValueError, OSError, KeyError, RuntimeError):     # (a file being written)
                 continue
             if state["step"] >= 200:
                 break

@@ -249,7 +249,7 @@ def test_kernel_equals_plain_numpy_form(variant, rows, path):
     rtab = K.NO_LENGTHS
     if lengths:
         # each (family, reference length) its own row, the length in the table's column
-        table = length_table(sim.x0, Bonds(sim.bonds.indptr, sim.bonds.indices, code), ctab, stab)
+        table = length_table(sim.x0, sim.vol, Bonds(sim.bonds.indptr, sim.bonds.indices, code), ctab, stab)
         assert table is not None and table.n_rows > len(ctab) - 1
         code = table.rows(sim.x0, sim.bonds, code)
         ctab, stab, rtab = table.ctab, table.stab, table.rtab
