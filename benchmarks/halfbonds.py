@@ -6,7 +6,8 @@ delta = 60 um, band pre-crack, 3.9 M directed bonds), run 20 steps so that the s
 threads (a subprocess each, NUMBA_NUM_THREADS set), both force calls run alternately on the same
 positions until the best time of each is stable (at least 8 rounds, the last 3 without a 2 % gain);
 the rate counts directed bonds (as throughput.py), so a ratio above 1 means the half list computes
-the same forces faster. The machine's load is printed before and after: on a shared machine only
+the same forces faster. Both read the reference lengths from the simulation's bond table (both
+plates are lattices). The machine's load is printed before and after: on a shared machine only
 the ratios mean something, and those of 2 threads only while the load is below 1.
 
 Usage: python benchmarks/halfbonds.py [--big] [--rounds 12]
@@ -25,7 +26,7 @@ sys.path.insert(0, str(REPO))
 UM = 1e-6
 
 
-def big_plate_simulation():
+def big_plate_simulation(**kw):
     """1e6 points: a 5 x 5 mm plate, one 5 um layer, delta = 15 um (3 dx), the throughput plate's material."""
     import pdnet
     from pdnet import scenes
@@ -34,7 +35,7 @@ def big_plate_simulation():
     mat = pdnet.PMB(0.6819e27, 15 * UM, 0.00148, alpha=0.25, density=1250.0)
     v0 = scenes.linear_profile(body, 1, 1.0, 50 * UM)
     return pdnet.Simulation(body, mat, [pdnet.Velocity("bottom", (0, -1.0, 0)), pdnet.Velocity("top", (0, 1.0, 0))],
-                            initial_velocity=v0, dt=1e-3 * 1e-6)
+                            initial_velocity=v0, dt=1e-3 * 1e-6, **kw)
 
 
 def measure(scene: str, rounds: int) -> None:
@@ -58,12 +59,13 @@ def measure(scene: str, rounds: int) -> None:
     def full():
         f[:] = 0.0
         K.bond_forces(x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, code, sim.ctab, sim.stab, s0,
-                      s0_new, f, sim.horizon, sim.half_lc, sim.s00, sim.alpha, bad, cand, track_min=True)
+                      s0_new, f, sim.horizon, sim.half_lc, sim.s00, sim.alpha, bad, cand, track_min=True,
+                      rtab=sim.rtab)
 
     def halfcall():
         f[:] = 0.0
         half_bond_forces(x, sim.x0, sim.vol, half, sim.ctab, sim.stab, s0, s0_new, f, sim.horizon, sim.half_lc,
-                         sim.s00, sim.alpha, bad, acc)
+                         sim.s00, sim.alpha, bad, acc, sim.rtab)
 
     best = {"full": np.inf, "half": np.inf}
     reps = max(1, int(2e7 // sim.bonds.n_directed))

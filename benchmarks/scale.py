@@ -30,6 +30,7 @@ benchmarks/out/scale.json and docs/figures/scale.png.
 
 Usage: python benchmarks/scale.py [--quick] [--max-points 2e6] [--repeat 3] [--threads 1]
        python benchmarks/scale.py --plot-only benchmarks/out/scale.json
+       python benchmarks/scale.py --trade-tables benchmarks/out/scale.json   # into the trade table
 """
 from __future__ import annotations
 
@@ -233,11 +234,23 @@ def main():
     ap.add_argument("--only", default="points,neighbours,compaction")
     ap.add_argument("--plot-only", metavar="JSON", help="summary and plot of a saved run")
     ap.add_argument("--threads", type=int, default=1, help="Numba threads in each measurement")
+    ap.add_argument("--trade-tables", metavar="JSON",
+                    help="write the scale tables of benchmarks/data/tradeoffs.json from a saved run "
+                         "(then python benchmarks/tradeoffs_doc.py rewrites docs/tradeoffs.md)")
     args = ap.parse_args()
     global THREADS
     THREADS = args.threads
     if args.one:
         print(json.dumps(measure_one(*json.loads(args.one))))
+        return
+    if args.trade_tables:
+        data = json.loads(Path(args.trade_tables).read_text())
+        path = Path(__file__).resolve().parent / "data" / "tradeoffs.json"
+        trades = json.loads(path.read_text())
+        for key, table in trade_tables(data).items():
+            trades[key] = table
+            print(f"{key}: {json.dumps(table)}")
+        path.write_text(json.dumps(trades, indent=1) + "\n")
         return
     if args.plot_only:
         data = json.loads(Path(args.plot_only).read_text())
@@ -289,6 +302,52 @@ def main():
     (OUT / f"{name}.json").write_text(json.dumps(data, indent=1))
     plot(data, FIG / f"{name}.png")
     print(f"wrote {OUT / (name + '.json')} and {FIG / (name + '.png')}")
+
+
+def _g3(v: float) -> str:
+    """3 significant digits, as the trade table writes rates: 1.63e8."""
+    m, e = f"{v:.2e}".split("e")
+    return f"{float(m):.3g}e{int(e)}"
+
+
+def _pts(n: int) -> str:
+    return f"{n:,}".replace(",", " ")
+
+
+def trade_tables(data) -> dict:
+    """The trade table's scale, scale_m and compaction tables (benchmarks/data/tradeoffs.json) of a run."""
+    out = {}
+    P, M, C = data["points"], data["neighbours"], data["compaction"]
+    if P:
+        out["scale"] = {"header": ["points (m = 3)", "directed bonds", "ms/step", "bond updates/s (wall)",
+                                   "updates/s (CPU)", "peak RSS", "neighbour list"],
+                        "rows": [[_pts(r["points"]), f"{r['bonds']:.1e}".replace("e+0", "e"), f"{r['step_s'] * 1e3:.3g}",
+                                  _g3(r["rate"]), _g3(r["cpu_rate"]),
+                                  f"{r['rss_mb'] / 1024:.2f} GB" if r["rss_mb"] >= 1024 else f"{r['rss_mb']:.0f} MB",
+                                  f"{r['neighbour_s']:.2f} s"] for r in P]}
+    if M:
+        out["scale_m"] = {"header": ["m on 100 x 100 (1e4 points)"] + [f"{r['m']:g}" for r in M],
+                          "rows": [["neighbours per point"] + [f"{r['neighbours']:.3g}" for r in M],
+                                   ["bond updates/s (wall)"] + [_g3(r["rate"]) for r in M],
+                                   ["bytes per directed bond"] + [f"{r['bytes_per_bond']:.2f}" for r in M]]}
+    if C:
+        on = [r for r in C if r["compact"]]
+        off = [r for r in C if not r["compact"]]
+        if on and off and len(on) == len(off):
+            def ms(rows, last_only=False):
+                base = rows[0]["step_s"]
+                cells = [f"{rows[0]['step_s'] * 1e3:.1f}"]
+                for i, r in enumerate(rows[1:], 1):
+                    ratio = f" ({r['step_s'] / base:.2f}x)" if (not last_only or i == len(rows) - 1) else ""
+                    cells.append(f"{r['step_s'] * 1e3:.1f}{ratio}")
+                return cells
+            out["compaction"] = {"header": ["bonds broken"] + [f"{r['broken_fraction'] * 100:.1f} %" if r["fraction"]
+                                                               else "0" for r in on],
+                                 "rows": [["compact=True, bond bytes per directed bond"]
+                                          + [f"{r['bytes_per_bond']:.1f}" for r in on],
+                                          ["compact=True (wall ms/step)"] + ms(on),
+                                          ["compact=False (wall ms/step)"] + ms(off, last_only=True)]}
+    return out
 
 
 def summary(data):

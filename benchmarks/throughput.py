@@ -7,13 +7,20 @@ thread) runs ``--lammps-steps`` steps; its loop time divided by steps x bonds
 is the cost of one directed bond update (contact and neighbour work included,
 which is what LAMMPS costs). pdnet runs the same scene in its native mode (no
 contact force, the default), natively with each bond evaluated once (``bond_list="half"``) and
-in LAMMPS mode (contact on, as LAMMPS).
+in LAMMPS mode (contact on, as LAMMPS). On this lattice the bonds have 58 distinct reference
+lengths, so pdnet reads them from its bond table (pdnet.bondtable; ``Simulation(length_table=False)``
+recomputes them).
 
 Prints bytes per directed bond, peak RSS, neighbour-list build time and Numba
 compile time (cold cache vs warm cache, in subprocesses), and as its last line
-``ratio pdnet/lammps: 1 thread X, 2 threads Y`` (native mode).
+``ratio pdnet/lammps: 1 thread X, 2 threads Y`` (native mode), the like-for-like row (LAMMPS mode)
+just above it.
 
-Usage: python benchmarks/throughput.py [--steps 200] [--lammps-steps 100]
+Each pdnet configuration is timed ``--repeat`` times (``--steps`` steps each) and LAMMPS run
+``--repeat`` times: the best time counts (the least disturbed on a shared machine); the load
+average is printed before and after.
+
+Usage: python benchmarks/throughput.py [--steps 200] [--lammps-steps 100] [--repeat 3]
 """
 from __future__ import annotations
 
@@ -34,7 +41,7 @@ SHARED = REPO.parent / "shared"
 UM = 1e-6
 
 
-def plate_simulation(compat="native", bond_list="full"):
+def plate_simulation(compat="native", bond_list="full", **kw):
     import pdnet
     from pdnet import scenes
     body = scenes.plate(500 * UM, 500 * UM, 5 * UM, 5 * UM)
@@ -44,24 +51,28 @@ def plate_simulation(compat="native", bond_list="full"):
     v0 = scenes.linear_profile(body, 1, 1.0, 50 * UM)
     return pdnet.Simulation(body, mat, [pdnet.Velocity("bottom", (0, -1.0, 0)), pdnet.Velocity("top", (0, 1.0, 0))],
                             initial_velocity=v0, dt=1e-3 * 1e-6, compat=compat,
-                            setup_bonds=True if compat == "lammps" else None, bond_list=bond_list)
+                            setup_bonds=True if compat == "lammps" else None, bond_list=bond_list, **kw)
 
 
-def run_lammps(steps: int):
+def run_lammps(steps: int, repeat: int = 1):
+    """LAMMPS on plate.in for ``steps`` steps, ``repeat`` times: the least disturbed (shortest) loop."""
     exe = Path(sys.executable).with_name("lmp")
     if not exe.exists():
         return None
     env = dict(os.environ, OMP_NUM_THREADS="1",
                LD_LIBRARY_PATH=str(Path(sys.prefix) / "lib") + ":" + os.environ.get("LD_LIBRARY_PATH", ""))
-    with tempfile.TemporaryDirectory() as tmp:
-        log = Path(tmp) / "log.lammps"
-        subprocess.run([str(exe), "-in", str(SHARED / "lammps" / "plate.in"), "-log", str(log), "-screen", "none",
-                        "-var", "out", str(Path(tmp) / "p"), "-var", "tend", str(steps * 1e-3),
-                        "-var", "ndump", "0", "-var", "nout", str(steps)],
-                       env=env, check=True, capture_output=True)
-        text = log.read_text()
-    bonds = int(re.search(r"total # of bonds = (\d+)", text).group(1))
-    loop = float(re.findall(r"Loop time of ([0-9.eE+-]+) on 1 procs for (\d+) steps", text)[-1][0])
+    loops = []
+    for _ in range(repeat):
+        with tempfile.TemporaryDirectory() as tmp:
+            log = Path(tmp) / "log.lammps"
+            subprocess.run([str(exe), "-in", str(SHARED / "lammps" / "plate.in"), "-log", str(log), "-screen",
+                            "none", "-var", "out", str(Path(tmp) / "p"), "-var", "tend", str(steps * 1e-3),
+                            "-var", "ndump", "0", "-var", "nout", str(steps)],
+                           env=env, check=True, capture_output=True)
+            text = log.read_text()
+        bonds = int(re.search(r"total # of bonds = (\d+)", text).group(1))
+        loops.append(float(re.findall(r"Loop time of ([0-9.eE+-]+) on 1 procs for (\d+) steps", text)[-1][0]))
+    loop = min(loops)
     rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
     return {"bonds": bonds, "seconds": loop, "steps": steps, "rate": bonds * steps / loop, "rss_mb": rss}
 
@@ -88,15 +99,19 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--steps", type=int, default=200, help="pdnet steps per measurement")
     ap.add_argument("--lammps-steps", type=int, default=100, help="LAMMPS steps (0: skip LAMMPS)")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="timings of each configuration (pdnet) and of LAMMPS; the best counts")
     args = ap.parse_args()
     import numba
+    import numpy as np
 
     print(f"machine: {os.cpu_count()} cores, numba {numba.__version__}, max threads {numba.config.NUMBA_NUM_THREADS}")
     ct = compile_times()
     print(f"numba compile: cold cache {ct['cold']:.2f} s, warm cache {ct['warm']:.2f} s "
           f"(import + tiny scene + 2 steps; compile = {ct['cold'] - ct['warm']:.2f} s)")
 
-    lmp = run_lammps(args.lammps_steps) if args.lammps_steps else None
+    print(f"load average before: {os.getloadavg()}")
+    lmp = run_lammps(args.lammps_steps, args.repeat) if args.lammps_steps else None
     if lmp:
         print(f"lammps peri/pmb (1 core): {lmp['bonds']} directed bonds, {lmp['steps']} steps in "
               f"{lmp['seconds']:.2f} s -> {lmp['rate']:.3g} bond updates/s, peak RSS {lmp['rss_mb']:.0f} MB, "
@@ -109,9 +124,13 @@ def main():
             numba.set_num_threads(threads)
             sim = plate_simulation(compat.split()[0], "half" if compat.endswith("half") else "full")
             sim.run(steps=5, every=5)                       # warm (loads the cached kernels)
-            t0 = time.perf_counter()
-            sim.run(steps=args.steps, every=args.steps)
-            dt = time.perf_counter() - t0
+            start = sim.get_state()
+            dt = np.inf
+            for _ in range(args.repeat):                    # the least disturbed of the timings, each from step 5
+                sim.set_state(start)
+                t0 = time.perf_counter()
+                sim.run(steps=args.steps, every=args.steps)
+                dt = min(dt, time.perf_counter() - t0)
             rate = sim.bonds.n_directed * args.steps / dt
             rates[(compat, threads)] = rate
             ratio = f", {rate / lmp['rate']:.2f}x lammps" if lmp else ""
@@ -120,11 +139,16 @@ def main():
                   f"({dt / args.steps * 1e3:.1f} ms/step{ratio}); broken bonds {sim.broken_bonds()}")
     half = plate_simulation("native", "half")._half
     print(f"half list (bond_list='half'): {half.nbytes / sim.bonds.n_directed:.2f} bytes per directed bond")
+    rows = sim.bond_table.n_rows if sim.bond_table is not None else 0
+    lengths = f"reference lengths from the bond table's {rows} rows" if rows else "reference lengths recomputed"
     print(f"bond arrays: {sim.bonds.nbytes / sim.bonds.n_directed:.2f} bytes per directed bond "
-          f"(int32 partner 4 + uint8 state 1 + int64 row pointer per point; reference lengths recomputed)")
+          f"(int32 partner 4 + uint8 code 1 + int64 row pointer per point; {lengths})")
     print(f"neighbour list (cKDTree + CSR): {sim.neighbour_time:.2f} s for {sim.body.n} points")
     print(f"peak RSS (this process): {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
+    print(f"load average after: {os.getloadavg()}")
     if lmp:
+        print(f"like for like (LAMMPS mode, contact on): 1 thread {rates[('lammps', 1)] / lmp['rate']:.2f}, "
+              f"2 threads {rates.get(('lammps', 2), float('nan')) / lmp['rate']:.2f}")
         print(f"ratio pdnet/lammps: 1 thread {rates[('native', 1)] / lmp['rate']:.2f}, "
               f"2 threads {rates.get(('native', 2), float('nan')) / lmp['rate']:.2f}")
     else:

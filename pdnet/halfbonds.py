@@ -3,7 +3,7 @@
 :func:`pdnet.kernels.bond_forces` evaluates every bond from both of its ends
 (each point gathers its own row: no shared writes). This module stores each
 bond once and adds its force to both points, with the same physics
-(``kernels._pmb_bond``, ``kernels._break_row``, the variable critical stretch
+(``kernels._pmb_bond``, ``kernels.break_limit``, the variable critical stretch
 through ``kernels.order_key``).
 
 The reduction. Points are coloured into slabs along one axis (by default the one along which
@@ -39,8 +39,8 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from .bonds import Bonds
-from .kernels import (_BREAK_MARGIN, _KEY_NONE, NO_LENGTHS, _break_row, _nu_line, _pmb_bond, _pmb_bond_r0,
-                      bond_stretch, from_order_key, order_key)
+from .kernels import (_BREAK_MARGIN, _KEY_NONE, FLOOR_ROWS, NO_LENGTHS, _break_row, _nu_line, _pmb_bond, _pmb_bond_r0,
+                      bond_stretch, break_limit, from_order_key, order_key)
 
 __all__ = ["HalfBonds", "half_bonds", "half_bond_forces", "new_accumulator"]
 
@@ -195,12 +195,13 @@ def _stack_buffer(typingctx):
     return sig, codegen
 
 
-def _make_row(families: bool, lengths: bool):
+def _make_row(families: bool, lengths: bool, partner_s0: bool = True):
     """The row loop: ``families`` reads c and s0 per bond from ctab / stab (else ctab[1], no family s0);
-    ``lengths`` reads each bond's reference length and c V from the bond table's columns ``rtab``."""
+    ``lengths`` reads each bond's reference length and c V from the bond table's columns ``rtab``;
+    not ``partner_s0``: candidates against ``s0i`` alone, the floor of s0 (``kernels.s0_floor``)."""
 
     @njit(fastmath={"reassoc", "nsz"}, error_model="numpy", cache=True)
-    def row(k0, k1, xi, yi, zi, x0i, y0i, z0i, vi, s0i, x, x0, vol, indices, code, ctab, stab, rtab, acc,
+    def row(k0, k1, xi, yi, zi, x0i, y0i, z0i, vi, s0i, x, x0, vol, indices, code, ctab, stab, rtab, s0, acc,
             horizon, half_lc, nu_slope, nu_offset):
         """Row i: add each bond's share to its partner's accumulator row; (fx, fy, fz, min-stretch key, candidates)."""
         bx = carray(_stack_buffer(), CHUNK)
@@ -232,10 +233,16 @@ def _make_row(families: bool, lengths: bool):
                 g = nus / r if (intact and r > 0.0) else 0.0      # nu s / r: f_i = -c V_j g del, f_j = +c V_i g del
                 if families:
                     c = ctab[b]
-                    sb = stab[b]
-                    lim = sb if sb < s0i else s0i
-                else:
+                if not partner_s0:
                     lim = s0i
+                    if families:
+                        sb = stab[b]
+                        lim = sb if sb < lim else lim
+                elif families:
+                    lim = break_limit(s0i, s0[j], stab[b])
+                else:
+                    s0j = s0[j]
+                    lim = s0i if s0i < s0j else s0j
                 if lengths:                                       # uniform volumes: c V_j = c V_i
                     fbi = -((rtab[b, 1] if families else cv1) * g)
                     fbj = fbi
@@ -269,7 +276,12 @@ def _make_row(families: bool, lengths: bool):
 _NO_SLOT = np.zeros(0, dtype=np.int64)
 
 
-def _make_slab(row):
+def _make_slab(row, row_floor):
+    """The slab loop over ``row``; with a ``row_floor`` (the bond table's rows), a row whose s0 is
+    within 5 % of the floor runs it instead (``kernels.FLOOR_ROWS``, as the fused loop does)."""
+    floor = row_floor is not None
+    row_floor = row if row_floor is None else row_floor
+
     @njit(error_model="numpy", cache=True)
     def slab(q0, q1, points, x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, s0lo, acc, horizon, half_lc,
              nu_slope, nu_offset):
@@ -279,10 +291,15 @@ def _make_slab(row):
             i = points[q]
             k0 = indptr[i]
             k1 = indptr[i + 1]
-            s0i = s0[i] if s0[i] < s0lo else s0lo      # a lower bound of min(s0_i, s0_j): no s0_j gathered
-            fx, fy, fz, kmin, ncand = row(k0, k1, x[i, 0], x[i, 1], x[i, 2], x0[i, 0], x0[i, 1], x0[i, 2], vol[i],
-                                          s0i, x, x0, vol, indices, code, ctab, stab, rtab, acc, horizon, half_lc,
-                                          nu_slope, nu_offset)
+            s0i = s0[i]
+            if floor and s0lo >= FLOOR_ROWS * s0i:
+                fx, fy, fz, kmin, ncand = row_floor(k0, k1, x[i, 0], x[i, 1], x[i, 2], x0[i, 0], x0[i, 1], x0[i, 2],
+                                                    vol[i], s0lo, x, x0, vol, indices, code, ctab, stab, rtab, s0,
+                                                    acc, horizon, half_lc, nu_slope, nu_offset)
+            else:
+                fx, fy, fz, kmin, ncand = row(k0, k1, x[i, 0], x[i, 1], x[i, 2], x0[i, 0], x0[i, 1], x0[i, 2], vol[i],
+                                              s0i, x, x0, vol, indices, code, ctab, stab, rtab, s0, acc, horizon,
+                                              half_lc, nu_slope, nu_offset)
             acc[i, 0] += fx
             acc[i, 1] += fy
             acc[i, 2] += fz
@@ -311,7 +328,8 @@ def _make_phase(slab):
 
 
 # (families, lengths) -> the phase kernel
-_PHASE = {(fam, lengths): _make_phase(_make_slab(_make_row(fam, lengths)))
+_PHASE = {(fam, lengths): _make_phase(_make_slab(_make_row(fam, lengths),
+                                                 _make_row(fam, lengths, partner_s0=False) if lengths else None))
           for fam in (False, True) for lengths in (False, True)}
 
 

@@ -197,10 +197,11 @@ def _stretch32(i, j, u, x0):
 
 # ---- the row loops, generated from one definition ---------------------------------------------
 
-def _row_loop(float32: bool, variable_s0: bool, family_tables: bool, length_table: bool = False):
+def _row_loop(float32: bool, variable_s0: bool, family_tables: bool, length_table: bool = False,
+              partner_s0: bool = True):
     """The loop over the bonds of one row, for one arithmetic and breaking rule (a Numba kernel).
 
-    ``row(i, k0, k1, xs, xr, vol, indices, code, ctab, stab, rtab, s0i, horizon, half_lc, nu_slope,
+    ``row(i, k0, k1, xs, xr, vol, indices, code, ctab, stab, rtab, s0i, s0, horizon, half_lc, nu_slope,
     nu_offset)`` -> ``(fx, fy, fz, m, ncand)``: the bond force density on point i from bonds
     ``k0:k1``, the count of break candidates (intact bonds within the margin of their limit; the
     exact pass :func:`_break_row` decides) and ``m``: the order key of the row's minimum stretch
@@ -209,10 +210,12 @@ def _row_loop(float32: bool, variable_s0: bool, family_tables: bool, length_tabl
     * ``float32``: ``xs`` = u = x - x0 and ``xr`` = x0 in float32, the stretch of
       :func:`_stretch32`, float32 sums; else ``xs`` = x and ``xr`` = x0 in float64 and the
       stretch of :func:`_pmb_bond` (LAMMPS' operations); both feed the law :func:`_pmb_rk`.
-    * ``variable_s0``: the minimum stretch is kept. The candidates are found against ``s0i``,
-      which the caller passes as ``min(s0_i, min over all points of s0)`` (:func:`s0_floor`): a
-      lower bound of ``min(s0_i, s0_j)`` for every partner, so no partner's s0 is gathered;
-      the exact pass then applies the rule with the partners' own s0 (the same breaks).
+    * ``variable_s0``: the minimum stretch is kept, and the limit takes the partner's s0
+      (``s0[j]``), unless not ``partner_s0``: then the candidates are found against ``s0i``
+      alone, which the caller passes as the floor ``min over all points of s0``
+      (:func:`s0_floor`, a lower bound of ``min(s0_i, s0_j)`` for every partner), so no
+      partner's s0 is gathered; the exact pass applies the rule with the partners' own s0
+      either way (the same breaks).
     * ``family_tables``: c and s0 of each bond from the tables by its code (else c = ``ctab[1]``
       for every intact bond and no family s0: a single-material body).
     * ``length_table`` (float64 only): the reference length of each bond is ``rtab[code, 0]`` and
@@ -229,7 +232,8 @@ def _row_loop(float32: bool, variable_s0: bool, family_tables: bool, length_tabl
         zero, one, margin, key_none = 0.0, 1.0, _BREAK_MARGIN, _KEY_NONE
 
     @njit(fastmath={"reassoc", "nsz"}, error_model="numpy", cache=True)
-    def row(i, k0, k1, xs, xr, vol, indices, code, ctab, stab, rtab, s0i, horizon, half_lc, nu_slope, nu_offset):
+    def row(i, k0, k1, xs, xr, vol, indices, code, ctab, stab, rtab, s0i, s0, horizon, half_lc, nu_slope,
+            nu_offset):
         xi = xs[i, 0]
         yi = xs[i, 1]
         zi = xs[i, 2]
@@ -273,6 +277,9 @@ def _row_loop(float32: bool, variable_s0: bool, family_tables: bool, length_tabl
             fy += dely * fbond
             fz += delz * fbond
             lim = s0i
+            if variable_s0 and partner_s0:
+                s0j = s0[j]
+                lim = lim if lim < s0j else s0j
             if family_tables:
                 sb = stab[b]
                 lim = sb if sb < lim else lim
@@ -297,6 +304,9 @@ _row_forces_const = _row_loop(float32=False, variable_s0=False, family_tables=Tr
 _row_forces32 = _row_loop(float32=True, variable_s0=True, family_tables=True)
 # the two float64 loops with the reference length from the bond table's length column
 _row_forces_r = _row_loop(float32=False, variable_s0=True, family_tables=False, length_table=True)
+# ... and candidates against the floor of s0, no partner's s0 gathered (the fused loop's elastic rows)
+_row_forces_rf = _row_loop(float32=False, variable_s0=True, family_tables=False, length_table=True,
+                           partner_s0=False)
 _row_forces_const_r = _row_loop(float32=False, variable_s0=False, family_tables=True, length_table=True)
 
 
@@ -358,9 +368,15 @@ def _exact_break(x, x0, indptr, indices, code, stab, s0, cand, slot, code_all):
     return nbroken
 
 
+# a row of the fused loop whose s0_i is within 5 % of the floor (s0_floor >= FLOOR_ROWS s0_i) finds its
+# candidates against the floor instead of gathering its partners' s0; other rows gather them (on a
+# damaged body the floor is far below most rows' s0, and the floor would send them all to the exact pass)
+FLOOR_ROWS = 0.95
+
+
 @njit(inline="always")
 def s0_floor(s0):
-    """min over all points of s0 (inf for none): the row loops' lower bound of a partner's s0."""
+    """min over all points of s0 (inf for none): a lower bound of every partner's s0."""
     lo = np.inf
     for i in range(s0.shape[0]):
         lo = s0[i] if s0[i] < lo else lo
@@ -374,26 +390,26 @@ def _forces_pass(x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, s0_new
     n = x.shape[0]
     nu_slope, nu_offset = _nu_line(horizon, half_lc)
     lengths = rtab.shape[0] > 0
-    s0lo = s0_floor(s0)
     for i in prange(n):
         k0 = indptr[i]
         k1 = indptr[i + 1]
         if track_min:
-            s0i = min(s0[i], s0lo)
             if lengths:
                 fx, fy, fz, kmin, ncand = _row_forces_r(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
-                                                        s0i, horizon, half_lc, nu_slope, nu_offset)
+                                                        s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
             else:
                 fx, fy, fz, kmin, ncand = _row_forces(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
-                                                      s0i, horizon, half_lc, nu_slope, nu_offset)
+                                                      s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
             s0_new[i] = np.inf if kmin == _KEY_NONE else s00 - alpha * from_order_key(kmin)
         else:
             if lengths:
                 fx, fy, fz, nalive, ncand = _row_forces_const_r(i, k0, k1, x, x0, vol, indices, code, ctab, stab,
-                                                                rtab, s0[i], horizon, half_lc, nu_slope, nu_offset)
+                                                                rtab, s0[i], s0, horizon, half_lc, nu_slope,
+                                                                nu_offset)
             else:
                 fx, fy, fz, nalive, ncand = _row_forces_const(i, k0, k1, x, x0, vol, indices, code, ctab, stab,
-                                                              rtab, s0[i], horizon, half_lc, nu_slope, nu_offset)
+                                                              rtab, s0[i], s0, horizon, half_lc, nu_slope,
+                                                              nu_offset)
             s0_new[i] = s00 if nalive > 0 else np.inf
         fx += f[i, 0]
         fy += f[i, 1]
@@ -821,11 +837,10 @@ def bond_forces32(u, x0, vol, indptr, indices, code, slot, code_all, ctab32, sta
     stab32 = stab.astype(np.float32)
     h32 = np.float32(horizon)
     hl32 = np.float32(half_lc)
-    s0lo = np.float32(s0_floor(s0_32))
     for i in prange(n):
-        s0i = min(s0_32[i], s0lo)
         fx, fy, fz, kmin, ncand = _row_forces32(i, indptr[i], indptr[i + 1], u, x0, vol, indices, code,
-                                                ctab32, stab32, NO_LENGTHS, s0i, h32, hl32, nu_slope, nu_offset)
+                                                ctab32, stab32, NO_LENGTHS, s0_32[i], s0_32, h32, hl32,
+                                                nu_slope, nu_offset)
         gx = f[i, 0] + fx
         gy = f[i, 1] + fy
         gz = f[i, 2] + fz
@@ -1041,7 +1056,6 @@ def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce,
     nu_slope32 = np.float32(nu_slope)
     nu_offset32 = np.float32(nu_offset)
     lengths = rtab.shape[0] > 0
-    s0lo32 = np.float32(s0lo)           # (rounding keeps the order: the floor of the float32 mirror)
     for i in prange(n):
         if with_contact:
             cx, cy, cz = _contact_row(i, x, x0, vol, cptr, cidx, c, horizon, lc)
@@ -1053,34 +1067,38 @@ def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce,
         k1 = indptr[i + 1]
         if f32:
             bx, by, bz, kmin32, ncand = _row_forces32(i, k0, k1, u32, x032, vol32, indices, code, ctab32,
-                                                      stab32, rtab, min(s032[i], s0lo32), h32, hl32, nu_slope32,
+                                                      stab32, rtab, s032[i], s032, h32, hl32, nu_slope32,
                                                       nu_offset32)
             fx = cx + bx
             fy = cy + by
             fz = cz + bz
             s0_new[i] = np.inf if kmin32 == _KEY32_NONE else s00 - alpha * np.float64(_from_order_key32(kmin32))
         elif track_min:
-            s0i = min(s0[i], s0lo)
-            if lengths:
+            s0i = s0[i]
+            if lengths and s0lo >= FLOOR_ROWS * s0i:
+                # s0_i within 5 % of the floor: candidates against the floor, no partner's s0 gathered
+                fx, fy, fz, kmin, ncand = _row_forces_rf(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
+                                                         s0lo, s0, horizon, half_lc, nu_slope, nu_offset)
+            elif lengths:
                 fx, fy, fz, kmin, ncand = _row_forces_r(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
-                                                        s0i, horizon, half_lc, nu_slope, nu_offset)
+                                                        s0i, s0, horizon, half_lc, nu_slope, nu_offset)
             else:
                 fx, fy, fz, kmin, ncand = _row_forces(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
-                                                      s0i, horizon, half_lc, nu_slope, nu_offset)
+                                                      s0i, s0, horizon, half_lc, nu_slope, nu_offset)
             s0_new[i] = np.inf if kmin == _KEY_NONE else s00 - alpha * from_order_key(kmin)
             fx += cx
             fy += cy
             fz += cz
         elif lengths:
             fx, fy, fz, nalive, ncand = _row_forces_const_r(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
-                                                            s0[i], horizon, half_lc, nu_slope, nu_offset)
+                                                            s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
             s0_new[i] = s00 if nalive > 0 else np.inf
             fx += cx
             fy += cy
             fz += cz
         else:
             fx, fy, fz, nalive, ncand = _row_forces_const(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
-                                                          s0[i], horizon, half_lc, nu_slope, nu_offset)
+                                                          s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
             s0_new[i] = s00 if nalive > 0 else np.inf
             fx += cx
             fy += cy

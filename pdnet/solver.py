@@ -208,8 +208,8 @@ class Simulation:
         breaking does not write into the caller's ``Bonds``).
     bond_list : "full" (default) or "half"
         "half": each bond evaluated once (:mod:`pdnet.halfbonds`: the pairs stored once, a
-        slab-coloured reduction whose order does not depend on the thread count), about 1.35x the
-        bond throughput where rows are long (~200 bonds), 1.04x at 14 (docs/engine.md); a step loop
+        slab-coloured reduction whose order does not depend on the thread count), about 1.15x the
+        bond throughput where rows are long (~200 bonds), 0.95x at 14 (docs/engine.md); a step loop
         in Python instead of the fused one, the bonds' codes copied back to ``bonds`` whenever the
         loop returns (for observers). Native float64 runs without contact or compaction only.
         Results agree with "full" to the round-off of the force sums' order.
@@ -349,7 +349,7 @@ class Simulation:
                 self.bond_table = table
         self.rtab = K.NO_LENGTHS if self.bond_table is None else self.bond_table.rtab
         if families:
-            self._codes0 = self.bonds.alive.copy()      # each bond's family, kept for broken_bond_energy()
+            self._codes0 = self.bonds.alive.copy()      # each bond's row at set-up, for broken_bond_energy()
         self.state = State(x=self.x0.copy(), v=v, f=np.zeros((n, 3)), s0=np.full(n, np.inf),
                            s0_new=np.full(n, np.inf), internal=np.zeros((len(bc.driven), 3)), vfix=vfix,
                            fixed=fixed, bforce=bforce, indptr=self.bonds.indptr,

@@ -1,0 +1,97 @@
+"""The bond table's length column and the vector width: the step loop with and without each, ratio in one run.
+
+Scenes: the plate of benchmarks/throughput.py (10 000 points, delta = 12 dx, 3.9 M directed bonds,
+58 distinct bond lengths) and, with ``--big``, the 1e6-point plate of benchmarks/halfbonds.py
+(delta = 3 dx, 28 M directed bonds, 8 lengths). For each scene, in one subprocess per vector width
+(``PDNET_VECTOR_WIDTH=256`` turns pdnet's 512-bit request off, pdnet/_target.py), two simulations of
+the same scene, ``length_table=False`` (each reference length recomputed from both ends) and the
+default (lengths from the table), run ``sim.run(steps, observers=[])`` alternately until the best
+time of each is stable; 1 Numba thread unless ``--threads``. Prints directed bond updates/s and the
+ratios (table / recomputed; 512 / 256 bits), and the load average before and after: on a shared
+machine only the ratios mean something.
+
+Usage: python benchmarks/bond_table.py [--big] [--steps 50] [--threads 1]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+
+def measure(scene: str, steps: int) -> None:
+    """In this process: best seconds per step of the two simulations; prints a RESULT line."""
+    import numpy as np
+    from benchmarks.halfbonds import big_plate_simulation
+    from benchmarks.throughput import plate_simulation
+    from pdnet import _target
+
+    make = plate_simulation if scene == "plate" else big_plate_simulation
+    sims = {}
+    for name, lt in (("recomputed", False), ("table", None)):
+        sim = make(length_table=lt)
+        sim.run(steps=20, observers=[])         # deformed, warm
+        sims[name] = sim
+    assert sims["table"].bond_table is not None and sims["recomputed"].bond_table is None
+    best = {k: np.inf for k in sims}
+    stable = 0
+    for r in range(30):
+        old = dict(best)
+        for name, sim in sims.items():
+            t0 = time.perf_counter()
+            sim.run(steps=steps, observers=[])
+            best[name] = min(best[name], (time.perf_counter() - t0) / steps)
+        stable = stable + 1 if all(best[k] > 0.98 * old[k] for k in best) else 0
+        if stable >= 3 and r >= 5:
+            break
+    b = sims["table"].bonds.n_directed
+    print(f"RESULT {scene} width={512 if _target.WIDE_VECTORS else 256} rows={sims['table'].bond_table.n_rows} "
+          f"recomputed {b / best['recomputed']:.4g} table {b / best['table']:.4g} updates/s "
+          f"ratio {best['recomputed'] / best['table']:.3f}")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--big", action="store_true", help="also the 1e6-point plate")
+    ap.add_argument("--steps", type=int, default=50, help="steps per timing")
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--_measure", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args._measure:
+        measure(args._measure, args.steps)
+        return
+    print(f"load average before: {os.getloadavg()}")
+    rates = {}
+    for scene in ("plate", "big") if args.big else ("plate",):
+        for width in ("512", "256"):
+            env = dict(os.environ, NUMBA_NUM_THREADS=str(args.threads))
+            env.pop("NUMBA_CPU_FEATURES", None)
+            if width == "256":
+                env["PDNET_VECTOR_WIDTH"] = "256"
+            else:
+                env.pop("PDNET_VECTOR_WIDTH", None)
+            steps = args.steps if scene == "plate" else max(2, args.steps // 10)
+            out = subprocess.run([sys.executable, __file__, "--_measure", scene, "--steps", str(steps)],
+                                 env=env, capture_output=True, text=True)
+            if out.returncode:
+                print(out.stderr[-2000:])
+                raise SystemExit(f"{scene}, {width} bits failed")
+            line = [ln for ln in out.stdout.splitlines() if ln.startswith("RESULT")][-1]
+            print(line)
+            f = line.split()
+            rates[scene, f[2]] = (float(f[5]), float(f[7]))
+        w512 = next(v for k, v in rates.items() if k[0] == scene and k[1] == "width=512")
+        w256 = next(v for k, v in rates.items() if k[0] == scene and k[1] == "width=256")
+        print(f"{scene}: 512 / 256 bits: recomputed {w512[0] / w256[0]:.3f}, table {w512[1] / w256[1]:.3f}; "
+              f"table 512 bits / recomputed 256 bits {w512[1] / w256[0]:.3f}")
+    print(f"load average after: {os.getloadavg()}")
+
+
+if __name__ == "__main__":
+    main()
