@@ -40,11 +40,8 @@ def _aligned_mat(**kw):
                                initial_velocity=v0, **kw)
 
 
-@pytest.mark.parametrize("compat", ["native", "lammps"])
-@pytest.mark.parametrize("bond_list", ["full", "half"])
+@pytest.mark.parametrize("compat, bond_list", [("native", "full"), ("lammps", "full"), ("native", "half")])
 def test_table_changes_nothing(compat, bond_list):
-    if bond_list == "half" and compat == "lammps":
-        pytest.skip("the half list runs natively")
     a = _plate(compat, length_table=False, bond_list=bond_list)
     b = _plate(compat, bond_list=bond_list)
     assert a.bond_table is None and b.bond_table is not None
