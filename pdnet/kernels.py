@@ -1090,6 +1090,8 @@ def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce,
             fy += cy
             fz += cz
         elif lengths:
+            # (the two constant-s0 branches stay written out: as one nested if/else the throughput plate's
+            # variable-s0 path ran ~5 % slower, benchmarks/throughput.py, two runs each)
             fx, fy, fz, nalive, ncand = _row_forces_const_r(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
                                                             s0[i], s0, horizon, half_lc, nu_slope, nu_offset)
             s0_new[i] = s00 if nalive > 0 else np.inf
