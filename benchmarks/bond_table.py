@@ -2,13 +2,13 @@
 
 Scenes: the plate of benchmarks/throughput.py (10 000 points, delta = 12 dx, 3.9 M directed bonds,
 58 distinct bond lengths) and, with ``--big``, the 1e6-point plate of benchmarks/halfbonds.py
-(delta = 3 dx, 28 M directed bonds, 8 lengths). For each scene, in one subprocess per vector width
+(delta = 3 dx, 28 M directed bonds, 6 lengths). For each scene, in one subprocess per vector width
 (``PDNET_VECTOR_WIDTH=256`` turns pdnet's 512-bit request off, pdnet/_target.py), two simulations of
 the same scene, ``length_table=False`` (each reference length recomputed from both ends) and the
-default (lengths from the table), run ``sim.run(steps, observers=[])`` alternately until the best
-time of each is stable; 1 Numba thread unless ``--threads``. Prints directed bond updates/s and the
-ratios (table / recomputed; 512 / 256 bits), and the load average before and after: on a shared
-machine only the ratios mean something.
+default (lengths from the table), run ``sim.run(steps, observers=[])`` alternately, each timing from
+the same state (20 steps in), until the best time of each is stable; 1 Numba thread unless
+``--threads``. Prints directed bond updates/s and the ratios (table / recomputed; 512 / 256 bits),
+and the load average before and after: on a shared machine only the ratios mean something.
 
 Usage: python benchmarks/bond_table.py [--big] [--steps 50] [--threads 1]
 """
@@ -34,16 +34,19 @@ def measure(scene: str, steps: int) -> None:
 
     make = plate_simulation if scene == "plate" else big_plate_simulation
     sims = {}
+    start = {}
     for name, lt in (("recomputed", False), ("table", None)):
         sim = make(length_table=lt)
         sim.run(steps=20, observers=[])         # deformed, warm
         sims[name] = sim
+        start[name] = sim.get_state()           # every timing starts here
     assert sims["table"].bond_table is not None and sims["recomputed"].bond_table is None
     best = {k: np.inf for k in sims}
     stable = 0
     for r in range(30):
         old = dict(best)
         for name, sim in sims.items():
+            sim.set_state(start[name])
             t0 = time.perf_counter()
             sim.run(steps=steps, observers=[])
             best[name] = min(best[name], (time.perf_counter() - t0) / steps)
@@ -86,8 +89,7 @@ def main():
             print(line)
             f = line.split()
             rates[scene, f[2]] = (float(f[5]), float(f[7]))
-        w512 = next(v for k, v in rates.items() if k[0] == scene and k[1] == "width=512")
-        w256 = next(v for k, v in rates.items() if k[0] == scene and k[1] == "width=256")
+        w512, w256 = rates[scene, "width=512"], rates[scene, "width=256"]
         print(f"{scene}: 512 / 256 bits: recomputed {w512[0] / w256[0]:.3f}, table {w512[1] / w256[1]:.3f}; "
               f"table 512 bits / recomputed 256 bits {w512[1] / w256[0]:.3f}")
     print(f"load average after: {os.getloadavg()}")

@@ -1,8 +1,9 @@
 """The machine code Numba generates for pdnet's kernels: 512-bit vectors where the CPU has AVX-512.
 
 LLVM's tuning for Intel server CPUs prefers 256-bit vectors even where 512-bit registers exist
-(``prefer-256-bit``). The bond loops are bound by their gathers and packed arithmetic, and run
-11-14 % faster with 512-bit vectors on an AVX-512 machine (``docs/engine.md``). So unless the
+(``prefer-256-bit``). The bond loops are bound by their gathers and packed arithmetic: with
+512-bit vectors rows of ~400 bonds run 1.26x faster, rows of 28 bonds (delta = 3 dx) 0.93x, as
+they leave a longer scalar remainder (``benchmarks/bond_table.py``, ``docs/engine.md``). So unless the
 user chose the features (``NUMBA_CPU_FEATURES``) or opts out (``PDNET_VECTOR_WIDTH=256``),
 pdnet asks Numba for the host's features without that preference. This is Numba's process-wide
 setting: it applies to what Numba compiles after pdnet is imported, in this process (code it

@@ -216,8 +216,9 @@ class Simulation:
     length_table : bool or None
         None (default): where the bonds have at most 255 distinct (family, reference length)
         pairs (a lattice), each pair gets a row of the bond table (:mod:`pdnet.bondtable`) and the
-        float64 force loops read a bond's reference length from it instead of recomputing it
-        from both ends' reference positions (bitwise the same length: the same results, faster).
+        float64 force loops read a bond's reference length (and c V) from it instead of recomputing
+        it from both ends' reference positions (bitwise the same values: the same bonds break, the
+        force sums agree to round-off; faster).
         False: always recompute. True: require the table (an error where it cannot be built).
         The bonds' codes in :attr:`bonds` are then table rows; :meth:`get_state`, run files and
         checkpoints hold the families as always (:attr:`bond_table` maps them).
