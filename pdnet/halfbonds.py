@@ -40,7 +40,7 @@ from numba.extending import intrinsic
 
 from .bonds import Bonds
 from .kernels import (_BREAK_MARGIN, _KEY_NONE, FLOOR_ROWS, NO_LENGTHS, _break_row, _nu_line, _pmb_bond, _pmb_bond_r0,
-                      bond_stretch, break_limit, from_order_key, order_key)
+                      _u, bond_stretch, break_limit, from_order_key, order_key)
 
 __all__ = ["HalfBonds", "half_bonds", "half_bond_forces", "new_accumulator"]
 
@@ -217,8 +217,9 @@ def _make_row(families: bool, lengths: bool, partner_s0: bool = True):
         cv1 = rtab[1, 1] if lengths else 0.0              # one material's c V (every row's)
         for c0 in range(k0, k1, CHUNK):
             c1 = min(c0 + CHUNK, k1)
-            for k in range(c0, c1):
-                j = indices[k]
+            for kk in range(c0, c1):
+                k = _u(kk)
+                j = _u(indices[k])
                 b = code[k]
                 intact = b != 0
                 delx = xi - x[j, 0]
@@ -252,19 +253,19 @@ def _make_row(families: bool, lengths: bool, partner_s0: bool = True):
                 fx += delx * fbi
                 fy += dely * fbi
                 fz += delz * fbi
-                bx[k - c0] = delx * fbj
-                by[k - c0] = dely * fbj
-                bz[k - c0] = delz * fbj
-                bs[k - c0] = stretch if intact else np.inf
+                bx[kk - c0] = delx * fbj
+                by[kk - c0] = dely * fbj
+                bz[kk - c0] = delz * fbj
+                bs[kk - c0] = stretch if intact else np.inf
                 key = order_key(stretch) if intact else _KEY_NONE
                 kmin = key if key < kmin else kmin
                 ncand += 1 if (intact and stretch > lim - _BREAK_MARGIN) else 0
-            for k in range(c0, c1):
-                j = indices[k]
-                acc[j, 0] -= bx[k - c0]
-                acc[j, 1] -= by[k - c0]
-                acc[j, 2] -= bz[k - c0]
-                sk = bs[k - c0]
+            for kk in range(c0, c1):
+                j = _u(indices[_u(kk)])
+                acc[j, 0] -= bx[kk - c0]
+                acc[j, 1] -= by[kk - c0]
+                acc[j, 2] -= bz[kk - c0]
+                sk = bs[kk - c0]
                 sj = acc[j, 3]
                 acc[j, 3] = sk if sk < sj else sj
         return fx, fy, fz, kmin, ncand

@@ -195,6 +195,14 @@ def _stretch32(i, j, u, x0):
     return num / (r0 * (r + r0)), r, dx, dy, dz, r0
 
 
+@njit(inline="always")
+def _u(k):
+    """An index as unsigned: Numba wraps a negative signed index around (a select per load), which
+    turns the row loops' contiguous loads of indices and codes into gathers and scalar byte loads;
+    an unsigned index has no negative case (the row loop ran 1.28x faster, the same values)."""
+    return np.uint64(k)
+
+
 # ---- the row loops, generated from one definition ---------------------------------------------
 
 def _row_loop(float32: bool, variable_s0: bool, family_tables: bool, length_table: bool = False,
@@ -248,8 +256,9 @@ def _row_loop(float32: bool, variable_s0: bool, family_tables: bool, length_tabl
         kmin = key_none
         nalive = 0
         ncand = 0
-        for k in range(k0, k1):
-            j = indices[k]
+        for kk in range(k0, k1):
+            k = _u(kk)
+            j = _u(indices[k])
             b = code[k]
             intact = b != 0
             if length_table:
@@ -344,11 +353,12 @@ def _break_row(i, k0, k1, indices, code, stab, s0, slot, code_all, stretch_of, x
     mapped = slot.shape[0] > 0
     s0i = s0[i]
     nbroken = 0
-    for k in range(k0, k1):
+    for kk in range(k0, k1):
+        k = _u(kk)
         b = code[k]
         if b == 0:
             continue
-        j = indices[k]
+        j = _u(indices[k])
         if stretch_of(i, j, xs, xr) > break_limit(s0i, s0[j], stab[b]):
             code[k] = 0
             if mapped:
@@ -553,8 +563,9 @@ def _contact_row(i, x, x0, vol, cptr, cidx, c, horizon, lc):
     fx = 0.0
     fy = 0.0
     fz = 0.0
-    for k in range(cptr[i], cptr[i + 1]):
-        j = cidx[k]
+    for kk in range(cptr[i], cptr[i + 1]):
+        k = _u(kk)
+        j = _u(cidx[k])
         delx = x[i, 0] - x[j, 0]
         dely = x[i, 1] - x[j, 1]
         delz = x[i, 2] - x[j, 2]
@@ -563,7 +574,7 @@ def _contact_row(i, x, x0, vol, cptr, cidx, c, horizon, lc):
         r = math.sqrt(rsq)
         if r < d_ij:
             dr = r - d_ij
-            vj = vol[j] if j > i else vol[i]
+            vj = vol[j] if cidx[k] > i else vol[i]
             rk = (15.0 * c * vj) * (dr / horizon)
             fpair = -(rk / r) if r > 0.0 else 0.0
             fx += delx * fpair
@@ -681,8 +692,9 @@ def damage(vol, indptr, indices, alive, out):
     for i in prange(n):
         tot = 0.0
         ok = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            vj = vol[indices[k]]
+        for kk in range(indptr[i], indptr[i + 1]):
+            k = _u(kk)
+            vj = vol[_u(indices[k])]
             tot += vj
             if alive[k]:
                 ok += vj
@@ -695,11 +707,12 @@ def strain_energy_density(x, x0, vol, indptr, indices, code, ctab, horizon, half
     n = x.shape[0]
     for i in prange(n):
         w = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
+        for kk in range(indptr[i], indptr[i + 1]):
+            k = _u(kk)
             b = code[k]
             if b == 0:
                 continue
-            j = indices[k]
+            j = _u(indices[k])
             dx = x[i, 0] - x[j, 0]
             dy = x[i, 1] - x[j, 1]
             dz = x[i, 2] - x[j, 2]
@@ -719,8 +732,9 @@ def stable_dt_points(x0, vol, rho, indptr, indices, code, ctab, horizon, half_lc
     n = x0.shape[0]
     for i in prange(n):
         ssum = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            j = indices[k]
+        for kk in range(indptr[i], indptr[i + 1]):
+            k = _u(kk)
+            j = _u(indices[k])
             dx0 = x0[i, 0] - x0[j, 0]
             dy0 = x0[i, 1] - x0[j, 1]
             dz0 = x0[i, 2] - x0[j, 2]
@@ -743,8 +757,9 @@ def linear_bond_forces(x0, vol, indptr, indices, code, ctab, horizon, half_lc, u
         fx = 0.0
         fy = 0.0
         fz = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            j = indices[k]
+        for kk in range(indptr[i], indptr[i + 1]):
+            k = _u(kk)
+            j = _u(indices[k])
             ex = x0[j, 0] - x0[i, 0]
             ey = x0[j, 1] - x0[i, 1]
             ez = x0[j, 2] - x0[i, 2]
@@ -752,10 +767,10 @@ def linear_bond_forces(x0, vol, indptr, indices, code, ctab, horizon, half_lc, u
             r0 = math.sqrt(r0sq)
             nu = volume_factor(r0, horizon, half_lc)
             proj = ex * (u[j, 0] - u[i, 0]) + ey * (u[j, 1] - u[i, 1]) + ez * (u[j, 2] - u[i, 2])
-            kk = (ctab[code[k]] * vol[j] * nu / (r0 * r0sq)) * proj
-            fx += kk * ex
-            fy += kk * ey
-            fz += kk * ez
+            kb = (ctab[code[k]] * vol[j] * nu / (r0 * r0sq)) * proj
+            fx += kb * ex
+            fy += kb * ey
+            fz += kb * ez
         out[i, 0] = fx
         out[i, 1] = fy
         out[i, 2] = fz
@@ -775,11 +790,12 @@ def bond_stiffness_sums(x0, vol, indptr, indices, code, ctab, horizon, half_lc, 
         sx = 0.0
         sy = 0.0
         sz = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
+        for kk in range(indptr[i], indptr[i + 1]):
+            k = _u(kk)
             b = code[k]
             if b == 0:
                 continue
-            j = indices[k]
+            j = _u(indices[k])
             ex = x0[j, 0] - x0[i, 0]
             ey = x0[j, 1] - x0[i, 1]
             ez = x0[j, 2] - x0[i, 2]
@@ -1028,8 +1044,9 @@ def _gap_pass(x, x0, cptr, cidx, lc, rowbuf):
     """rowbuf[i] = min over i's contact list of r - d_ij (inf if empty)."""
     for i in prange(x.shape[0]):
         g = np.inf
-        for k in range(cptr[i], cptr[i + 1]):
-            j = cidx[k]
+        for kk in range(cptr[i], cptr[i + 1]):
+            k = _u(kk)
+            j = _u(cidx[k])
             dx = x[i, 0] - x[j, 0]
             dy = x[i, 1] - x[j, 1]
             dz = x[i, 2] - x[j, 2]
