@@ -1,35 +1,74 @@
-"""The machine code Numba generates for pdnet's kernels: 512-bit vectors where the CPU has AVX-512.
+"""The vector width of pdnet's bond loops: 512 bits for long rows on AVX-512 CPUs, 256 for short ones.
 
 LLVM's tuning for Intel server CPUs prefers 256-bit vectors even where 512-bit registers exist
-(``prefer-256-bit``). The bond loops are bound by their gathers and packed arithmetic: with
-512-bit vectors rows of ~400 bonds run 1.26x faster, rows of 28 bonds (delta = 3 dx) 0.93x, as
-they leave a longer scalar remainder (``benchmarks/bond_table.py``, ``docs/engine.md``). So unless the
-user chose the features (``NUMBA_CPU_FEATURES``) or opts out (``PDNET_VECTOR_WIDTH=256``),
-pdnet asks Numba for the host's features without that preference. This is Numba's process-wide
-setting: it applies to what Numba compiles after pdnet is imported, in this process (code it
-compiled before keeps its width). Results change only by the order of the vectorised force
+(``prefer-256-bit``). For the bond loops neither width is best everywhere: with 512-bit vectors a
+row of ~400 bonds (the throughput plate, delta = 12 dx) runs 1.12x faster, but a row of 28 bonds
+(delta = 3 dx) 0.82x and a fibre mat's rows of 8-9 bonds 0.91x, since a short row leaves a longer
+scalar remainder after its 8-wide iterations (``benchmarks/bond_table.py``, ``docs/engine.md``).
+
+So the fused step loop is compiled in both widths (``kernels.ADVANCE``) and a simulation picks one at
+set-up from its bonds per point (:func:`row_width`). The width is set per kernel, through LLVM's
+function attribute ``prefer-vector-width`` (:func:`vector_width`, called inside the kernel's parallel
+loop, which is the function LLVM vectorises): Numba's process-wide settings are left alone, so code
+the user compiles with Numba is not changed by importing pdnet. ``PDNET_VECTOR_WIDTH=256`` or ``512``
+makes every simulation pick that width. Results change only by the order of the vectorised force
 sums (round-off); they stay the same for any number of threads.
 """
 from __future__ import annotations
 
 import os
 
-from numba.core import config
+from numba import types
+from numba.core import errors
+from numba.extending import intrinsic
+
+# bonds per point from which the 512-bit step loop is the faster one, on AVX-512 hosts: 0.82x at 28,
+# 1.12x at ~390 (benchmarks/bond_table.py); benchmarks/scale.py --only neighbours, in both widths,
+# puts the crossing between m = 4 (46 bonds per point) and m = 6 (106)
+WIDE_ROWS = 64
 
 
-def _prefer_wide_vectors() -> bool:
-    """Set Numba's CPU features to the host's, without prefer-256-bit, on an AVX-512 x86 CPU."""
-    if config.CPU_FEATURES is not None or os.environ.get("PDNET_VECTOR_WIDTH", "") == "256":
-        return False
+def _host_avx512() -> bool:
     try:
         import llvmlite.binding as ll
-        features = ll.get_host_cpu_features()
+        return bool(ll.get_host_cpu_features().get("avx512f", False))
     except RuntimeError:            # no feature detection on this platform
         return False
-    if not features.get("avx512f", False):
-        return False
-    config.CPU_FEATURES = features.flatten() + ",-prefer-256-bit"
-    return True
 
 
-WIDE_VECTORS = _prefer_wide_vectors()
+def _forced_width() -> int | None:
+    value = os.environ.get("PDNET_VECTOR_WIDTH", "").strip()
+    if value == "":
+        return None
+    if value not in ("256", "512"):
+        raise ValueError(f"PDNET_VECTOR_WIDTH must be 256 or 512, got {value!r}")
+    return int(value)
+
+
+HOST_AVX512 = _host_avx512()
+FORCED_WIDTH = _forced_width()
+
+
+def row_width(bonds_per_point: float) -> int:
+    """The vector width [bits] of the step loop for a body with this many directed bonds per point."""
+    if FORCED_WIDTH is not None:
+        return FORCED_WIDTH
+    return 512 if HOST_AVX512 and bonds_per_point >= WIDE_ROWS else 256
+
+
+@intrinsic
+def vector_width(typingctx, bits):
+    """``vector_width(512)`` inside a kernel: LLVM may vectorise the function it is lowered into
+    with vectors of that many bits (its ``prefer-vector-width`` attribute); nothing at run time.
+    The argument must be a compile-time constant (a literal or a closure's integer)."""
+    if not isinstance(bits, types.IntegerLiteral):
+        raise errors.TypingError("vector_width needs a constant number of bits")
+    width = bits.literal_value
+    if width not in (128, 256, 512):
+        raise errors.TypingError(f"vector_width: {width} bits is not a vector width")
+
+    def codegen(context, builder, signature, args):
+        # llvmlite knows only LLVM's enum attributes by name; a string attribute is written as is
+        set.add(builder.function.attributes, f'"prefer-vector-width"="{width}"')
+        return context.get_dummy_value()
+    return types.void(bits), codegen

@@ -39,6 +39,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from .bonds import Bonds
+from ._target import vector_width
 from .kernels import (_BREAK_MARGIN, _KEY_NONE, FLOOR_ROWS, NO_LENGTHS, _break_row, _nu_line, _pmb_bond, _pmb_bond_r0,
                       _u, bond_stretch, break_limit, from_order_key, order_key)
 
@@ -204,6 +205,7 @@ def _make_row(families: bool, lengths: bool, partner_s0: bool = True):
     def row(k0, k1, xi, yi, zi, x0i, y0i, z0i, vi, s0i, x, x0, vol, indices, code, ctab, stab, rtab, s0, acc,
             horizon, half_lc, nu_slope, nu_offset):
         """Row i: add each bond's share to its partner's accumulator row; (fx, fy, fz, min-stretch key, candidates)."""
+        vector_width(512)                 # (each bond once pays off on long rows: the wide vectors)
         bx = carray(_stack_buffer(), CHUNK)
         by = carray(_stack_buffer(), CHUNK)
         bz = carray(_stack_buffer(), CHUNK)

@@ -38,6 +38,7 @@ import numpy as np
 
 from . import __version__
 from . import _convert as cv
+from ._target import row_width
 from .body import Body
 from . import kernels as K
 from .bonds import Bonds, find_bonds
@@ -208,8 +209,8 @@ class Simulation:
         breaking does not write into the caller's ``Bonds``).
     bond_list : "full" (default) or "half"
         "half": each bond evaluated once (:mod:`pdnet.halfbonds`: the pairs stored once, a
-        slab-coloured reduction whose order does not depend on the thread count), 1.05-1.09x the
-        default step loop where rows are long (~200 bonds), 0.95x at 14 (docs/engine.md); a step loop
+        slab-coloured reduction whose order does not depend on the thread count), 1.11-1.15x the
+        default step loop on 1 thread where rows are long (~200 bonds), 1.05x at 14 (docs/engine.md); a step loop
         in Python instead of the fused one, the bonds' codes copied back to ``bonds`` whenever the
         loop returns (for observers). Native float64 runs without contact or compaction only.
         Results agree with "full" to the round-off of the force sums' order.
@@ -222,6 +223,10 @@ class Simulation:
         False: always recompute. True: require the table (an error where it cannot be built).
         The bonds' codes in :attr:`bonds` are then table rows; :meth:`get_state`, run files and
         checkpoints hold the families as always (:attr:`bond_table` maps them).
+
+    The fused step loop's vector width (:attr:`vector_width`, bits) is chosen at set-up from the
+    directed bonds per point (:func:`pdnet._target.row_width`: 512 on AVX-512 CPUs from 64 bonds per
+    point, else 256; ``PDNET_VECTOR_WIDTH`` forces one); it changes the force sums' round-off only.
     """
 
     def __init__(self, body: Body, material: PMB, boundary=(), *, initial_velocity=None,
@@ -349,6 +354,9 @@ class Simulation:
                 self.ctab, self.stab = table.ctab, table.stab
                 self.bond_table = table
         self.rtab = K.NO_LENGTHS if self.bond_table is None else self.bond_table.rtab
+        # the step loop's vector width, from the rows' length at set-up (pdnet._target): fixed for the run
+        self.vector_width = row_width(self.bonds.n_directed / max(n, 1))
+        self._step_loop = K.ADVANCE[self.vector_width]
         if families:
             self._codes0 = self.bonds.alive.copy()      # each bond's row at set-up, for broken_bond_energy()
         self.state = State(x=self.x0.copy(), v=v, f=np.zeros((n, 3)), s0=np.full(n, np.inf),
@@ -559,7 +567,7 @@ class Simulation:
         left = nsteps
         mid = False
         while True:
-            status, done, bad, st.work, on, check, swapped = K.advance(
+            status, done, bad, st.work, on, check, swapped = self._step_loop(
                 left, mid, st.step, st.work,
                 st.x, st.v, st.f, self.x0, self.vol, self.rho, self._dtk, st.fixed, st.vfix,
                 st.bforce, self.has_body_force, self.gptr, self.gidx, st.internal, self.speed_limit, self.bad,
