@@ -6,7 +6,7 @@ Scenes: the plate of benchmarks/throughput.py (10 000 points, delta = 12 dx, 3.9
 300 x 300 x 5 um, d = 2 um fibres, 8-9 bonds per point, whose many bond lengths leave it without
 a table: both of its simulations recompute, and only the vector width is compared). For each
 scene, in one subprocess per vector width (``PDNET_VECTOR_WIDTH``, which sets the step loop's
-width, pdnet/_target.py; by default a simulation picks 512 bits from 64 bonds per point on
+width, pdnet/_target.py; by default a simulation picks 512 bits from 40 bonds per point on
 AVX-512 CPUs, else 256), two simulations of the same scene, ``length_table=False`` (each reference
 length recomputed from both ends) and the default (lengths from the table), run
 ``sim.run(steps, observers=[])`` alternately, each timing from the same state (20 steps in), until

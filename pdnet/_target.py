@@ -6,7 +6,7 @@ row of ~400 bonds (the throughput plate, delta = 12 dx) runs 1.12x faster, but a
 (delta = 3 dx) 0.82x and a fibre mat's rows of 8-9 bonds 0.91x, since a short row leaves a longer
 scalar remainder after its 8-wide iterations (``benchmarks/bond_table.py``, ``docs/engine.md``).
 
-So the fused step loop is compiled in both widths (``kernels.ADVANCE``) and a simulation picks one at
+So the fused step loop compiles in both widths (``kernels.advance(..., bits)``) and a simulation picks one at
 set-up from its bonds per point (:func:`row_width`). The width is set per kernel, through LLVM's
 function attribute ``prefer-vector-width`` (:func:`vector_width`, called inside the kernel's parallel
 loop, which is the function LLVM vectorises): Numba's process-wide settings are left alone, so code
@@ -22,10 +22,10 @@ from numba import types
 from numba.core import errors
 from numba.extending import intrinsic
 
-# bonds per point from which the 512-bit step loop is the faster one, on AVX-512 hosts: 0.82x at 28,
-# 1.12x at ~390 (benchmarks/bond_table.py); benchmarks/scale.py --only neighbours, in both widths,
-# puts the crossing between m = 4 (46 bonds per point) and m = 6 (106)
-WIDE_ROWS = 64
+# directed bonds per point from which the 512-bit step loop is the faster one, on AVX-512 hosts
+# (benchmarks/scale.py --only neighbours with PDNET_VECTOR_WIDTH=256 and 512, 1e4 points, one
+# thread: 512 / 256 bits 0.79x at 12 bonds per point, 0.97x at 27, 1.07x at 46, 1.13-1.30x from 77 to 397)
+WIDE_ROWS = 40
 
 
 def _host_avx512() -> bool:

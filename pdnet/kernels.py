@@ -1038,198 +1038,190 @@ def _gap_pass(x, x0, cptr, cidx, lc, rowbuf):
         rowbuf[i] = g
 
 
-def _step_loop(bits: int):
-    """The fused step loop for vectors of ``bits`` (:mod:`pdnet._target`): ``(force_kick_pass, advance)``.
-
-    Generated twice (``ADVANCE[256]``, ``ADVANCE[512]``): the same operations, with the row loops
-    compiled for another vector width, so only the order of the vectorised force sums differs. A simulation
-    picks one at set-up (``_target.row_width``).
-    """
-    @njit(parallel=True, cache=True)
-    def drift_pass(x, v, f, x0, rho, dt, fixed, vfix, contact, xbuild, rowbuf, f32, u32, s0, s032):
-        """Step part 1: half kick and drift (as :func:`half_kick_drift`); the squared displacement from
-        ``xbuild`` into ``rowbuf`` (contact) and the float32 mirrors u = x - x0, s0 (float32 path)."""
-        n = x.shape[0]
-        dtf = 0.5 * dt
-        for i in prange(n):
-            vector_width(bits)
-            _kick(i, v, f, dtf / rho[i], fixed, vfix)
-            for d in range(3):
-                x[i, d] += dt * v[i, d]
-            if contact:
-                dx = x[i, 0] - xbuild[i, 0]
-                dy = x[i, 1] - xbuild[i, 1]
-                dz = x[i, 2] - xbuild[i, 2]
-                rowbuf[i] = dx * dx + dy * dy + dz * dz
-            if f32:
-                for d in range(3):
-                    u32[i, d] = np.float32(x[i, d] - x0[i, d])
-                s032[i] = np.float32(s0[i])
-
-    @njit(parallel=True, cache=True)
-    def force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce, speed_limit, bad,
-                         indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0lo, s0_new, horizon, half_lc,
-                         s00, alpha, track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
-                         with_contact, cptr, cidx, c, lc, pbuf):
-        """Step part 2, row by row: contact force (``with_contact``), bond force of the chosen path, the
-        row's exact breaking pass, body force and its power share (mid-step v, into ``pbuf``), second half
-        kick and speed check. Each operation is that of the separate kernels, in their order.
-        Flags bad points in ``bad``; returns nothing."""
-        n = x.shape[0]
-        dtf = 0.5 * dt
-        lim2 = speed_limit * speed_limit
-        nu_slope, nu_offset = _nu_line(horizon, half_lc)
-        h32 = np.float32(horizon)
-        hl32 = np.float32(half_lc)
-        nu_slope32 = np.float32(nu_slope)
-        nu_offset32 = np.float32(nu_offset)
-        lengths = rtab.shape[0] > 0
-        for i in prange(n):
-            vector_width(bits)
-            if with_contact:
-                cx, cy, cz = _contact_row(i, x, x0, vol, cptr, cidx, c, horizon, lc)
-            else:
-                cx = 0.0
-                cy = 0.0
-                cz = 0.0
-            k0 = indptr[i]
-            k1 = indptr[i + 1]
-            if f32:
-                bx, by, bz, kmin32, ncand = _row_forces32(i, k0, k1, u32, x032, vol32, indices, code, ctab32,
-                                                          stab32, rtab, s032[i], s032, h32, hl32, nu_slope32,
-                                                          nu_offset32, bits)
-                fx = cx + bx
-                fy = cy + by
-                fz = cz + bz
-                s0_new[i] = np.inf if kmin32 == _KEY32_NONE else s00 - alpha * np.float64(_from_order_key32(kmin32))
-            elif track_min:
-                s0i = s0[i]
-                if lengths and s0lo >= FLOOR_ROWS * s0i:
-                    # s0_i within 5 % of the floor: candidates against the floor, no partner's s0 gathered
-                    fx, fy, fz, kmin, ncand = _row_forces_rf(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
-                                                             s0lo, s0, horizon, half_lc, nu_slope, nu_offset, bits)
-                elif lengths:
-                    fx, fy, fz, kmin, ncand = _row_forces_r(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
-                                                            s0i, s0, horizon, half_lc, nu_slope, nu_offset, bits)
-                else:
-                    fx, fy, fz, kmin, ncand = _row_forces(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
-                                                          s0i, s0, horizon, half_lc, nu_slope, nu_offset, bits)
-                s0_new[i] = np.inf if kmin == _KEY_NONE else s00 - alpha * from_order_key(kmin)
-                fx += cx
-                fy += cy
-                fz += cz
-            elif lengths:
-                # (the two constant-s0 branches stay written out: as one nested if/else the throughput plate's
-                # variable-s0 path ran ~5 % slower, benchmarks/throughput.py, two runs each)
-                fx, fy, fz, nalive, ncand = _row_forces_const_r(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
-                                                                s0[i], s0, horizon, half_lc, nu_slope, nu_offset, bits)
-                s0_new[i] = s00 if nalive > 0 else np.inf
-                fx += cx
-                fy += cy
-                fz += cz
-            else:
-                fx, fy, fz, nalive, ncand = _row_forces_const(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
-                                                              s0[i], s0, horizon, half_lc, nu_slope, nu_offset, bits)
-                s0_new[i] = s00 if nalive > 0 else np.inf
-                fx += cx
-                fy += cy
-                fz += cz
-            f[i, 0] = fx
-            f[i, 1] = fy
-            f[i, 2] = fz
-            if not (math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)):
-                bad[i] = 1
-            if ncand > 0:
-                if f32:
-                    _break_row(i, k0, k1, indices, code, stab, s0, slot, code_all, _stretch32_of, u32, x032)
-                else:
-                    _break_row(i, k0, k1, indices, code, stab, s0, slot, code_all, bond_stretch, x, x0)
-            if has_bforce:
-                for d in range(3):
-                    f[i, d] += bforce[i, d]
-                    pbuf[3 * i + d] = vol[i] * bforce[i, d] * v[i, d]
-            _kick(i, v, f, dtf / rho[i], fixed, vfix)
-            sp2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] + v[i, 2] * v[i, 2]
-            if not (sp2 <= lim2):
-                bad[i] = 1
-
-
-    @njit(cache=True)
-    def advance(nsteps, mid, step0, work,
-                x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce, gptr, gidx, internal, speed_limit, bad,
-                indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0_new, horizon, half_lc, s00, alpha,
-                track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
-                contact, contact_auto, contact_on, check_step, cptr, cidx, c, lc, xbuild, rebuild_sq,
-                rowbuf, pbuf, gbuf, frames, vals):
-        """Up to ``nsteps`` velocity-Verlet steps (the step of :mod:`pdnet.solver`), fused: two parallel
-        passes per step and no allocation.
-
-        Per step: (1) the drift pass; if ``contact`` and a point moved more than
-        ``sqrt(rebuild_sq)`` from ``xbuild``, return ``STATUS_REBUILD_CONTACT`` at once (x drifted, v
-        at mid-step: rebuild the contact list and call again with ``mid=True``, which continues this
-        step); with ``contact_auto``, at ``check_step`` the contact check of ``Simulation`` (the gap
-        over the list against the fastest point) sets ``contact_on`` and the next ``check_step``;
-        (2) the force-kick pass (:func:`_step_loop`); (3) group sums (zeroing the prescribed force components), the
-        power of the drivers and body forces added to ``work`` in NumPy's summation order, s0 and
-        s0_new swapped. ``code``/``indptr``/``indices`` are the rows the loop runs over (compacted rows
-        pass ``slot`` into ``code_all``); ``rowbuf`` (N,), ``pbuf`` (3N,), ``gbuf`` (3 x groups,), ``frames``, ``vals``
-        (of :func:`pairwise_sum`) are work buffers.
-
-        Returns (status, steps done, first bad point or -1, work, contact_on, check_step, whether
-        s0 and s0_new ended swapped).
-        """
+@njit(parallel=True, cache=True)
+def _drift_pass(x, v, f, x0, rho, dt, fixed, vfix, contact, xbuild, rowbuf, f32, u32, s0, s032, bits):
+    """Step part 1: half kick and drift (as :func:`half_kick_drift`); the squared displacement from
+    ``xbuild`` into ``rowbuf`` (contact) and the float32 mirrors u = x - x0, s0 (float32 path)."""
+    literally(bits)
+    n = x.shape[0]
+    dtf = 0.5 * dt
+    for i in prange(n):
         vector_width(bits)
-        n = x.shape[0]
-        ng = gptr.shape[0] - 1
-        done = 0
-        swapped = False
-        while done < nsteps:
-            step = step0 + done
-            if not (mid and done == 0):
-                drift_pass(x, v, f, x0, rho, dt, fixed, vfix, contact, xbuild, rowbuf, f32, u32, s0, s032)
-                if contact:
-                    m = 0.0
-                    for i in range(n):
-                        m = rowbuf[i] if rowbuf[i] > m else m
-                    if m > rebuild_sq:
-                        return STATUS_REBUILD_CONTACT, done, -1, work, contact_on, check_step, swapped
-            if contact_auto and step >= check_step:
-                _gap_pass(x, x0, cptr, cidx, lc, rowbuf)
-                gmin = np.inf
-                vm2 = 0.0
+        _kick(i, v, f, dtf / rho[i], fixed, vfix)
+        for d in range(3):
+            x[i, d] += dt * v[i, d]
+        if contact:
+            dx = x[i, 0] - xbuild[i, 0]
+            dy = x[i, 1] - xbuild[i, 1]
+            dz = x[i, 2] - xbuild[i, 2]
+            rowbuf[i] = dx * dx + dy * dy + dz * dz
+        if f32:
+            for d in range(3):
+                u32[i, d] = np.float32(x[i, d] - x0[i, d])
+            s032[i] = np.float32(s0[i])
+
+@njit(parallel=True, cache=True)
+def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce, speed_limit, bad,
+                     indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0lo, s0_new, horizon, half_lc,
+                     s00, alpha, track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
+                     with_contact, cptr, cidx, c, lc, pbuf, bits):
+    """Step part 2, row by row: contact force (``with_contact``), bond force of the chosen path, the
+    row's exact breaking pass, body force and its power share (mid-step v, into ``pbuf``), second half
+    kick and speed check. Each operation is that of the separate kernels, in their order.
+    Flags bad points in ``bad``; returns nothing. ``bits``: the vector width (a constant)."""
+    literally(bits)
+    n = x.shape[0]
+    dtf = 0.5 * dt
+    lim2 = speed_limit * speed_limit
+    nu_slope, nu_offset = _nu_line(horizon, half_lc)
+    h32 = np.float32(horizon)
+    hl32 = np.float32(half_lc)
+    nu_slope32 = np.float32(nu_slope)
+    nu_offset32 = np.float32(nu_offset)
+    lengths = rtab.shape[0] > 0
+    for i in prange(n):
+        vector_width(bits)
+        if with_contact:
+            cx, cy, cz = _contact_row(i, x, x0, vol, cptr, cidx, c, horizon, lc)
+        else:
+            cx = 0.0
+            cy = 0.0
+            cz = 0.0
+        k0 = indptr[i]
+        k1 = indptr[i + 1]
+        if f32:
+            bx, by, bz, kmin32, ncand = _row_forces32(i, k0, k1, u32, x032, vol32, indices, code, ctab32,
+                                                      stab32, rtab, s032[i], s032, h32, hl32, nu_slope32,
+                                                      nu_offset32, bits)
+            fx = cx + bx
+            fy = cy + by
+            fz = cz + bz
+            s0_new[i] = np.inf if kmin32 == _KEY32_NONE else s00 - alpha * np.float64(_from_order_key32(kmin32))
+        elif track_min:
+            s0i = s0[i]
+            if lengths and s0lo >= FLOOR_ROWS * s0i:
+                # s0_i within 5 % of the floor: candidates against the floor, no partner's s0 gathered
+                fx, fy, fz, kmin, ncand = _row_forces_rf(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
+                                                         s0lo, s0, horizon, half_lc, nu_slope, nu_offset, bits)
+            elif lengths:
+                fx, fy, fz, kmin, ncand = _row_forces_r(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
+                                                        s0i, s0, horizon, half_lc, nu_slope, nu_offset, bits)
+            else:
+                fx, fy, fz, kmin, ncand = _row_forces(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
+                                                      s0i, s0, horizon, half_lc, nu_slope, nu_offset, bits)
+            s0_new[i] = np.inf if kmin == _KEY_NONE else s00 - alpha * from_order_key(kmin)
+            fx += cx
+            fy += cy
+            fz += cz
+        elif lengths:
+            # (the two constant-s0 branches stay written out: as one nested if/else the throughput plate's
+            # variable-s0 path ran ~5 % slower, benchmarks/throughput.py, two runs each)
+            fx, fy, fz, nalive, ncand = _row_forces_const_r(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
+                                                            s0[i], s0, horizon, half_lc, nu_slope, nu_offset, bits)
+            s0_new[i] = s00 if nalive > 0 else np.inf
+            fx += cx
+            fy += cy
+            fz += cz
+        else:
+            fx, fy, fz, nalive, ncand = _row_forces_const(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
+                                                          s0[i], s0, horizon, half_lc, nu_slope, nu_offset, bits)
+            s0_new[i] = s00 if nalive > 0 else np.inf
+            fx += cx
+            fy += cy
+            fz += cz
+        f[i, 0] = fx
+        f[i, 1] = fy
+        f[i, 2] = fz
+        if not (math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)):
+            bad[i] = 1
+        if ncand > 0:
+            if f32:
+                _break_row(i, k0, k1, indices, code, stab, s0, slot, code_all, _stretch32_of, u32, x032)
+            else:
+                _break_row(i, k0, k1, indices, code, stab, s0, slot, code_all, bond_stretch, x, x0)
+        if has_bforce:
+            for d in range(3):
+                f[i, d] += bforce[i, d]
+                pbuf[3 * i + d] = vol[i] * bforce[i, d] * v[i, d]
+        _kick(i, v, f, dtf / rho[i], fixed, vfix)
+        sp2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] + v[i, 2] * v[i, 2]
+        if not (sp2 <= lim2):
+            bad[i] = 1
+
+
+@njit(cache=True)
+def advance(nsteps, mid, step0, work,
+            x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce, gptr, gidx, internal, speed_limit, bad,
+            indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0_new, horizon, half_lc, s00, alpha,
+            track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
+            contact, contact_auto, contact_on, check_step, cptr, cidx, c, lc, xbuild, rebuild_sq,
+            rowbuf, pbuf, gbuf, frames, vals, bits):
+    """Up to ``nsteps`` velocity-Verlet steps (the step of :mod:`pdnet.solver`), fused: two parallel
+    passes per step and no allocation.
+
+    Per step: (1) :func:`_drift_pass`; if ``contact`` and a point moved more than
+    ``sqrt(rebuild_sq)`` from ``xbuild``, return ``STATUS_REBUILD_CONTACT`` at once (x drifted, v
+    at mid-step: rebuild the contact list and call again with ``mid=True``, which continues this
+    step); with ``contact_auto``, at ``check_step`` the contact check of ``Simulation`` (the gap
+    over the list against the fastest point) sets ``contact_on`` and the next ``check_step``;
+    (2) :func:`_force_kick_pass`; (3) group sums (zeroing the prescribed force components), the
+    power of the drivers and body forces added to ``work`` in NumPy's summation order, s0 and
+    s0_new swapped. ``code``/``indptr``/``indices`` are the rows the loop runs over (compacted rows
+    pass ``slot`` into ``code_all``); ``rowbuf`` (N,), ``pbuf`` (3N,), ``gbuf`` (3 x groups,), ``frames``, ``vals``
+    (of :func:`pairwise_sum`) are work buffers.
+
+    Returns (status, steps done, first bad point or -1, work, contact_on, check_step, whether
+    s0 and s0_new ended swapped). ``bits`` (256 or 512, a constant: each compiles once) is the vector
+    width of the passes and their row loops (:mod:`pdnet._target`; a simulation picks it at set-up),
+    which changes only the order of the vectorised force sums.
+    """
+    literally(bits)
+    vector_width(bits)
+    n = x.shape[0]
+    ng = gptr.shape[0] - 1
+    done = 0
+    swapped = False
+    while done < nsteps:
+        step = step0 + done
+        if not (mid and done == 0):
+            _drift_pass(x, v, f, x0, rho, dt, fixed, vfix, contact, xbuild, rowbuf, f32, u32, s0, s032, bits)
+            if contact:
+                m = 0.0
                 for i in range(n):
-                    gmin = rowbuf[i] if rowbuf[i] < gmin else gmin
-                    sp2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] + v[i, 2] * v[i, 2]
-                    vm2 = sp2 if sp2 > vm2 else vm2
-                vmax = math.sqrt(vm2) + 1e-300
-                safe = int(min(gmin / (4.0 * vmax * dt), 1e9)) if gmin > 0 else 0
-                contact_on = safe < 4
-                check_step = step + (1 if contact_on else min(safe // 4, 50))
-            with_contact = contact and contact_on       # (no control flow inside a call of > 30 arguments)
-            s0lo = s0_floor(s0)
-            force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce, speed_limit, bad,
-                            indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0lo, s0_new, horizon,
-                            half_lc, s00, alpha, track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
-                            with_contact, cptr, cidx, c, lc, pbuf)
-            group_sums(f, vol, fixed, gptr, gidx, internal)
-            for g in range(ng):
-                first = gidx[gptr[g]]
-                for d in range(3):
-                    gbuf[3 * g + d] = internal[g, d] * vfix[first, d] * np.float64(fixed[first, d])
-            p = -(0.0 + pairwise_sum(gbuf, 0, 3 * ng, frames, vals))
-            if has_bforce:
-                p += 0.0 + pairwise_sum(pbuf, 0, 3 * n, frames, vals)
-            work += dt * p
-            s0, s0_new = s0_new, s0
-            swapped = not swapped
-            done += 1
+                    m = rowbuf[i] if rowbuf[i] > m else m
+                if m > rebuild_sq:
+                    return STATUS_REBUILD_CONTACT, done, -1, work, contact_on, check_step, swapped
+        if contact_auto and step >= check_step:
+            _gap_pass(x, x0, cptr, cidx, lc, rowbuf)
+            gmin = np.inf
+            vm2 = 0.0
             for i in range(n):
-                if bad[i]:
-                    return STATUS_BLOWUP, done, i, work, contact_on, check_step, swapped
-        return STATUS_DONE, done, -1, work, contact_on, check_step, swapped
-    return force_kick_pass, advance
-
-
-_STEP_LOOPS = {bits: _step_loop(bits) for bits in (256, 512)}
-ADVANCE = {bits: loop[1] for bits, loop in _STEP_LOOPS.items()}
-advance = ADVANCE[512]          # (the wide loop; its docstring is the step's)
+                gmin = rowbuf[i] if rowbuf[i] < gmin else gmin
+                sp2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] + v[i, 2] * v[i, 2]
+                vm2 = sp2 if sp2 > vm2 else vm2
+            vmax = math.sqrt(vm2) + 1e-300
+            safe = int(min(gmin / (4.0 * vmax * dt), 1e9)) if gmin > 0 else 0
+            contact_on = safe < 4
+            check_step = step + (1 if contact_on else min(safe // 4, 50))
+        with_contact = contact and contact_on       # (no control flow inside a call of > 30 arguments)
+        s0lo = s0_floor(s0)
+        _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce, speed_limit, bad,
+                         indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0lo, s0_new, horizon,
+                         half_lc, s00, alpha, track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
+                         with_contact, cptr, cidx, c, lc, pbuf, bits)
+        group_sums(f, vol, fixed, gptr, gidx, internal)
+        for g in range(ng):
+            first = gidx[gptr[g]]
+            for d in range(3):
+                gbuf[3 * g + d] = internal[g, d] * vfix[first, d] * np.float64(fixed[first, d])
+        p = -(0.0 + pairwise_sum(gbuf, 0, 3 * ng, frames, vals))
+        if has_bforce:
+            p += 0.0 + pairwise_sum(pbuf, 0, 3 * n, frames, vals)
+        work += dt * p
+        s0, s0_new = s0_new, s0
+        swapped = not swapped
+        done += 1
+        for i in range(n):
+            if bad[i]:
+                return STATUS_BLOWUP, done, i, work, contact_on, check_step, swapped
+    return STATUS_DONE, done, -1, work, contact_on, check_step, swapped

@@ -225,7 +225,7 @@ class Simulation:
         checkpoints hold the families as always (:attr:`bond_table` maps them).
 
     The fused step loop's vector width (:attr:`vector_width`, bits) is chosen at set-up from the
-    directed bonds per point (:func:`pdnet._target.row_width`: 512 on AVX-512 CPUs from 64 bonds per
+    directed bonds per point (:func:`pdnet._target.row_width`: 512 on AVX-512 CPUs from 40 bonds per
     point, else 256; ``PDNET_VECTOR_WIDTH`` forces one); it changes the force sums' round-off only.
     """
 
@@ -356,7 +356,6 @@ class Simulation:
         self.rtab = K.NO_LENGTHS if self.bond_table is None else self.bond_table.rtab
         # the step loop's vector width, from the rows' length at set-up (pdnet._target): fixed for the run
         self.vector_width = row_width(self.bonds.n_directed / max(n, 1))
-        self._step_loop = K.ADVANCE[self.vector_width]
         if families:
             self._codes0 = self.bonds.alive.copy()      # each bond's row at set-up, for broken_bond_energy()
         self.state = State(x=self.x0.copy(), v=v, f=np.zeros((n, 3)), s0=np.full(n, np.inf),
@@ -567,7 +566,7 @@ class Simulation:
         left = nsteps
         mid = False
         while True:
-            status, done, bad, st.work, on, check, swapped = self._step_loop(
+            status, done, bad, st.work, on, check, swapped = K.advance(
                 left, mid, st.step, st.work,
                 st.x, st.v, st.f, self.x0, self.vol, self.rho, self._dtk, st.fixed, st.vfix,
                 st.bforce, self.has_body_force, self.gptr, self.gidx, st.internal, self.speed_limit, self.bad,
@@ -575,7 +574,7 @@ class Simulation:
                 self.rtab, st.s0, st.s0_new, self.horizon, self.half_lc, self.s00, self.alpha, self._track_min,
                 f32, self._u32, self._x032, self._vol32, self._ctab32, self._stab32, self._s032,
                 self.contact, ct.auto, ct.on, ct.check_step, ct.cptr, ct.cidx, self.c, self.lc, ct.xbuild,
-                ct.rebuild_sq, self._rowbuf, self._pbuf, self._gbuf, self._frames, self._vals)
+                ct.rebuild_sq, self._rowbuf, self._pbuf, self._gbuf, self._frames, self._vals, self.vector_width)
             st.step += done
             left -= done
             ct.on = bool(on)

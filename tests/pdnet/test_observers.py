@@ -95,7 +95,7 @@ def test_fused_loop_is_bitwise_the_separate_kernels(kw):
     """Positions, velocities, forces, s0, bonds and the work done after 300 steps of crack growth."""
     fused = _pulled_plate(**kw)
     ref = _pulled_plate(**kw)
-    fused._step_loop = K.ADVANCE[512]   # the separate kernels' rows are the 512-bit ones (pdnet._target)
+    fused.vector_width = 512            # the separate kernels' rows are the 512-bit ones (pdnet._target)
     fused.run(steps=300, every=300)
     for _ in range(300):
         _unfused_step(ref)

@@ -193,8 +193,8 @@ def _reference_bond_forces(x, x0, vol, indptr, indices, code, s0, ctab, stab, ho
 
 
 def _fused_step(K, x, x0, vol, indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0n, f, horizon,
-                half_lc, s00, alpha, track_min, f32, bad):
-    """One step of the fused loop :func:`pdnet.kernels.advance` at dt = 0 from rest, no groups, no contact:
+                half_lc, s00, alpha, track_min, f32, bad, bits):
+    """One step of the fused loop :func:`pdnet.kernels.advance` (vectors of ``bits``) at dt = 0 from rest, no groups, no contact:
     it leaves x and v as they are and does the bond pass of its path (forces into f, breaking, s0 into s0n)."""
     n = x.shape[0]
     v = np.zeros_like(x)
@@ -205,12 +205,12 @@ def _fused_step(K, x, x0, vol, indptr, indices, code, slot, code_all, ctab, stab
                     track_min, f32, np.zeros((n, 3), np.float32), x0.astype(np.float32), vol.astype(np.float32),
                     ctab.astype(np.float32), stab.astype(np.float32), np.empty(n, np.float32),
                     False, False, False, 0, np.zeros(n + 1, np.int64), np.zeros(0, np.int32), 0.0, 0.0, x.copy(),
-                    1e300, np.empty(n), np.zeros(3 * n), np.zeros(0), np.zeros((64, 3), np.int64), np.zeros(64))
+                    1e300, np.empty(n), np.zeros(3 * n), np.zeros(0), np.zeros((64, 3), np.int64), np.zeros(64), bits)
     assert out[:3] == (K.STATUS_DONE, 1, -1) and out[6]     # one step; s0 and s0n swapped: the new s0 in s0n
     np.testing.assert_array_equal(v, 0.0)
 
 
-@pytest.mark.parametrize("path", ["kernels", "advance"])
+@pytest.mark.parametrize("path", ["kernels", "advance256", "advance512"])
 @pytest.mark.parametrize("rows", ["full", "compact"])
 @pytest.mark.parametrize("variant", ["variable_s0", "constant_s0", "families", "float32", "families_float32",
                                      "variable_s0_lengths", "constant_s0_lengths", "families_lengths"])
@@ -263,9 +263,9 @@ def test_kernel_equals_plain_numpy_form(variant, rows, path):
         assert rcodes.size < got.size
     else:
         indptr, indices, rcodes, slot = sim.bonds.indptr, sim.bonds.indices, got, np.zeros(0, np.int64)
-    if path == "advance":
+    if path.startswith("advance"):
         _fused_step(K, x, sim.x0, sim.vol, indptr, indices, rcodes, slot, got, ctab, stab, rtab, s0, s0n, f,
-                    sim.horizon, half_lc, s00, alpha, track_min, f32, bad)
+                    sim.horizon, half_lc, s00, alpha, track_min, f32, bad, int(path[len("advance"):]))
     elif f32:
         K.bond_forces32((x - sim.x0).astype(np.float32), sim.x0.astype(np.float32), sim.vol.astype(np.float32),
                         indptr, indices, rcodes, slot, got, ctab.astype(np.float32), stab, s0, s0.astype(np.float32),

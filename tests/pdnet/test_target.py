@@ -82,13 +82,12 @@ def test_the_simulation_picks_the_width_from_its_rows():
     assert short.vector_width == 256
     assert long_.vector_width == (512 if HOST_AVX512 and _target.FORCED_WIDTH is None else
                                   _target.FORCED_WIDTH or 256)
-    assert long_._step_loop is K.ADVANCE[long_.vector_width]
 
 
 def test_both_widths_break_the_same_bonds():
     sims = {bits: _plate(6) for bits in (256, 512)}
     for bits, sim in sims.items():
-        sim._step_loop = K.ADVANCE[bits]
+        sim.vector_width = bits
         sim.run(steps=600, observers=[])
     a, b = sims[256], sims[512]
     assert np.count_nonzero(a.bonds.alive == 0) > 100            # the crack grew
