@@ -68,8 +68,8 @@ Why the results move as they do:
   network); the load step matters more than the tolerance.
 - **compaction** (`compact=True`): identical results; the step costs `a x points + b x intact bonds`,
   so broken bonds drop out; the price is 13 bytes per intact bond for the compacted rows and their map.
-- **scale**: the step loop is linear in the bonds from 1e3 to 2e6 points (5.7 ns per directed bond on
-  one thread, log-log slope 0.98): 2e6 points run at 0.85x the rate of 1e4. An output of the observables
+- **scale**: the step loop is linear in the bonds from 1e3 to 2e6 points (4.6 ns per directed bond on
+  one thread, log-log slope 0.99): 2e6 points run at 0.83x the rate of 1e4. An output of the observables
   (strain energy and damage: two more passes over the bonds) costs about one step, so outputs every
   100 steps cost about 1 %. The bond arrays are 5.0-5.7 bytes per directed bond (int32 partner, uint8
   state and an int64 row pointer per point).

@@ -6,7 +6,7 @@ row of ~400 bonds (the throughput plate, delta = 12 dx) runs 1.12x faster, but a
 (delta = 3 dx) 0.82x and a fibre mat's rows of 8-9 bonds 0.91x, since a short row leaves a longer
 scalar remainder after its 8-wide iterations (``benchmarks/bond_table.py``, ``docs/engine.md``).
 
-So the fused step loop compiles in both widths (``kernels.advance(..., bits)``) and a simulation picks one at
+So the fused step loop compiles in both widths (``kernels.ADVANCE[bits]``) and a simulation picks one at
 set-up from its bonds per point (:func:`row_width`). The width is set per kernel, through LLVM's
 function attribute ``prefer-vector-width`` (:func:`vector_width`, called inside the kernel's parallel
 loop, which is the function LLVM vectorises): Numba's process-wide settings are left alone, so code

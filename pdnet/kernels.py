@@ -1149,79 +1149,86 @@ def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce,
             bad[i] = 1
 
 
-@njit(cache=True)
-def advance(nsteps, mid, step0, work,
-            x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce, gptr, gidx, internal, speed_limit, bad,
-            indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0_new, horizon, half_lc, s00, alpha,
-            track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
-            contact, contact_auto, contact_on, check_step, cptr, cidx, c, lc, xbuild, rebuild_sq,
-            rowbuf, pbuf, gbuf, frames, vals, bits):
-    """Up to ``nsteps`` velocity-Verlet steps (the step of :mod:`pdnet.solver`), fused: two parallel
-    passes per step and no allocation.
+def _advance_loop(bits: int):
+    """The step loop :func:`advance` for vectors of ``bits`` (a closure over that number only, so
+    Numba's disk cache finds it again; from Python a constant width costs no dispatch per call)."""
+    @njit(cache=True)
+    def advance(nsteps, mid, step0, work,
+                x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce, gptr, gidx, internal, speed_limit, bad,
+                indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0_new, horizon, half_lc, s00, alpha,
+                track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
+                contact, contact_auto, contact_on, check_step, cptr, cidx, c, lc, xbuild, rebuild_sq,
+                rowbuf, pbuf, gbuf, frames, vals):
+        """Up to ``nsteps`` velocity-Verlet steps (the step of :mod:`pdnet.solver`), fused: two parallel
+        passes per step and no allocation.
 
-    Per step: (1) :func:`_drift_pass`; if ``contact`` and a point moved more than
-    ``sqrt(rebuild_sq)`` from ``xbuild``, return ``STATUS_REBUILD_CONTACT`` at once (x drifted, v
-    at mid-step: rebuild the contact list and call again with ``mid=True``, which continues this
-    step); with ``contact_auto``, at ``check_step`` the contact check of ``Simulation`` (the gap
-    over the list against the fastest point) sets ``contact_on`` and the next ``check_step``;
-    (2) :func:`_force_kick_pass`; (3) group sums (zeroing the prescribed force components), the
-    power of the drivers and body forces added to ``work`` in NumPy's summation order, s0 and
-    s0_new swapped. ``code``/``indptr``/``indices`` are the rows the loop runs over (compacted rows
-    pass ``slot`` into ``code_all``); ``rowbuf`` (N,), ``pbuf`` (3N,), ``gbuf`` (3 x groups,), ``frames``, ``vals``
-    (of :func:`pairwise_sum`) are work buffers.
+        Per step: (1) :func:`_drift_pass`; if ``contact`` and a point moved more than
+        ``sqrt(rebuild_sq)`` from ``xbuild``, return ``STATUS_REBUILD_CONTACT`` at once (x drifted, v
+        at mid-step: rebuild the contact list and call again with ``mid=True``, which continues this
+        step); with ``contact_auto``, at ``check_step`` the contact check of ``Simulation`` (the gap
+        over the list against the fastest point) sets ``contact_on`` and the next ``check_step``;
+        (2) :func:`_force_kick_pass`; (3) group sums (zeroing the prescribed force components), the
+        power of the drivers and body forces added to ``work`` in NumPy's summation order, s0 and
+        s0_new swapped. ``code``/``indptr``/``indices`` are the rows the loop runs over (compacted rows
+        pass ``slot`` into ``code_all``); ``rowbuf`` (N,), ``pbuf`` (3N,), ``gbuf`` (3 x groups,), ``frames``, ``vals``
+        (of :func:`pairwise_sum`) are work buffers.
 
-    Returns (status, steps done, first bad point or -1, work, contact_on, check_step, whether
-    s0 and s0_new ended swapped). ``bits`` (256 or 512, a constant: each compiles once) is the vector
-    width of the passes and their row loops (:mod:`pdnet._target`; a simulation picks it at set-up),
-    which changes only the order of the vectorised force sums.
-    """
-    literally(bits)
-    vector_width(bits)
-    n = x.shape[0]
-    ng = gptr.shape[0] - 1
-    done = 0
-    swapped = False
-    while done < nsteps:
-        step = step0 + done
-        if not (mid and done == 0):
-            _drift_pass(x, v, f, x0, rho, dt, fixed, vfix, contact, xbuild, rowbuf, f32, u32, s0, s032, bits)
-            if contact:
-                m = 0.0
+        Returns (status, steps done, first bad point or -1, work, contact_on, check_step, whether
+        s0 and s0_new ended swapped). ``ADVANCE[bits]`` runs the passes and their row loops with vectors
+        of ``bits`` (:mod:`pdnet._target`; a simulation picks the width at set-up), which changes only
+        the order of the vectorised force sums.
+        """
+        vector_width(bits)
+        n = x.shape[0]
+        ng = gptr.shape[0] - 1
+        done = 0
+        swapped = False
+        while done < nsteps:
+            step = step0 + done
+            if not (mid and done == 0):
+                _drift_pass(x, v, f, x0, rho, dt, fixed, vfix, contact, xbuild, rowbuf, f32, u32, s0, s032, bits)
+                if contact:
+                    m = 0.0
+                    for i in range(n):
+                        m = rowbuf[i] if rowbuf[i] > m else m
+                    if m > rebuild_sq:
+                        return STATUS_REBUILD_CONTACT, done, -1, work, contact_on, check_step, swapped
+            if contact_auto and step >= check_step:
+                _gap_pass(x, x0, cptr, cidx, lc, rowbuf)
+                gmin = np.inf
+                vm2 = 0.0
                 for i in range(n):
-                    m = rowbuf[i] if rowbuf[i] > m else m
-                if m > rebuild_sq:
-                    return STATUS_REBUILD_CONTACT, done, -1, work, contact_on, check_step, swapped
-        if contact_auto and step >= check_step:
-            _gap_pass(x, x0, cptr, cidx, lc, rowbuf)
-            gmin = np.inf
-            vm2 = 0.0
+                    gmin = rowbuf[i] if rowbuf[i] < gmin else gmin
+                    sp2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] + v[i, 2] * v[i, 2]
+                    vm2 = sp2 if sp2 > vm2 else vm2
+                vmax = math.sqrt(vm2) + 1e-300
+                safe = int(min(gmin / (4.0 * vmax * dt), 1e9)) if gmin > 0 else 0
+                contact_on = safe < 4
+                check_step = step + (1 if contact_on else min(safe // 4, 50))
+            with_contact = contact and contact_on       # (no control flow inside a call of > 30 arguments)
+            s0lo = s0_floor(s0)
+            _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce, speed_limit, bad,
+                             indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0lo, s0_new, horizon,
+                             half_lc, s00, alpha, track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
+                             with_contact, cptr, cidx, c, lc, pbuf, bits)
+            group_sums(f, vol, fixed, gptr, gidx, internal)
+            for g in range(ng):
+                first = gidx[gptr[g]]
+                for d in range(3):
+                    gbuf[3 * g + d] = internal[g, d] * vfix[first, d] * np.float64(fixed[first, d])
+            p = -(0.0 + pairwise_sum(gbuf, 0, 3 * ng, frames, vals))
+            if has_bforce:
+                p += 0.0 + pairwise_sum(pbuf, 0, 3 * n, frames, vals)
+            work += dt * p
+            s0, s0_new = s0_new, s0
+            swapped = not swapped
+            done += 1
             for i in range(n):
-                gmin = rowbuf[i] if rowbuf[i] < gmin else gmin
-                sp2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] + v[i, 2] * v[i, 2]
-                vm2 = sp2 if sp2 > vm2 else vm2
-            vmax = math.sqrt(vm2) + 1e-300
-            safe = int(min(gmin / (4.0 * vmax * dt), 1e9)) if gmin > 0 else 0
-            contact_on = safe < 4
-            check_step = step + (1 if contact_on else min(safe // 4, 50))
-        with_contact = contact and contact_on       # (no control flow inside a call of > 30 arguments)
-        s0lo = s0_floor(s0)
-        _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce, speed_limit, bad,
-                         indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0lo, s0_new, horizon,
-                         half_lc, s00, alpha, track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
-                         with_contact, cptr, cidx, c, lc, pbuf, bits)
-        group_sums(f, vol, fixed, gptr, gidx, internal)
-        for g in range(ng):
-            first = gidx[gptr[g]]
-            for d in range(3):
-                gbuf[3 * g + d] = internal[g, d] * vfix[first, d] * np.float64(fixed[first, d])
-        p = -(0.0 + pairwise_sum(gbuf, 0, 3 * ng, frames, vals))
-        if has_bforce:
-            p += 0.0 + pairwise_sum(pbuf, 0, 3 * n, frames, vals)
-        work += dt * p
-        s0, s0_new = s0_new, s0
-        swapped = not swapped
-        done += 1
-        for i in range(n):
-            if bad[i]:
-                return STATUS_BLOWUP, done, i, work, contact_on, check_step, swapped
-    return STATUS_DONE, done, -1, work, contact_on, check_step, swapped
+                if bad[i]:
+                    return STATUS_BLOWUP, done, i, work, contact_on, check_step, swapped
+        return STATUS_DONE, done, -1, work, contact_on, check_step, swapped
+    return advance
+
+
+ADVANCE = {bits: _advance_loop(bits) for bits in (256, 512)}
+advance = ADVANCE[512]          # (its docstring is the step's)

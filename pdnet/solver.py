@@ -566,7 +566,7 @@ class Simulation:
         left = nsteps
         mid = False
         while True:
-            status, done, bad, st.work, on, check, swapped = K.advance(
+            status, done, bad, st.work, on, check, swapped = K.ADVANCE[self.vector_width](
                 left, mid, st.step, st.work,
                 st.x, st.v, st.f, self.x0, self.vol, self.rho, self._dtk, st.fixed, st.vfix,
                 st.bforce, self.has_body_force, self.gptr, self.gidx, st.internal, self.speed_limit, self.bad,
@@ -574,7 +574,7 @@ class Simulation:
                 self.rtab, st.s0, st.s0_new, self.horizon, self.half_lc, self.s00, self.alpha, self._track_min,
                 f32, self._u32, self._x032, self._vol32, self._ctab32, self._stab32, self._s032,
                 self.contact, ct.auto, ct.on, ct.check_step, ct.cptr, ct.cidx, self.c, self.lc, ct.xbuild,
-                ct.rebuild_sq, self._rowbuf, self._pbuf, self._gbuf, self._frames, self._vals, self.vector_width)
+                ct.rebuild_sq, self._rowbuf, self._pbuf, self._gbuf, self._frames, self._vals)
             st.step += done
             left -= done
             ct.on = bool(on)
