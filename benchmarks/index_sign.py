@@ -8,7 +8,8 @@ gathers. With unsigned indices these are plain vector loads.
 
 This script times, on the plate of ``benchmarks/throughput.py`` (10 000 points, 3.9 M directed
 bonds, 20 steps in), one sweep over all rows of three loops, 1 thread, best of ``--repeat``:
-the engine's own fused-loop row (``kernels._row_forces_rf``) and two copies of its arithmetic here,
+the engine's own fused-loop row (``kernels._row_forces_rf``, 512-bit vectors as the step loop
+runs them on this plate) and two copies of its arithmetic here,
 one with signed and one with unsigned indices (force, minimum-stretch key and candidate count, the
 reference length from the bond table). It checks that all three give bitwise the same forces, then
 prints the updates/s of each, the ratio unsigned / signed and the load average before and after.
@@ -33,9 +34,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 def make_sweep(unsigned: bool):
     """One pass over all rows of a copy of the engine's row arithmetic, with (un)signed indices."""
     from pdnet import kernels as K
+    from pdnet._target import vector_width
 
     @njit(fastmath={"reassoc", "nsz"}, error_model="numpy")
     def row(i, k0, k1, x, indices, code, rtab, s0i, horizon, half_lc, nu_slope, nu_offset):
+        vector_width(512)                   # as the engine's row on this plate
         xi = x[i, 0]
         yi = x[i, 1]
         zi = x[i, 2]
@@ -86,7 +89,7 @@ def main():
                      nu_offset, out):
         for i in range(x.shape[0]):
             fx, fy, fz, kmin, ncand = K._row_forces_rf(i, indptr[i], indptr[i + 1], x, x0, vol, indices, code, ctab,
-                                                       stab, rtab, s0i, s0, horizon, half_lc, nu_slope, nu_offset)
+                                                       stab, rtab, s0i, s0, horizon, half_lc, nu_slope, nu_offset, 512)
             out[i, 0] = fx
             out[i, 1] = fy
             out[i, 2] = fz

@@ -1,16 +1,18 @@
 """The vector width of pdnet's bond loops: 512 bits for long rows on AVX-512 CPUs, 256 for short ones.
 
 LLVM's tuning for Intel server CPUs prefers 256-bit vectors even where 512-bit registers exist
-(``prefer-256-bit``). For the bond loops neither width is best everywhere: with 512-bit vectors a
-row of ~400 bonds (the throughput plate, delta = 12 dx) runs 1.12x faster, but a row of 28 bonds
-(delta = 3 dx) 0.82x and a fibre mat's rows of 8-9 bonds 0.91x, since a short row leaves a longer
-scalar remainder after its 8-wide iterations (``benchmarks/bond_table.py``, ``docs/engine.md``).
+(``prefer-256-bit``). For the bond loops neither width is best everywhere: with 512-bit vectors
+the step loop on rows of ~400 bonds (the throughput plate, delta = 12 dx) runs 1.16x faster, but
+on rows of 28 bonds (delta = 3 dx, 1e6 points) 0.85x and on a fibre mat's rows of 8-9 bonds 0.92x,
+since a short row leaves a longer scalar remainder after its 8-wide iterations
+(``benchmarks/bond_table.py --big --mat``; against bonds per point: ``docs/engine.md``).
 
-So the fused step loop compiles in both widths (``kernels.ADVANCE[bits]``) and a simulation picks one at
-set-up from its bonds per point (:func:`row_width`). The width is set per kernel, through LLVM's
-function attribute ``prefer-vector-width`` (:func:`vector_width`, called inside the kernel's parallel
-loop, which is the function LLVM vectorises): Numba's process-wide settings are left alone, so code
-the user compiles with Numba is not changed by importing pdnet. ``PDNET_VECTOR_WIDTH=256`` or ``512``
+So the fused step loop compiles in both widths (``kernels.ADVANCE[bits]``) and a simulation picks
+one at set-up from its bonds per point (:func:`row_width`). The width is set per function through
+LLVM's attribute ``prefer-vector-width`` (:func:`vector_width`): in the row loops, which Numba
+compiles and vectorises as functions of their own before they are inlined, and in the passes'
+parallel loop bodies. Numba's process-wide settings are left alone, so code the user compiles
+with Numba is not changed by importing pdnet. ``PDNET_VECTOR_WIDTH=256`` or ``512``
 makes every simulation pick that width. Results change only by the order of the vectorised force
 sums (round-off); they stay the same for any number of threads.
 """

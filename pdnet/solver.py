@@ -209,8 +209,8 @@ class Simulation:
         breaking does not write into the caller's ``Bonds``).
     bond_list : "full" (default) or "half"
         "half": each bond evaluated once (:mod:`pdnet.halfbonds`: the pairs stored once, a
-        slab-coloured reduction whose order does not depend on the thread count), 1.11-1.15x the
-        default step loop on 1 thread where rows are long (~200 bonds), 1.05x at 14 (docs/engine.md); a step loop
+        slab-coloured reduction whose order does not depend on the thread count), 1.08-1.12x the
+        default step loop on 1 thread where rows are long (~200 bonds), 1.07x at 14 (docs/engine.md); a step loop
         in Python instead of the fused one, the bonds' codes copied back to ``bonds`` whenever the
         loop returns (for observers). Native float64 runs without contact or compaction only.
         Results agree with "full" to the round-off of the force sums' order.
