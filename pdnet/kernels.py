@@ -1041,7 +1041,8 @@ def _gap_pass(x, x0, cptr, cidx, lc, rowbuf):
 @njit(parallel=True, cache=True)
 def _drift_pass(x, v, f, x0, rho, dt, fixed, vfix, contact, xbuild, rowbuf, f32, u32, s0, s032, bits):
     """Step part 1: half kick and drift (as :func:`half_kick_drift`); the squared displacement from
-    ``xbuild`` into ``rowbuf`` (contact) and the float32 mirrors u = x - x0, s0 (float32 path)."""
+    ``xbuild`` into ``rowbuf`` (contact) and the float32 mirrors u = x - x0, s0 (float32 path).
+    ``bits``: the vector width (a constant of the caller, :mod:`pdnet._target`)."""
     literally(bits)
     n = x.shape[0]
     dtf = 0.5 * dt
@@ -1068,7 +1069,7 @@ def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce,
     """Step part 2, row by row: contact force (``with_contact``), bond force of the chosen path, the
     row's exact breaking pass, body force and its power share (mid-step v, into ``pbuf``), second half
     kick and speed check. Each operation is that of the separate kernels, in their order.
-    Flags bad points in ``bad``; returns nothing. ``bits``: the vector width (a constant)."""
+    Flags bad points in ``bad``; returns nothing. ``bits``: the vector width (a constant of the caller)."""
     literally(bits)
     n = x.shape[0]
     dtf = 0.5 * dt
