@@ -279,61 +279,78 @@ def _make_row(families: bool, lengths: bool, partner_s0: bool = True):
 _NO_SLOT = np.zeros(0, dtype=np.int64)
 
 
-def _make_slab(row, row_floor):
-    """The slab loop over ``row``; with a ``row_floor`` (the bond table's rows), a row whose s0 is
-    within 5 % of the floor runs it instead (``kernels.FLOOR_ROWS``, as the fused loop does)."""
-    floor = row_floor is not None
-    row_floor = row if row_floor is None else row_floor
-
-    @njit(error_model="numpy", cache=True)
-    def slab(q0, q1, points, x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, s0lo, acc, horizon, half_lc,
-             nu_slope, nu_offset):
-        """The rows of one slab in index order; the exact breaking pass over its candidate rows. Returns bonds broken."""
-        nbroken = 0
-        for q in range(q0, q1):
-            i = points[q]
-            k0 = indptr[i]
-            k1 = indptr[i + 1]
-            s0i = s0[i]
-            if floor and s0lo >= FLOOR_ROWS * s0i:
-                fx, fy, fz, kmin, ncand = row_floor(k0, k1, x[i, 0], x[i, 1], x[i, 2], x0[i, 0], x0[i, 1], x0[i, 2],
-                                                    vol[i], s0lo, x, x0, vol, indices, code, ctab, stab, rtab, s0,
-                                                    acc, horizon, half_lc, nu_slope, nu_offset)
-            else:
-                fx, fy, fz, kmin, ncand = row(k0, k1, x[i, 0], x[i, 1], x[i, 2], x0[i, 0], x0[i, 1], x0[i, 2], vol[i],
-                                              s0i, x, x0, vol, indices, code, ctab, stab, rtab, s0, acc, horizon,
-                                              half_lc, nu_slope, nu_offset)
-            acc[i, 0] += fx
-            acc[i, 1] += fy
-            acc[i, 2] += fz
-            si = np.inf if kmin == _KEY_NONE else from_order_key(kmin)
-            acc[i, 3] = si if si < acc[i, 3] else acc[i, 3]
-            if ncand == 0:
-                continue
-            # the engine's one breaking rule (no compacted rows: no slot map)
-            nbroken += _break_row(i, k0, k1, indices, code, stab, s0, _NO_SLOT, code, bond_stretch, x, x0)
-        return nbroken
-    return slab
+# the row loops of each case, module globals: a kernel that closed over them would not be found
+# again in Numba's disk cache (a closure's cells are part of the cache key, and a dispatcher's
+# pickle differs from process to process), so the slab and phase kernels below name them instead
+_row_plain = _make_row(False, False)
+_row_families = _make_row(True, False)
+_row_lengths = _make_row(False, True)
+_row_lengths_floor = _make_row(False, True, partner_s0=False)
+_row_families_lengths = _make_row(True, True)
+_row_families_lengths_floor = _make_row(True, True, partner_s0=False)
 
 
-def _make_phase(slab):
-    @njit(parallel=True, cache=True)
-    def phase(first, nslab, slab_ptr, points, x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, s0lo, acc,
-              horizon, half_lc, nu_slope, nu_offset):
-        """Slabs first, first + 2, ... in parallel (their writes never meet); returns the bonds broken."""
-        nbroken = 0
-        for t in prange((nslab - first + 1) // 2):
-            s = first + 2 * t
-            nbroken += slab(slab_ptr[s], slab_ptr[s + 1], points, x, x0, vol, indptr, indices, code, ctab, stab,
-                            rtab, s0, s0lo, acc, horizon, half_lc, nu_slope, nu_offset)
-        return nbroken
-    return phase
+@njit(error_model="numpy", cache=True)
+def _slab(families, lengths, q0, q1, points, x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, s0lo, acc,
+          horizon, half_lc, nu_slope, nu_offset):
+    """The rows of one slab in index order, each by the row loop of its case (``families``, ``lengths``;
+    with the bond table's lengths a row whose s0 is within 5 % of the floor ``s0lo`` runs the floor
+    loop, ``kernels.FLOOR_ROWS``, as the fused loop does); the exact breaking pass over its candidate
+    rows. Returns bonds broken."""
+    nbroken = 0
+    for q in range(q0, q1):
+        i = points[q]
+        k0 = indptr[i]
+        k1 = indptr[i + 1]
+        floor = lengths and s0lo >= FLOOR_ROWS * s0[i]
+        lim = s0lo if floor else s0[i]
+        xi, yi, zi, x0i, y0i, z0i, vi = x[i, 0], x[i, 1], x[i, 2], x0[i, 0], x0[i, 1], x0[i, 2], vol[i]
+        if floor and families:
+            fx, fy, fz, kmin, ncand = _row_families_lengths_floor(k0, k1, xi, yi, zi, x0i, y0i, z0i, vi, lim, x, x0,
+                                                                  vol, indices, code, ctab, stab, rtab, s0, acc,
+                                                                  horizon, half_lc, nu_slope, nu_offset)
+        elif floor:
+            fx, fy, fz, kmin, ncand = _row_lengths_floor(k0, k1, xi, yi, zi, x0i, y0i, z0i, vi, lim, x, x0, vol,
+                                                         indices, code, ctab, stab, rtab, s0, acc, horizon, half_lc,
+                                                         nu_slope, nu_offset)
+        elif lengths and families:
+            fx, fy, fz, kmin, ncand = _row_families_lengths(k0, k1, xi, yi, zi, x0i, y0i, z0i, vi, lim, x, x0, vol,
+                                                            indices, code, ctab, stab, rtab, s0, acc, horizon,
+                                                            half_lc, nu_slope, nu_offset)
+        elif lengths:
+            fx, fy, fz, kmin, ncand = _row_lengths(k0, k1, xi, yi, zi, x0i, y0i, z0i, vi, lim, x, x0, vol, indices,
+                                                   code, ctab, stab, rtab, s0, acc, horizon, half_lc, nu_slope,
+                                                   nu_offset)
+        elif families:
+            fx, fy, fz, kmin, ncand = _row_families(k0, k1, xi, yi, zi, x0i, y0i, z0i, vi, lim, x, x0, vol, indices,
+                                                    code, ctab, stab, rtab, s0, acc, horizon, half_lc, nu_slope,
+                                                    nu_offset)
+        else:
+            fx, fy, fz, kmin, ncand = _row_plain(k0, k1, xi, yi, zi, x0i, y0i, z0i, vi, lim, x, x0, vol, indices,
+                                                 code, ctab, stab, rtab, s0, acc, horizon, half_lc, nu_slope,
+                                                 nu_offset)
+        acc[i, 0] += fx
+        acc[i, 1] += fy
+        acc[i, 2] += fz
+        si = np.inf if kmin == _KEY_NONE else from_order_key(kmin)
+        acc[i, 3] = si if si < acc[i, 3] else acc[i, 3]
+        if ncand == 0:
+            continue
+        # the engine's one breaking rule (no compacted rows: no slot map)
+        nbroken += _break_row(i, k0, k1, indices, code, stab, s0, _NO_SLOT, code, bond_stretch, x, x0)
+    return nbroken
 
 
-# (families, lengths) -> the phase kernel
-_PHASE = {(fam, lengths): _make_phase(_make_slab(_make_row(fam, lengths),
-                                                 _make_row(fam, lengths, partner_s0=False) if lengths else None))
-          for fam in (False, True) for lengths in (False, True)}
+@njit(parallel=True, cache=True)
+def _phase(families, lengths, first, nslab, slab_ptr, points, x, x0, vol, indptr, indices, code, ctab, stab, rtab,
+           s0, s0lo, acc, horizon, half_lc, nu_slope, nu_offset):
+    """Slabs first, first + 2, ... in parallel (their writes never meet); returns the bonds broken."""
+    nbroken = 0
+    for t in prange((nslab - first + 1) // 2):
+        s = first + 2 * t
+        nbroken += _slab(families, lengths, slab_ptr[s], slab_ptr[s + 1], points, x, x0, vol, indptr, indices, code,
+                         ctab, stab, rtab, s0, s0lo, acc, horizon, half_lc, nu_slope, nu_offset)
+    return nbroken
 
 
 @njit(parallel=True, cache=True)
@@ -383,10 +400,11 @@ def half_bond_forces(x, x0, vol, half: HalfBonds, ctab, stab, s0, s0_new, f, hor
         acc = new_accumulator(n)
     families = bool(np.any(ctab[1:] != ctab[1]) or np.isfinite(stab).any())
     nu_slope, nu_offset = _nu_line(horizon, half_lc)
-    phase = _PHASE[families, bool(rtab.shape[0] > 0)]
+    lengths = bool(rtab.shape[0] > 0)
     s0lo = float(s0.min(initial=np.inf))
     args = (half.slab_ptr, half.slab_points, x, x0, vol, half.indptr, half.indices, half.code, ctab, stab, rtab, s0,
             s0lo, acc, horizon, half_lc, nu_slope, nu_offset)
-    nbroken = phase(0, half.n_slabs, *args) + phase(1, half.n_slabs, *args)
+    nbroken = (_phase(families, lengths, 0, half.n_slabs, *args)
+               + _phase(families, lengths, 1, half.n_slabs, *args))
     _finish(acc, f, s0_new, s00, alpha, bad)
     return nbroken
