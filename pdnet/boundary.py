@@ -1,6 +1,6 @@
 """Boundary conditions: prescribed velocities (and fixed groups) and body forces, and their set-up.
 
-The step loop (:func:`pdnet.kernels.advance`) sees them as flat arrays: ``fixed`` (N, 3) uint8
+The step loop (``pdnet.kernels.ADVANCE``) sees them as flat arrays: ``fixed`` (N, 3) uint8
 (1 where a component is prescribed), ``vfix`` (N, 3) the prescribed velocity, ``bforce`` (N, 3)
 the body force density, and the driven groups as a CSR ``gptr``/``gidx`` over their points
 (the internal force on each is summed every step: its reaction is recorded).

@@ -2,7 +2,7 @@
 
 The force itself (``f_i += -(15 c V (r - d)/delta) (x_i - x_j)/r`` for ``r < d_ij``,
 ``d_ij = min(0.9 |xi|, 1.35 lc)``) is a kernel (:func:`pdnet.kernels.contact_forces`, and the
-contact pass of :func:`pdnet.kernels.advance`). Here: the list of candidate pairs (within
+contact pass of ``pdnet.kernels.ADVANCE``). Here: the list of candidate pairs (within
 ``1.35 lc + skin``, a cKDTree query), rebuilt when a point has moved more than half the skin
 since the last build; and, with ``contact="auto"``, whether the pass runs at all: the step loop
 checks the smallest gap against the fastest point and skips the pass for a quarter of the steps

@@ -199,7 +199,8 @@ def _stretch32(i, j, u, x0):
 def _u(k):
     """An index as unsigned: Numba wraps a negative signed index around (a select per load), which
     turns the row loops' contiguous loads of indices and codes into gathers and scalar byte loads;
-    an unsigned index has no negative case (the row loop ran 1.28x faster, the same values)."""
+    an unsigned index has no negative case (a row sweep 1.21-1.30x faster, bitwise the same forces:
+    ``benchmarks/index_sign.py``)."""
     return np.uint64(k)
 
 
@@ -1151,7 +1152,7 @@ def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce,
 
 
 def _advance_loop(bits: int):
-    """The step loop :func:`advance` for vectors of ``bits`` (a closure over that number only, so
+    """The step loop (the ``advance`` below) for vectors of ``bits`` (a closure over that number only, so
     Numba's disk cache finds it again; from Python a constant width costs no dispatch per call)."""
     @njit(cache=True)
     def advance(nsteps, mid, step0, work,
@@ -1231,5 +1232,5 @@ def _advance_loop(bits: int):
     return advance
 
 
+# the fused step loop of each vector width (``ADVANCE[bits].__doc__`` is the step's)
 ADVANCE = {bits: _advance_loop(bits) for bits in (256, 512)}
-advance = ADVANCE[512]          # (its docstring is the step's)

@@ -2,7 +2,7 @@
 
 The rooms: :mod:`pdnet.state` (the dynamic arrays), :mod:`pdnet.boundary` (prescribed velocities,
 body forces), :mod:`pdnet.contact` (the contact list), :mod:`pdnet.timestep` (the stable time
-step), :mod:`pdnet.kernels` (the step loop, fused in Numba: :func:`pdnet.kernels.advance`) and
+step), :mod:`pdnet.kernels` (the step loop, fused in Numba: ``pdnet.kernels.ADVANCE``) and
 :mod:`pdnet.observers` (series, run file, checkpoints, progress, energy audit, and their triggers).
 The force path (float64 or float32, variable or constant s0, all or compacted rows) is chosen
 once, when the simulation is built.
@@ -549,7 +549,7 @@ class Simulation:
         return bad
 
     def _advance(self, nsteps: int) -> int:
-        """Advance up to nsteps in the fused loop (:func:`pdnet.kernels.advance`); returns the first bad point (or -1).
+        """Advance up to nsteps in the fused loop (``pdnet.kernels.ADVANCE``); returns the first bad point (or -1).
 
         The loop comes back to Python only to rebuild the contact list (a cKDTree query), then goes on
         with the same step.

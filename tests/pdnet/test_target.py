@@ -79,9 +79,9 @@ def _plate(delta_dx: int):
 
 def test_the_simulation_picks_the_width_from_its_rows():
     short, long_ = _plate(3), _plate(6)        # 28 and ~110 directed bonds per point
-    assert short.vector_width == 256
-    assert long_.vector_width == (512 if HOST_AVX512 and _target.FORCED_WIDTH is None else
-                                  _target.FORCED_WIDTH or 256)
+    forced = _target.FORCED_WIDTH
+    assert short.vector_width == (forced or 256)
+    assert long_.vector_width == (forced or (512 if HOST_AVX512 else 256))
 
 
 def test_both_widths_break_the_same_bonds():
