@@ -5,7 +5,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -55,9 +54,27 @@ def _cli(*args, **kw):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
 
 
+# The killed run: the command line's own main, with the time series observer wrapped to send
+# the process a real SIGKILL right after it has written the row of step KILL_AT (a row past the
+# last checkpoint, so resume must drop or redo what came after it). A kill at a chosen step, not
+# at a moment the test guesses: the run cannot end before it, however fast the machine.
+KILLED = """
+import os, signal, sys
+from pdnet import observers
+from pdnet.cli import main
+write = observers.TimeSeries.observe
+def observe(self, sim, run):
+    write(self, sim, run)
+    if sim.step == %d:
+        os.kill(os.getpid(), signal.SIGKILL)
+observers.TimeSeries.observe = observe
+sys.exit(main(sys.argv[1:]))
+"""
+
+
 @pytest.mark.slow
 def test_killed_run_resumes_bitwise(tmp_path):
-    steps = 4000
+    steps, kill_at = 4000, 1010          # checkpoints every 20 steps, rows every 10
     scene = tmp_path / "s.toml"
     scene.write_text(SCENE % steps)
     # the uninterrupted reference
@@ -66,28 +83,16 @@ def test_killed_run_resumes_bitwise(tmp_path):
     assert p.wait(timeout=300) == 0, p.stderr.read()
     # the same run, killed part-way with SIGKILL
     run = tmp_path / "run.h5"
-    p = _cli(str(scene), "-o", str(run), "--quiet")
-    try:
-        deadline = time.time() + 200
-        written = 0
-        while time.time() < deadline:
-            time.sleep(0.2)
-            try:
-                state, _ = last_checkpoint(run)
-                written = pdnet.read_run(run)["series"]["step"].size
-            except (ValueError, OSError, KeyError, RuntimeError):     # (a file being written)
-                continue
-            if state["step"] >= 200:
-                break
-        assert p.poll() is None, "the run ended before it could be killed: make it longer"
-    finally:
-        p.send_signal(signal.SIGKILL)
-        p.wait()
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    p = subprocess.run([sys.executable, "-c", KILLED % kill_at, "run", str(scene), "-o", str(run), "--quiet"],
+                       env=env, capture_output=True, text=True, timeout=300)
+    assert p.returncode == -signal.SIGKILL, (p.returncode, p.stderr)
     before = pdnet.read_run(run)
     assert before["attrs"]["status"] == "running"
     n_before = before["series"]["step"].size
-    assert n_before >= written > 0
-    assert before["series"]["step"][-1] < steps
+    assert before["series"]["step"][-1] == kill_at
+    state, _ = last_checkpoint(run)
+    assert state["step"] == kill_at - 10
     # resume from the command line
     p = _cli("--resume", str(run), "--quiet")
     assert p.wait(timeout=300) == 0, p.stderr.read()
