@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import pdnet
-from pdnet import cli
+from pdnet import cli, observers
 from pdnet.errors import UserError
 from pdnet.io import hdf5
 from pdnet.protocols import resume
@@ -217,19 +217,27 @@ def _final_state(sim):
     return sim.x.copy(), sim.v.copy(), sim.bonds.alive.copy()
 
 
-def test_sigint_marks_interrupted_writes_a_checkpoint_and_resumes_bitwise(tmp_path):
+def test_sigint_marks_interrupted_writes_a_checkpoint_and_resumes_bitwise(tmp_path, monkeypatch):
     scene_path = _scene(tmp_path, steps=40000, cp=10000)
     ref_sim, _ = pdnet.load_scene(scene_path).run(output=str(tmp_path / "ref.h5"), progress=False)
     out = tmp_path / "r.h5"
-    timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
-    timer.start()
+    # a real SIGINT at a chosen step (sent from the time series observer), not after a guessed
+    # wall time that a fast machine outruns
+    write = observers.TimeSeries.observe
+
+    def observe(self, sim, run):
+        write(self, sim, run)
+        if sim.step == 25000:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    monkeypatch.setattr(observers.TimeSeries, "observe", observe)
     with pytest.raises(KeyboardInterrupt):
         pdnet.load_scene(scene_path).run(output=str(out), progress=False)
-    timer.cancel()
+    monkeypatch.undo()
     attrs = pdnet.read_run(out)["attrs"]
     assert attrs["status"] == "interrupted" and "SIGINT" in attrs["message"]
     state, _ = hdf5.last_checkpoint(out)
-    assert 0 < state["step"] < 40000 and state["step"] % 100 == 0     # written on the way out
+    assert 25000 <= state["step"] < 40000 and state["step"] % 100 == 0     # written on the way out
     sim, _ = resume(out, progress=False)
     assert pdnet.read_run(out)["attrs"]["status"] == "complete"
     for a, b in zip(_final_state(sim), _final_state(ref_sim)):
