@@ -200,7 +200,9 @@ def _u(k):
     """An index as unsigned: Numba wraps a negative signed index around (a select per load), which
     turns the row loops' contiguous loads of indices and codes into gathers and scalar byte loads;
     an unsigned index has no negative case (a row sweep 1.21-1.30x faster, bitwise the same forces:
-    ``benchmarks/index_sign.py``)."""
+    ``benchmarks/index_sign.py``). The passes hand their prange index to a row loop as ``_u(i)``:
+    Numba types that index as int64 in the function and as uint64 in its parallel body, and a row
+    called with both would compile twice (``benchmarks/compile_time.py`` counts the compilations)."""
     return np.uint64(k)
 
 
@@ -398,51 +400,59 @@ def s0_floor(s0):
     return lo
 
 
-@njit(parallel=True, cache=True)
-def _forces_pass(x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, s0_new, f, horizon, half_lc, s00, alpha,
-                 track_min, bad, cand):
-    """Add the bond force densities to f and write the new critical stretch; count break candidates."""
-    n = x.shape[0]
-    nu_slope, nu_offset = _nu_line(horizon, half_lc)
-    lengths = rtab.shape[0] > 0
-    for i in prange(n):
-        k0 = indptr[i]
-        k1 = indptr[i + 1]
-        if track_min:
-            if lengths:
-                fx, fy, fz, kmin, ncand = _row_forces_r(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
-                                                        s0[i], s0, horizon, half_lc, nu_slope, nu_offset, 512)
+def _forces_loop(bits: int):
+    """The separate force pass for vectors of ``bits`` (a closure over that number only, like
+    :func:`_advance_loop`): add the bond force densities to f and write the new critical stretch;
+    count break candidates."""
+    @njit(parallel=True, cache=True)
+    def forces_pass(x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, s0_new, f, horizon, half_lc, s00,
+                    alpha, track_min, bad, cand):
+        n = x.shape[0]
+        nu_slope, nu_offset = _nu_line(horizon, half_lc)
+        lengths = rtab.shape[0] > 0
+        for i in prange(n):
+            vector_width(bits)
+            k0 = indptr[i]
+            k1 = indptr[i + 1]
+            if track_min:
+                if lengths:
+                    fx, fy, fz, kmin, ncand = _row_forces_r(_u(i), k0, k1, x, x0, vol, indices, code, ctab, stab,
+                                                            rtab, s0[i], s0, horizon, half_lc, nu_slope, nu_offset,
+                                                            bits)
+                else:
+                    fx, fy, fz, kmin, ncand = _row_forces(_u(i), k0, k1, x, x0, vol, indices, code, ctab, stab,
+                                                          rtab, s0[i], s0, horizon, half_lc, nu_slope, nu_offset,
+                                                          bits)
+                s0_new[i] = np.inf if kmin == _KEY_NONE else s00 - alpha * from_order_key(kmin)
             else:
-                fx, fy, fz, kmin, ncand = _row_forces(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
-                                                      s0[i], s0, horizon, half_lc, nu_slope, nu_offset, 512)
-            s0_new[i] = np.inf if kmin == _KEY_NONE else s00 - alpha * from_order_key(kmin)
-        else:
-            if lengths:
-                fx, fy, fz, nalive, ncand = _row_forces_const_r(i, k0, k1, x, x0, vol, indices, code, ctab, stab,
-                                                                rtab, s0[i], s0, horizon, half_lc, nu_slope,
-                                                                nu_offset, 512)
-            else:
-                fx, fy, fz, nalive, ncand = _row_forces_const(i, k0, k1, x, x0, vol, indices, code, ctab, stab,
-                                                              rtab, s0[i], s0, horizon, half_lc, nu_slope,
-                                                              nu_offset, 512)
-            s0_new[i] = s00 if nalive > 0 else np.inf
-        fx += f[i, 0]
-        fy += f[i, 1]
-        fz += f[i, 2]
-        f[i, 0] = fx
-        f[i, 1] = fy
-        f[i, 2] = fz
-        cand[i] = ncand
-        if not (math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)):
-            bad[i] = 1
+                if lengths:
+                    fx, fy, fz, nalive, ncand = _row_forces_const_r(_u(i), k0, k1, x, x0, vol, indices, code, ctab,
+                                                                    stab, rtab, s0[i], s0, horizon, half_lc,
+                                                                    nu_slope, nu_offset, bits)
+                else:
+                    fx, fy, fz, nalive, ncand = _row_forces_const(_u(i), k0, k1, x, x0, vol, indices, code, ctab,
+                                                                  stab, rtab, s0[i], s0, horizon, half_lc, nu_slope,
+                                                                  nu_offset, bits)
+                s0_new[i] = s00 if nalive > 0 else np.inf
+            fx += f[i, 0]
+            fy += f[i, 1]
+            fz += f[i, 2]
+            f[i, 0] = fx
+            f[i, 1] = fy
+            f[i, 2] = fz
+            cand[i] = ncand
+            if not (math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)):
+                bad[i] = 1
+    return forces_pass
 
 
+_FORCES_PASS = {256: _forces_loop(256), 512: _forces_loop(512)}
 _NO_SLOT = np.zeros(0, dtype=np.int64)
 NO_LENGTHS = np.zeros((0, 2))      # no bond table: lengths recomputed (see pdnet.bondtable)
 
 
 def bond_forces(x, x0, vol, indptr, indices, code, ctab, stab, s0, s0_new, f, horizon, half_lc, s00, alpha,
-                bad, cand=None, slot=_NO_SLOT, code_all=None, track_min=None, rtab=NO_LENGTHS):
+                bad, cand=None, slot=_NO_SLOT, code_all=None, track_min=None, rtab=NO_LENGTHS, bits=512):
     """Add PMB bond force densities to ``f``, break bonds, update the critical stretch; returns bonds broken.
 
     For each point i and intact bond i-j of family b (LAMMPS pair peri/pmb,
@@ -463,15 +473,16 @@ def bond_forces(x, x0, vol, indptr, indices, code, ctab, stab, s0, s0_new, f, ho
     several families runs the constant-s0 loop; :class:`pdnet.Simulation`
     sees to it). ``rtab``, when not empty, is the bond table's length column
     (:mod:`pdnet.bondtable`): each bond's reference length is ``rtab[code, 0]``, its c V_j
-    ``rtab[code, 1]``.
+    ``rtab[code, 1]``. ``bits`` (256 or 512): the vector width of the row loops
+    (:func:`pdnet._target.row_width`; a simulation passes its ``vector_width``).
     """
     n = x.shape[0]
     if cand is None:
         cand = np.zeros(n, dtype=np.int32)
     if track_min is None:
         track_min = alpha != 0.0
-    _forces_pass(x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, s0_new, f, horizon, half_lc, s00, alpha,
-                 track_min, bad, cand)
+    _FORCES_PASS[bits](x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, s0_new, f, horizon, half_lc, s00,
+                       alpha, track_min, bad, cand)
     return _exact_break(x, x0, indptr, indices, code, stab, s0, cand, slot,
                         code if code_all is None else code_all)
 
@@ -843,41 +854,55 @@ def compact_rows(indptr, indices, alive, slot_in):
 
 # ---- the float32 path ----------------------------------------------------------------------
 
-@njit(parallel=True, cache=True)
+def _forces32_loop(bits: int):
+    """:func:`bond_forces32`'s kernel for vectors of ``bits`` (a closure over that number only)."""
+    @njit(parallel=True, cache=True)
+    def forces32(u, x0, vol, indptr, indices, code, slot, code_all, ctab32, stab, s0, s0_32, s0_new, f,
+                 horizon, half_lc, s00, alpha, bad, cand):
+        n = u.shape[0]
+        nu_slope, nu_offset = _nu_line(horizon, half_lc)
+        nu_slope = np.float32(nu_slope)
+        nu_offset = np.float32(nu_offset)
+        stab32 = stab.astype(np.float32)
+        h32 = np.float32(horizon)
+        hl32 = np.float32(half_lc)
+        for i in prange(n):
+            vector_width(bits)
+            fx, fy, fz, kmin, ncand = _row_forces32(_u(i), indptr[i], indptr[i + 1], u, x0, vol, indices, code,
+                                                    ctab32, stab32, NO_LENGTHS, s0_32[i], s0_32, h32, hl32,
+                                                    nu_slope, nu_offset, bits)
+            gx = f[i, 0] + fx
+            gy = f[i, 1] + fy
+            gz = f[i, 2] + fz
+            f[i, 0] = gx
+            f[i, 1] = gy
+            f[i, 2] = gz
+            s0_new[i] = np.inf if kmin == _KEY32_NONE else s00 - alpha * np.float64(_from_order_key32(kmin))
+            cand[i] = ncand
+            if not (math.isfinite(gx) and math.isfinite(gy) and math.isfinite(gz)):
+                bad[i] = 1
+        nbroken = 0
+        for i in prange(n):
+            if cand[i] != 0:
+                nbroken += _break_row(i, indptr[i], indptr[i + 1], indices, code, stab, s0, slot, code_all,
+                                      _stretch32_of, u, x0)
+        return nbroken
+    return forces32
+
+
+_FORCES32 = {256: _forces32_loop(256), 512: _forces32_loop(512)}
+
+
 def bond_forces32(u, x0, vol, indptr, indices, code, slot, code_all, ctab32, stab, s0, s0_32, s0_new, f,
-                  horizon, half_lc, s00, alpha, bad, cand):
+                  horizon, half_lc, s00, alpha, bad, cand, bits=512):
     """bond_forces in float32 arithmetic (u, x0, vol, s0_32, ctab32 float32; f, s0, stab, s0_new float64).
 
     Adds the force densities to f (float64), breaks (exact pass in float32
     arithmetic against the float64 limits), writes s0_new; returns bonds broken.
+    ``bits``: the vector width of the row loop, as :func:`bond_forces`.
     """
-    n = u.shape[0]
-    nu_slope, nu_offset = _nu_line(horizon, half_lc)
-    nu_slope = np.float32(nu_slope)
-    nu_offset = np.float32(nu_offset)
-    stab32 = stab.astype(np.float32)
-    h32 = np.float32(horizon)
-    hl32 = np.float32(half_lc)
-    for i in prange(n):
-        fx, fy, fz, kmin, ncand = _row_forces32(i, indptr[i], indptr[i + 1], u, x0, vol, indices, code,
-                                                ctab32, stab32, NO_LENGTHS, s0_32[i], s0_32, h32, hl32,
-                                                nu_slope, nu_offset, 512)
-        gx = f[i, 0] + fx
-        gy = f[i, 1] + fy
-        gz = f[i, 2] + fz
-        f[i, 0] = gx
-        f[i, 1] = gy
-        f[i, 2] = gz
-        s0_new[i] = np.inf if kmin == _KEY32_NONE else s00 - alpha * np.float64(_from_order_key32(kmin))
-        cand[i] = ncand
-        if not (math.isfinite(gx) and math.isfinite(gy) and math.isfinite(gz)):
-            bad[i] = 1
-    nbroken = 0
-    for i in prange(n):
-        if cand[i] != 0:
-            nbroken += _break_row(i, indptr[i], indptr[i + 1], indices, code, stab, s0, slot, code_all,
-                                  _stretch32_of, u, x0)
-    return nbroken
+    return _FORCES32[bits](u, x0, vol, indptr, indices, code, slot, code_all, ctab32, stab, s0, s0_32, s0_new, f,
+                           horizon, half_lc, s00, alpha, bad, cand)
 
 
 # ---- adaptive dynamic relaxation (pdnet.quasistatic) --------------------------------------------
@@ -1092,7 +1117,7 @@ def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce,
         k0 = indptr[i]
         k1 = indptr[i + 1]
         if f32:
-            bx, by, bz, kmin32, ncand = _row_forces32(i, k0, k1, u32, x032, vol32, indices, code, ctab32,
+            bx, by, bz, kmin32, ncand = _row_forces32(_u(i), k0, k1, u32, x032, vol32, indices, code, ctab32,
                                                       stab32, rtab, s032[i], s032, h32, hl32, nu_slope32,
                                                       nu_offset32, bits)
             fx = cx + bx
@@ -1103,13 +1128,13 @@ def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce,
             s0i = s0[i]
             if lengths and s0lo >= FLOOR_ROWS * s0i:
                 # s0_i within 5 % of the floor: candidates against the floor, no partner's s0 gathered
-                fx, fy, fz, kmin, ncand = _row_forces_rf(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
+                fx, fy, fz, kmin, ncand = _row_forces_rf(_u(i), k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
                                                          s0lo, s0, horizon, half_lc, nu_slope, nu_offset, bits)
             elif lengths:
-                fx, fy, fz, kmin, ncand = _row_forces_r(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
+                fx, fy, fz, kmin, ncand = _row_forces_r(_u(i), k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
                                                         s0i, s0, horizon, half_lc, nu_slope, nu_offset, bits)
             else:
-                fx, fy, fz, kmin, ncand = _row_forces(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
+                fx, fy, fz, kmin, ncand = _row_forces(_u(i), k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
                                                       s0i, s0, horizon, half_lc, nu_slope, nu_offset, bits)
             s0_new[i] = np.inf if kmin == _KEY_NONE else s00 - alpha * from_order_key(kmin)
             fx += cx
@@ -1118,14 +1143,14 @@ def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce,
         elif lengths:
             # (the two constant-s0 branches stay written out: as one nested if/else the throughput plate's
             # variable-s0 path ran ~5 % slower, benchmarks/throughput.py, two runs each)
-            fx, fy, fz, nalive, ncand = _row_forces_const_r(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
+            fx, fy, fz, nalive, ncand = _row_forces_const_r(_u(i), k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
                                                             s0[i], s0, horizon, half_lc, nu_slope, nu_offset, bits)
             s0_new[i] = s00 if nalive > 0 else np.inf
             fx += cx
             fy += cy
             fz += cz
         else:
-            fx, fy, fz, nalive, ncand = _row_forces_const(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
+            fx, fy, fz, nalive, ncand = _row_forces_const(_u(i), k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
                                                           s0[i], s0, horizon, half_lc, nu_slope, nu_offset, bits)
             s0_new[i] = s00 if nalive > 0 else np.inf
             fx += cx
@@ -1218,9 +1243,9 @@ def _advance_loop(bits: int):
                 first = gidx[gptr[g]]
                 for d in range(3):
                     gbuf[3 * g + d] = internal[g, d] * vfix[first, d] * np.float64(fixed[first, d])
-            p = -(0.0 + pairwise_sum(gbuf, 0, 3 * ng, frames, vals))
+            p = -(0.0 + pairwise_sum(gbuf, np.int64(0), 3 * ng, frames, vals))
             if has_bforce:
-                p += 0.0 + pairwise_sum(pbuf, 0, 3 * n, frames, vals)
+                p += 0.0 + pairwise_sum(pbuf, np.int64(0), 3 * n, frames, vals)
             work += dt * p
             s0, s0_new = s0_new, s0
             swapped = not swapped

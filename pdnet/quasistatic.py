@@ -59,7 +59,8 @@ def _internal(sim, x, f, s0_inf, s0_tmp):
     """Bond force density at x with no breaking (s0 = inf); returns f (body force added)."""
     f[:] = 0.0
     K.bond_forces(x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, sim.bonds.alive, sim.ctab,
-                  np.full_like(sim.stab, np.inf), s0_inf, s0_tmp, f, sim.horizon, sim.half_lc, sim.s00, sim.alpha, sim.bad)
+                  np.full_like(sim.stab, np.inf), s0_inf, s0_tmp, f, sim.horizon, sim.half_lc, sim.s00, sim.alpha,
+                  sim.bad, bits=sim.vector_width)
     if sim.has_body_force:
         K.add_body_force(f, sim.bforce)
     return f
@@ -117,10 +118,12 @@ def _break_bonds(sim) -> int:
     s0_new = np.empty(n)
     # pass 1: s0 of this state (no breaking); pass 2: break against it
     K.bond_forces(sim.x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, sim.bonds.alive, sim.ctab,
-                  sim.stab, s0, s0_new, f, sim.horizon, sim.half_lc, sim.s00, sim.alpha, sim.bad)
+                  sim.stab, s0, s0_new, f, sim.horizon, sim.half_lc, sim.s00, sim.alpha, sim.bad,
+                  bits=sim.vector_width)
     f[:] = 0.0
     K.bond_forces(sim.x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, sim.bonds.alive, sim.ctab,
-                  sim.stab, s0_new, np.empty(n), f, sim.horizon, sim.half_lc, sim.s00, sim.alpha, sim.bad)
+                  sim.stab, s0_new, np.empty(n), f, sim.horizon, sim.half_lc, sim.s00, sim.alpha, sim.bad,
+                  bits=sim.vector_width)
     return before - np.count_nonzero(sim.bonds.alive)
 
 

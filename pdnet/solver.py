@@ -490,7 +490,7 @@ class Simulation:
             K.bond_forces(st.x, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
                           self.bonds.alive, self.ctab, self.stab, st.s0, st.s0_new, st.f, self.horizon,
                           self.half_lc, self.s00, self.alpha, self.bad, self._cand, track_min=True,
-                          rtab=self.rtab)
+                          rtab=self.rtab, bits=self.vector_width)
             st.s0, st.s0_new = st.s0_new, st.s0
         elif bonds:
             rows = self._rows
@@ -500,12 +500,12 @@ class Simulation:
                 nb = K.bond_forces32(self._u32, self._x032, self._vol32, rows.indptr, rows.indices, rows.alive,
                                      self._slot, self.bonds.alive, self._ctab32, self.stab, st.s0, self._s032,
                                      st.s0_new, st.f, self.horizon, self.half_lc, self.s00, self.alpha,
-                                     self.bad, self._cand)
+                                     self.bad, self._cand, bits=self.vector_width)
             else:
                 nb = K.bond_forces(st.x, self.x0, self.vol, rows.indptr, rows.indices, rows.alive,
                                    self.ctab, self.stab, st.s0, st.s0_new, st.f, self.horizon, self.half_lc,
                                    self.s00, self.alpha, self.bad, self._cand, self._slot, self.bonds.alive,
-                                   rtab=self.rtab)
+                                   rtab=self.rtab, bits=self.vector_width)
             self._dead_in_rows += nb
             st.s0, st.s0_new = st.s0_new, st.s0
         if self.has_body_force:
@@ -636,7 +636,7 @@ class Simulation:
         K.bond_forces(xk, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
                       self.bonds.alive.copy(), self.ctab, np.full_like(self.stab, np.inf), inf,
                       np.empty(self.body.n), f, self.horizon, self.half_lc, self.s00, self.alpha,
-                      np.zeros(self.body.n, np.uint8))
+                      np.zeros(self.body.n, np.uint8), bits=self.vector_width)
         return self.to_body_order(f * KU.force_density)
 
     def strain_energy_at(self, positions) -> np.ndarray:

@@ -91,11 +91,13 @@ def _unfused_step(sim):
 @pytest.mark.parametrize("kw", [{}, {"precision": "float32"}, {"compat": "lammps"}, {"compact": True},
                                 {"alpha": 0.0, "fast_alpha0": True}, {"body_force": (1e12, -2e12, 0.0)}],
                          ids=["default", "float32", "lammps-contact", "compact", "alpha0", "body-force"])
-def test_fused_loop_is_bitwise_the_separate_kernels(kw):
-    """Positions, velocities, forces, s0, bonds and the work done after 300 steps of crack growth."""
+@pytest.mark.parametrize("bits", [256, 512])
+def test_fused_loop_is_bitwise_the_separate_kernels(kw, bits):
+    """Positions, velocities, forces, s0, bonds and the work done after 300 steps of crack growth,
+    in either vector width (the separate kernels follow the simulation's)."""
     fused = _pulled_plate(**kw)
     ref = _pulled_plate(**kw)
-    fused.vector_width = 512            # the separate kernels' rows are the 512-bit ones (pdnet._target)
+    fused.vector_width = ref.vector_width = bits
     fused.run(steps=300, every=300)
     for _ in range(300):
         _unfused_step(ref)

@@ -210,15 +210,15 @@ def _fused_step(K, x, x0, vol, indptr, indices, code, slot, code_all, ctab, stab
     np.testing.assert_array_equal(v, 0.0)
 
 
-@pytest.mark.parametrize("path", ["kernels", "advance256", "advance512"])
+@pytest.mark.parametrize("path", ["kernels256", "kernels512", "advance256", "advance512"])
 @pytest.mark.parametrize("rows", ["full", "compact"])
 @pytest.mark.parametrize("variant", ["variable_s0", "constant_s0", "families", "float32", "families_float32",
                                      "variable_s0_lengths", "constant_s0_lengths", "families_lengths"])
 def test_kernel_equals_plain_numpy_form(variant, rows, path):
     """Every bond-force variant (float64 with variable / constant s0 / families, each with the reference
     length recomputed or read from the bond table; float32 with variable s0 / families; full or
-    compacted rows; the separate kernels and the fused step loop) against a plain NumPy form of the
-    model."""
+    compacted rows; the separate kernels and the fused step loop, each in both vector widths) against
+    a plain NumPy form of the model."""
     from pdnet import kernels as K
     from pdnet.bondtable import length_table
     sim = _pulled_plate()
@@ -263,16 +263,17 @@ def test_kernel_equals_plain_numpy_form(variant, rows, path):
         assert rcodes.size < got.size
     else:
         indptr, indices, rcodes, slot = sim.bonds.indptr, sim.bonds.indices, got, np.zeros(0, np.int64)
+    bits = int(path[-3:])
     if path.startswith("advance"):
         _fused_step(K, x, sim.x0, sim.vol, indptr, indices, rcodes, slot, got, ctab, stab, rtab, s0, s0n, f,
-                    sim.horizon, half_lc, s00, alpha, track_min, f32, bad, int(path[len("advance"):]))
+                    sim.horizon, half_lc, s00, alpha, track_min, f32, bad, bits)
     elif f32:
         K.bond_forces32((x - sim.x0).astype(np.float32), sim.x0.astype(np.float32), sim.vol.astype(np.float32),
                         indptr, indices, rcodes, slot, got, ctab.astype(np.float32), stab, s0, s0.astype(np.float32),
-                        s0n, f, sim.horizon, half_lc, s00, alpha, bad, np.zeros(n, np.int32))
+                        s0n, f, sim.horizon, half_lc, s00, alpha, bad, np.zeros(n, np.int32), bits=bits)
     else:
         K.bond_forces(x, sim.x0, sim.vol, indptr, indices, rcodes, ctab, stab, s0, s0n, f, sim.horizon, half_lc,
-                      s00, alpha, bad, slot=slot, code_all=got, track_min=track_min, rtab=rtab)
+                      s00, alpha, bad, slot=slot, code_all=got, track_min=track_min, rtab=rtab, bits=bits)
     rf, rcode, rs0 = _reference_bond_forces(x, sim.x0, sim.vol, sim.bonds.indptr, sim.bonds.indices, code, s0,
                                             ctab, stab, sim.horizon, half_lc, s00, alpha)
     assert (rcode == 0).sum() > (code == 0).sum()    # bonds broke in this call
