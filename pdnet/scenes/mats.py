@@ -34,6 +34,7 @@ direction (length 2L), z through the thickness t; the box is ``[0, 2W] x [0, 2L]
 """
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -496,10 +497,16 @@ def _union_fraction(P, Q, d, box, gen, n_samples):
     tree = cKDTree(axis_pts)
     x = gen.uniform(0, 1, (n_samples, 3)) * box
     hits = tree.query_ball_point(x, 0.5 * d)
-    inside = np.array([len(h) > 0 for h in hits])
-    multi = np.array([len(np.unique(fid[h])) > 1 for h in hits])
-    n_in = max(int(inside.sum()), 1)
-    m = multi.sum() / n_in
+    # a sample is inside when a sphere holds it, shared when the spheres holding it are of two fibres
+    # or more (their fibre ids not all the same: min != max over its hits)
+    counts = np.fromiter(map(len, hits), dtype=np.int64, count=n_samples)
+    held = np.flatnonzero(counts)
+    ids = fid[np.fromiter(itertools.chain.from_iterable(hits), dtype=np.int64, count=int(counts.sum()))]
+    first = (np.cumsum(counts) - counts)[held]
+    n_multi = int(np.count_nonzero(np.minimum.reduceat(ids, first) != np.maximum.reduceat(ids, first))) \
+        if held.size else 0
+    n_in = max(int(held.size), 1)
+    m = n_multi / n_in
     S = math.pi * d * d / 4.0 * float(L.sum()) / float(np.prod(box))
     phi = S / (1.0 + m)
     err = phi * math.sqrt(max(m * (1 - m), 1.0 / n_in) / n_in)
