@@ -858,7 +858,7 @@ def _forces32_loop(bits: int):
     """:func:`bond_forces32`'s kernel for vectors of ``bits`` (a closure over that number only)."""
     @njit(parallel=True, cache=True)
     def forces32(u, x0, vol, indptr, indices, code, slot, code_all, ctab32, stab, s0, s0_32, s0_new, f,
-                 horizon, half_lc, s00, alpha, bad, cand):
+                 horizon, half_lc, s00, alpha, bad, cand, no_lengths):
         n = u.shape[0]
         nu_slope, nu_offset = _nu_line(horizon, half_lc)
         nu_slope = np.float32(nu_slope)
@@ -869,7 +869,7 @@ def _forces32_loop(bits: int):
         for i in prange(n):
             vector_width(bits)
             fx, fy, fz, kmin, ncand = _row_forces32(_u(i), indptr[i], indptr[i + 1], u, x0, vol, indices, code,
-                                                    ctab32, stab32, NO_LENGTHS, s0_32[i], s0_32, h32, hl32,
+                                                    ctab32, stab32, no_lengths, s0_32[i], s0_32, h32, hl32,
                                                     nu_slope, nu_offset, bits)
             gx = f[i, 0] + fx
             gy = f[i, 1] + fy
@@ -901,8 +901,10 @@ def bond_forces32(u, x0, vol, indptr, indices, code, slot, code_all, ctab32, sta
     arithmetic against the float64 limits), writes s0_new; returns bonds broken.
     ``bits``: the vector width of the row loop, as :func:`bond_forces`.
     """
+    # (the empty length column as an argument: as a global it would be a read-only array, another
+    # signature of the row loop than the fused loop's, compiled once more)
     return _FORCES32[bits](u, x0, vol, indptr, indices, code, slot, code_all, ctab32, stab, s0, s0_32, s0_new, f,
-                           horizon, half_lc, s00, alpha, bad, cand)
+                           horizon, half_lc, s00, alpha, bad, cand, NO_LENGTHS)
 
 
 # ---- adaptive dynamic relaxation (pdnet.quasistatic) --------------------------------------------
