@@ -3,10 +3,12 @@
 Runs a command of the CLI (default: ``pdnet paper``, the quick report, into a temporary folder)
 twice in fresh processes that share a new, empty Numba cache folder (``NUMBA_CACHE_DIR``): the first
 compiles every kernel it calls and writes the cache, the second loads it. For each run prints the
-wall time, and the time spent in Numba's compiler (its ``numba:compile`` events, outermost ones
-only, so nested compilations count once) with the number of compilations; then the load average
-before and after. A kernel compiled twice in one process (the same function for two argument
-types) shows as more compilations than kernels.
+wall time, the time spent in Numba's compiler (its ``numba:compile`` events; the time of the
+outermost ones, so a nested compilation's time counts once) and the number of compilations (every
+one, nested ones included), and names each function compiled for more than one signature in the
+process (the step loop's row loops in the two vector widths where a run uses both; any other is a
+kernel compiled twice for argument types that could have been one); then the Numba thread count
+and the load average before and after.
 
 Usage: python benchmarks/compile_time.py [--job paper|plate]
 """
@@ -26,6 +28,7 @@ CHILD = """
 import sys, time
 from numba.core import event
 state = {"depth": 0, "seconds": 0.0, "count": 0, "t0": 0.0}
+signatures = {}
 class Compiles(event.Listener):
     def on_start(self, ev):
         if state["depth"] == 0:
@@ -36,11 +39,14 @@ class Compiles(event.Listener):
         state["depth"] -= 1
         if state["depth"] == 0:
             state["seconds"] += time.perf_counter() - state["t0"]
+        d = ev.data["dispatcher"]
+        signatures.setdefault(id(d), [d.py_func.__qualname__, 0])[1] += 1
 event.register("numba:compile", Compiles())
 from pdnet.cli import main
 t0 = time.perf_counter()
 status = main(sys.argv[1:])
-print(f"RESULT {time.perf_counter() - t0:.2f} {state['seconds']:.2f} {state['count']}", file=sys.stderr)
+again = ",".join(f"{name}x{n}" for name, n in signatures.values() if n > 1) or "-"
+print(f"RESULT {time.perf_counter() - t0:.2f} {state['seconds']:.2f} {state['count']} {again}", file=sys.stderr)
 sys.exit(status)
 """
 
@@ -53,9 +59,11 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--job", choices=sorted(JOBS), default="paper")
     args = p.parse_args(argv)
-    print(f"load before: {os.getloadavg()[0]:.2f}")
+    threads = os.environ.get("NUMBA_NUM_THREADS", f"{os.cpu_count()} (all cores)")
+    print(f"load before: {os.getloadavg()[0]:.2f}; NUMBA_NUM_THREADS {threads}")
     with tempfile.TemporaryDirectory() as tmp:
-        env = dict(os.environ, NUMBA_CACHE_DIR=os.path.join(tmp, "numba-cache"), PYTHONPATH=str(REPO))
+        path = os.pathsep.join(p for p in (str(REPO), os.environ.get("PYTHONPATH", "")) if p)
+        env = dict(os.environ, NUMBA_CACHE_DIR=os.path.join(tmp, "numba-cache"), PYTHONPATH=path)
         for run in ("cold (empty cache)", "warm (cache written)"):
             out = tempfile.mkdtemp(dir=tmp)
             cmd = [a.format(out=out) for a in JOBS[args.job]]
@@ -64,9 +72,10 @@ def main(argv=None) -> int:
             if res.returncode != 0 or line is None:
                 print(res.stderr[-2000:], file=sys.stderr)
                 return 1
-            wall, seconds, count = line.split()[1:]
+            wall, seconds, count, again = line.split()[1:]
             print(f"{LABELS[args.job]}, {run}: {float(wall):.1f} s wall, "
-                  f"{float(seconds):.1f} s compiling ({count} compilations)")
+                  f"{float(seconds):.1f} s compiling ({count} compilations); "
+                  f"compiled for more than one signature: {again.replace(',', ', ')}")
     print(f"load after: {os.getloadavg()[0]:.2f}")
     return 0
 

@@ -42,13 +42,14 @@ def main(argv=None) -> int:
         b = sim.bonds
         inf = np.full(n, np.inf)
         stab = np.full_like(sim.stab, np.inf)
+        codes = b.alive.copy()              # nothing breaks (s0 = inf): one copy serves every call
+        s0_new, bad, cand = np.empty(n), np.zeros(n, np.uint8), np.zeros(n, np.int32)
 
         def call(bits):
             f = np.zeros((n, 3))
             t0 = time.perf_counter()
-            K.bond_forces(sim.state.x, sim.x0, sim.vol, b.indptr, b.indices, b.alive.copy(), sim.ctab, stab, inf,
-                          np.empty(n), f, sim.horizon, sim.half_lc, sim.s00, sim.alpha, np.zeros(n, np.uint8),
-                          rtab=sim.rtab, bits=bits)
+            K.bond_forces(sim.state.x, sim.x0, sim.vol, b.indptr, b.indices, codes, sim.ctab, stab, inf, s0_new, f,
+                          sim.horizon, sim.half_lc, sim.s00, sim.alpha, bad, cand, rtab=sim.rtab, bits=bits)
             return time.perf_counter() - t0, f
 
         forces = {bits: call(bits)[1] for bits in (256, 512)}       # compiled, and the same forces

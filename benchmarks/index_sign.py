@@ -11,8 +11,11 @@ bonds, 20 steps in), one sweep over all rows of three loops, 1 thread, best of `
 the engine's own fused-loop row (``kernels._row_forces_rf``, 512-bit vectors as the step loop
 runs them on this plate) and two copies of its arithmetic here,
 one with signed and one with unsigned indices (force, minimum-stretch key and candidate count, the
-reference length from the bond table). It checks that all three give bitwise the same forces, then
-prints the updates/s of each, the ratio unsigned / signed and the load average before and after.
+reference length from the bond table). It checks that the two copies give bitwise the same forces
+and the engine's row the same to round-off (its own loop body vectorises its sums in another order:
+within 1e-14 of max |f|), then prints the updates/s of each, the ratio unsigned / signed and the
+load average before and after. Each row gets its row index unsigned, as the engine's passes hand it
+over (``kernels._u``).
 
 Usage: NUMBA_NUM_THREADS=1 python benchmarks/index_sign.py [--repeat 7]
 """
@@ -69,7 +72,9 @@ def make_sweep(unsigned: bool):
     @njit
     def sweep(x, indptr, indices, code, rtab, s0i, horizon, half_lc, nu_slope, nu_offset, out):
         for i in range(x.shape[0]):
-            fx, fy, fz, kmin, ncand = row(i, indptr[i], indptr[i + 1], x, indices, code, rtab, s0i, horizon,
+            # the row index unsigned in both copies, as the engine's passes hand it over (the index
+            # type of the row decides how LLVM vectorises its sums: only the bond indices differ here)
+            fx, fy, fz, kmin, ncand = row(K._u(i), indptr[i], indptr[i + 1], x, indices, code, rtab, s0i, horizon,
                                           half_lc, nu_slope, nu_offset)
             out[i, 0] = fx
             out[i, 1] = fy
@@ -88,8 +93,9 @@ def main():
     def sweep_engine(x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0i, s0, horizon, half_lc, nu_slope,
                      nu_offset, out):
         for i in range(x.shape[0]):
-            fx, fy, fz, kmin, ncand = K._row_forces_rf(i, indptr[i], indptr[i + 1], x, x0, vol, indices, code, ctab,
-                                                       stab, rtab, s0i, s0, horizon, half_lc, nu_slope, nu_offset, 512)
+            fx, fy, fz, kmin, ncand = K._row_forces_rf(K._u(i), indptr[i], indptr[i + 1], x, x0, vol, indices, code,
+                                                       ctab, stab, rtab, s0i, s0, horizon, half_lc, nu_slope, nu_offset,
+                                                       512)
             out[i, 0] = fx
             out[i, 1] = fy
             out[i, 2] = fz
@@ -114,9 +120,12 @@ def main():
     }
     for run in runs.values():
         run()                                                   # compile
-    for name in ("signed", "unsigned"):
-        if not np.array_equal(out[name], out["engine"]):
-            raise SystemExit(f"the {name} copy's forces differ from the engine's row loop")
+    if not np.array_equal(out["signed"], out["unsigned"]):
+        raise SystemExit("the signed and the unsigned copies' forces differ")
+    scale = np.abs(out["engine"]).max()
+    engine_diff = np.abs(out["unsigned"] - out["engine"]).max() / scale
+    if engine_diff > 1e-14:
+        raise SystemExit(f"the copies' forces differ from the engine's row loop by {engine_diff:.2g} of max |f|")
     best = dict.fromkeys(runs, math.inf)
     for _ in range(args.repeat):
         for name, run in runs.items():
@@ -126,7 +135,8 @@ def main():
     nb = b.n_directed
     for name in runs:
         print(f"{name:9s} {best[name] * 1e3:7.2f} ms per sweep  {nb / best[name]:.3e} directed bond updates/s")
-    print(f"forces bitwise equal; unsigned / signed {best['signed'] / best['unsigned']:.3f}, "
+    print(f"signed and unsigned forces bitwise equal, the engine's within {engine_diff:.1g} of max |f|; "
+          f"unsigned / signed {best['signed'] / best['unsigned']:.3f}, "
           f"engine / signed {best['signed'] / best['engine']:.3f}")
     print(f"load average after: {os.getloadavg()}")
 

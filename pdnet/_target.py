@@ -7,8 +7,9 @@ on rows of 28 bonds (delta = 3 dx, 1e6 points) 0.85x and on a fibre mat's rows o
 since a short row leaves a longer scalar remainder after its 8-wide iterations
 (``benchmarks/bond_table.py --big --mat``; against bonds per point: ``docs/engine.md``).
 
-So the fused step loop compiles in both widths (``kernels.ADVANCE[bits]``) and a simulation picks
-one at set-up from its bonds per point (:func:`row_width`). The width is set per function through
+So the fused step loop and the separate force kernels compile in both widths
+(``kernels.ADVANCE[bits]``, ``kernels._FORCES_PASS[bits]``) and a simulation picks one at set-up from
+its bonds per point (:func:`row_width`). The width is set per function through
 LLVM's attribute ``prefer-vector-width`` (:func:`vector_width`): in the row loops, which Numba
 compiles and vectorises as functions of their own before they are inlined, and in the passes'
 parallel loop bodies. Numba's process-wide settings are left alone, so code the user compiles

@@ -199,7 +199,7 @@ def _stretch32(i, j, u, x0):
 def _u(k):
     """An index as unsigned: Numba wraps a negative signed index around (a select per load), which
     turns the row loops' contiguous loads of indices and codes into gathers and scalar byte loads;
-    an unsigned index has no negative case (a row sweep 1.21-1.30x faster, bitwise the same forces:
+    an unsigned index has no negative case (a row sweep 1.29-1.32x faster, bitwise the same forces:
     ``benchmarks/index_sign.py``). The passes hand their prange index to a row loop as ``_u(i)``:
     Numba types that index as int64 in the function and as uint64 in its parallel body, and a row
     called with both would compile twice (``benchmarks/compile_time.py`` counts the compilations)."""
@@ -446,7 +446,17 @@ def _forces_loop(bits: int):
     return forces_pass
 
 
-_FORCES_PASS = {256: _forces_loop(256), 512: _forces_loop(512)}
+_FORCES_PASS = {bits: _forces_loop(bits) for bits in (256, 512)}
+
+
+def _by_width(kernels: dict, bits):
+    """The kernel of ``bits`` in a table by vector width (a clear error for another width)."""
+    try:
+        return kernels[bits]
+    except (KeyError, TypeError):
+        raise ValueError(f"bits must be one of {sorted(kernels)} (a vector width), got {bits!r}") from None
+
+
 _NO_SLOT = np.zeros(0, dtype=np.int64)
 NO_LENGTHS = np.zeros((0, 2))      # no bond table: lengths recomputed (see pdnet.bondtable)
 
@@ -474,15 +484,17 @@ def bond_forces(x, x0, vol, indptr, indices, code, ctab, stab, s0, s0_new, f, ho
     sees to it). ``rtab``, when not empty, is the bond table's length column
     (:mod:`pdnet.bondtable`): each bond's reference length is ``rtab[code, 0]``, its c V_j
     ``rtab[code, 1]``. ``bits`` (256 or 512): the vector width of the row loops
-    (:func:`pdnet._target.row_width`; a simulation passes its ``vector_width``).
+    (:func:`pdnet._target.row_width`; a simulation passes its ``vector_width``; the default is the
+    half list's width, :mod:`pdnet.halfbonds`).
     """
+    kernel = _by_width(_FORCES_PASS, bits)
     n = x.shape[0]
     if cand is None:
         cand = np.zeros(n, dtype=np.int32)
     if track_min is None:
         track_min = alpha != 0.0
-    _FORCES_PASS[bits](x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, s0_new, f, horizon, half_lc, s00,
-                       alpha, track_min, bad, cand)
+    kernel(x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, s0_new, f, horizon, half_lc, s00, alpha,
+           track_min, bad, cand)
     return _exact_break(x, x0, indptr, indices, code, stab, s0, cand, slot,
                         code if code_all is None else code_all)
 
@@ -890,7 +902,7 @@ def _forces32_loop(bits: int):
     return forces32
 
 
-_FORCES32 = {256: _forces32_loop(256), 512: _forces32_loop(512)}
+_FORCES32 = {bits: _forces32_loop(bits) for bits in (256, 512)}
 
 
 def bond_forces32(u, x0, vol, indptr, indices, code, slot, code_all, ctab32, stab, s0, s0_32, s0_new, f,
@@ -903,8 +915,8 @@ def bond_forces32(u, x0, vol, indptr, indices, code, slot, code_all, ctab32, sta
     """
     # (the empty length column as an argument: as a global it would be a read-only array, another
     # signature of the row loop than the fused loop's, compiled once more)
-    return _FORCES32[bits](u, x0, vol, indptr, indices, code, slot, code_all, ctab32, stab, s0, s0_32, s0_new, f,
-                           horizon, half_lc, s00, alpha, bad, cand, NO_LENGTHS)
+    return _by_width(_FORCES32, bits)(u, x0, vol, indptr, indices, code, slot, code_all, ctab32, stab, s0, s0_32,
+                                      s0_new, f, horizon, half_lc, s00, alpha, bad, cand, NO_LENGTHS)
 
 
 # ---- adaptive dynamic relaxation (pdnet.quasistatic) --------------------------------------------

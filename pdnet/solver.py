@@ -224,9 +224,10 @@ class Simulation:
         The bonds' codes in :attr:`bonds` are then table rows; :meth:`get_state`, run files and
         checkpoints hold the families as always (:attr:`bond_table` maps them).
 
-    The fused step loop's vector width (:attr:`vector_width`, bits) is chosen at set-up from the
-    directed bonds per point (:func:`pdnet._target.row_width`: 512 on AVX-512 CPUs from 40 bonds per
-    point, else 256; ``PDNET_VECTOR_WIDTH`` forces one); it changes the force sums' round-off only.
+    The vector width of the step loop and the separate force kernels (:attr:`vector_width`, bits) is
+    chosen at set-up from the directed bonds per point (:func:`pdnet._target.row_width`: 512 on
+    AVX-512 CPUs from 40 bonds per point, else 256; ``PDNET_VECTOR_WIDTH`` forces one); it changes
+    the force sums' round-off only.
     """
 
     def __init__(self, body: Body, material: PMB, boundary=(), *, initial_velocity=None,
@@ -354,7 +355,7 @@ class Simulation:
                 self.ctab, self.stab = table.ctab, table.stab
                 self.bond_table = table
         self.rtab = K.NO_LENGTHS if self.bond_table is None else self.bond_table.rtab
-        # the step loop's vector width, from the rows' length at set-up (pdnet._target): fixed for the run
+        # the bond loops' vector width, from the rows' length at set-up (pdnet._target): fixed for the run
         self.vector_width = row_width(self.bonds.n_directed / max(n, 1))
         if families:
             self._codes0 = self.bonds.alive.copy()      # each bond's row at set-up, for broken_bond_energy()

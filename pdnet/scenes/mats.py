@@ -502,9 +502,10 @@ def _union_fraction(P, Q, d, box, gen, n_samples):
     counts = np.fromiter(map(len, hits), dtype=np.int64, count=n_samples)
     held = np.flatnonzero(counts)
     ids = fid[np.fromiter(itertools.chain.from_iterable(hits), dtype=np.int64, count=int(counts.sum()))]
-    first = (np.cumsum(counts) - counts)[held]
-    n_multi = int(np.count_nonzero(np.minimum.reduceat(ids, first) != np.maximum.reduceat(ids, first))) \
-        if held.size else 0
+    n_multi = 0
+    if held.size:
+        first = (np.cumsum(counts) - counts)[held]            # each held sample's run of hits in ids
+        n_multi = int(np.count_nonzero(np.minimum.reduceat(ids, first) != np.maximum.reduceat(ids, first)))
     n_in = max(int(held.size), 1)
     m = n_multi / n_in
     S = math.pi * d * d / 4.0 * float(L.sum()) / float(np.prod(box))

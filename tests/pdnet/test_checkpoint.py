@@ -74,7 +74,7 @@ sys.exit(main(sys.argv[1:]))
 
 @pytest.mark.slow
 def test_killed_run_resumes_bitwise(tmp_path):
-    steps, kill_at = 4000, 1010          # checkpoints every 20 steps, rows every 10
+    steps, kill_at, checkpoint_every = 4000, 1010, 20          # rows every 10 steps (SCENE)
     scene = tmp_path / "s.toml"
     scene.write_text(SCENE % steps)
     # the uninterrupted reference
@@ -92,7 +92,7 @@ def test_killed_run_resumes_bitwise(tmp_path):
     n_before = before["series"]["step"].size
     assert before["series"]["step"][-1] == kill_at
     state, _ = last_checkpoint(run)
-    assert state["step"] == kill_at - 10
+    assert state["step"] == kill_at - kill_at % checkpoint_every < kill_at
     # resume from the command line
     p = _cli("--resume", str(run), "--quiet")
     assert p.wait(timeout=300) == 0, p.stderr.read()

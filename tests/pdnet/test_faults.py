@@ -222,7 +222,8 @@ def test_sigint_marks_interrupted_writes_a_checkpoint_and_resumes_bitwise(tmp_pa
     ref_sim, _ = pdnet.load_scene(scene_path).run(output=str(tmp_path / "ref.h5"), progress=False)
     out = tmp_path / "r.h5"
     # a real SIGINT at a chosen step (sent from the time series observer), not after a guessed
-    # wall time that a fast machine outruns
+    # wall time that a fast machine outruns; a signal that comes while a kernel runs is handled when
+    # the kernel returns, by the same flag (the run stops at its next output step)
     write = observers.TimeSeries.observe
 
     def observe(self, sim, run):
@@ -235,9 +236,9 @@ def test_sigint_marks_interrupted_writes_a_checkpoint_and_resumes_bitwise(tmp_pa
         pdnet.load_scene(scene_path).run(output=str(out), progress=False)
     monkeypatch.undo()
     attrs = pdnet.read_run(out)["attrs"]
-    assert attrs["status"] == "interrupted" and "SIGINT" in attrs["message"]
+    assert attrs["status"] == "interrupted" and "stopped by SIGINT at step 25000 of 40000" in attrs["message"]
     state, _ = hdf5.last_checkpoint(out)
-    assert 25000 <= state["step"] < 40000 and state["step"] % 100 == 0     # written on the way out
+    assert state["step"] == 25000          # written on the way out (checkpoints every 10000 steps)
     sim, _ = resume(out, progress=False)
     assert pdnet.read_run(out)["attrs"]["status"] == "complete"
     for a, b in zip(_final_state(sim), _final_state(ref_sim)):

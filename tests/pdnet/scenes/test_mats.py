@@ -169,3 +169,41 @@ def test_bad_mat_input_is_refused():
     with pytest.raises(ValueError, match="cuts no bond"):
         fibre_mat((60e-6, 60e-6, 5e-6), FIBRE, diameter=D, arrangement="random2d", rng=1,
                   cracks=[pdnet.SegmentCrack((1.0, 1.0), (1.1, 1.0))])
+
+
+def test_union_fraction_counts_shared_samples():
+    """The Monte Carlo of the union: closed forms (one fibre shares nothing, two identical fibres share
+    every sample and their union is one fibre's volume, fibres outside the box hold no sample) and,
+    on a random mat, the shared fraction counted by brute force over every sample and sphere."""
+    from pdnet.scenes.mats import _union_fraction
+    box = np.array([40e-6, 40e-6, 5e-6])
+    d = 2e-6
+    one_P, one_Q = np.array([[0.0, 20e-6, 2.5e-6]]), np.array([[40e-6, 20e-6, 2.5e-6]])
+    S = math.pi * d * d / 4 * 40e-6 / np.prod(box)                 # one fibre's volume fraction
+    phi, err, shared = _union_fraction(one_P, one_Q, d, box, np.random.default_rng(1), 4000)
+    assert shared == 0.0 and phi == pytest.approx(S, rel=1e-12) and err > 0
+    twice_P, twice_Q = np.repeat(one_P, 2, axis=0), np.repeat(one_Q, 2, axis=0)
+    phi, _, shared = _union_fraction(twice_P, twice_Q, d, box, np.random.default_rng(1), 4000)
+    assert shared == 1.0 and phi == pytest.approx(S, rel=1e-12)
+    outside = one_P + np.array([0.0, 0.0, 1e-3])
+    assert _union_fraction(outside, outside + [40e-6, 0, 0], d, box, np.random.default_rng(1), 100)[2] == 0.0
+    assert _union_fraction(one_P, one_Q, d, box, np.random.default_rng(1), 0)[2] == 0.0
+    # a random mat: the shared fraction of the held samples, by brute force
+    rng = np.random.default_rng(7)
+    P, Q = rng.uniform(0, 1, (12, 3)) * box, rng.uniform(0, 1, (12, 3)) * box
+    n = 3000
+    _, _, shared = _union_fraction(P, Q, d, box, np.random.default_rng(3), n)
+    x = np.random.default_rng(3).uniform(0, 1, (n, 3)) * box      # the same samples
+    L = np.linalg.norm(Q - P, axis=1)
+    held = multi = 0
+    for s in x:
+        fibres = set()
+        for f in range(P.shape[0]):
+            k = max(2, math.ceil(L[f] / (0.25 * d)) + 1)           # spheres every <= d/4 along the axis
+            centres = P[f] + np.linspace(0.0, 1.0, k)[:, None] * (Q[f] - P[f])
+            if np.any(np.linalg.norm(centres - s, axis=1) <= 0.5 * d):
+                fibres.add(f)
+        held += bool(fibres)
+        multi += len(fibres) > 1
+    m = multi / held
+    assert multi > 10 and shared == pytest.approx(2 * m / (1 + m), rel=1e-12)
