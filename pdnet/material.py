@@ -226,18 +226,38 @@ class BondFamily:
     s0 : float, default inf
         Critical stretch [-]: a bond of the family breaks when ``s > s0``
         (``inf``: it never breaks, e.g. the bonds held by a grip).
+    law : pdnet.law.BondLaw, optional
+        The shape of the bond's force (:mod:`pdnet.law`): the PMB law ``Brittle(s0)`` when not
+        given; a law's break stretch is the family's ``s0``.
     """
 
     name: str
     c: float
     s0: float = math.inf
+    law: object = None
 
     def __post_init__(self):
         object.__setattr__(self, "c", _check(f"family {self.name!r}: c", self.c, positive=False))
         s0 = float(self.s0)
         if not (s0 > 0.0):          # inf allowed, nan refused
             raise ValueError(f"BondFamily {self.name!r}: s0 must be > 0 (inf: unbreakable), got {self.s0!r}")
+        from .law import BondLaw, Brittle
+        if self.law is None:
+            object.__setattr__(self, "law", Brittle(s0))
+        elif not isinstance(self.law, BondLaw):
+            raise TypeError(f"BondFamily {self.name!r}: law must be a pdnet.law.BondLaw, got {type(self.law).__name__}")
+        elif math.isinf(s0):
+            s0 = self.law.break_stretch     # the law's break is the family's critical stretch
+        elif s0 != self.law.break_stretch:
+            raise ValueError(f"BondFamily {self.name!r}: s0 {s0!r} differs from its law's break stretch "
+                             f"{self.law.break_stretch!r} (give one of them)")
         object.__setattr__(self, "s0", s0)
+
+    @property
+    def brittle(self) -> bool:
+        """True when the family follows the PMB law (linear to its break)."""
+        from .law import Brittle
+        return isinstance(self.law, Brittle)
 
 
 @dataclass(frozen=True)
@@ -287,6 +307,10 @@ class Families:
     def tables(self) -> tuple:
         """(c [N/m^6], s0 [-]) as lists indexed by bond code: row 0 the broken bond, row k+1 family k."""
         return [0.0] + [f.c for f in self.families], [math.inf] + [f.s0 for f in self.families]
+
+    def laws(self) -> list:
+        """The bond law of each bond code (:mod:`pdnet.law`): row 0 (the broken bond) None, row k+1 family k's."""
+        return [None] + [f.law for f in self.families]
 
     def to_dict(self) -> dict:
         """The table as plain values (SI): names, c and s0 per family, density, wave speed."""
