@@ -48,6 +48,33 @@ class BondLaw:
         gives the bond's energy [J]); at ``break_stretch`` it is what one bond dissipates."""
         raise NotImplementedError
 
+    def teeth(self, per_segment: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        """The law as a saw-tooth of secants (sequentially linear analysis, Rots et al. 2008).
+
+        Returns ``(limit, secant)``: a bond on tooth n carries ``phi = secant[n] s`` until its stretch
+        passes ``limit[n]``, then moves to tooth n + 1; past the last tooth it is broken. Each tooth's
+        tip ``(limit[n], secant[n] limit[n])`` lies on the envelope, so the teeth follow it from below
+        on a concave law, and unloading goes back along the secant to the origin (the ``"damage"``
+        path). ``per_segment`` teeth subdivide each segment of the envelope after the first.
+        The implicit fracture solver (:mod:`pdnet.quasistatic`) follows a law this way.
+        """
+        if int(per_segment) != per_segment or per_segment < 1:
+            raise ValueError(f"per_segment must be a positive integer, got {per_segment!r}")
+        k = self.kinks
+        tips = [k[0]]
+        for a, b in zip(k[:-1], k[1:]):
+            tips.extend(np.linspace(a, b, int(per_segment) + 1)[1:].tolist())
+        tips = np.asarray(tips, dtype=float)
+        # a tip past the last one with force has nothing to carry: the bond breaks when it passes
+        # the last tip whose envelope force is above zero
+        phi_tip = self.force(tips)
+        keep = np.flatnonzero(phi_tip > 0.0)
+        tips = tips[: keep[-1] + 1] if keep.size else tips[:1]
+        with np.errstate(invalid="ignore"):
+            secant = np.where(np.isfinite(tips), self.force(np.where(np.isfinite(tips), tips, 1.0)) /
+                              np.where(np.isfinite(tips), tips, 1.0), 1.0)
+        return tips, secant
+
 
 @dataclass(frozen=True)
 class Brittle(BondLaw):

@@ -31,8 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import kernels as K
-from .units import KERNEL_UNITS as KU
+from .. import kernels as K
+from ..units import KERNEL_UNITS as KU
 
 __all__ = ["QuasiStaticResult", "relax", "quasi_static"]
 
