@@ -108,7 +108,8 @@ class BondNetwork:
         elif isinstance(material, PMB):
             if bonds is None:
                 from ..bonds import find_bonds
-                bonds = find_bonds(x0, material.horizon, body)
+                from ..units import KERNEL_UNITS as KU
+                bonds = find_bonds(x0 / KU.length, material.horizon / KU.length, body)   # in kernel units
             ctab = [0.0, material.c]
             laws = [None, None]
             horizon = material.horizon
@@ -134,8 +135,9 @@ class BondNetwork:
         c = np.asarray(ctab, dtype=float)[code]
         k = c * nu * vol[i] * vol[j] / r0
         # the teeth of each family's law (a PMB point cloud: one tooth; its limit is the variable s0)
-        teeth = [None] + [law.teeth(teeth_per_segment) if law is not None else (np.array([math.inf]), np.array([1.0]))
-                          for law in laws[1:]]
+        # a PMB point cloud: one tooth, broken at s00 (with alpha > 0 the variable s0 of the solver decides)
+        pmb_tooth = (np.array([s00 if alpha == 0.0 else math.inf]), np.array([1.0]))
+        teeth = [None] + [law.teeth(teeth_per_segment) if law is not None else pmb_tooth for law in laws[1:]]
         width = max(t[0].size for t in teeth[1:]) + 1
         lim_tab = np.full((len(teeth), width), math.inf)
         sec_tab = np.zeros((len(teeth), width))
@@ -226,7 +228,11 @@ class _System:
         self.ndof = 3 * n_points
         self.lo, self.hi, self.axis = grip_lo, grip_hi, axis
         self.reg = float(regularisation)
-        self.refactor_every = int(refactor_every)
+        # refactor_every None: refactorise when the low-rank terms have cost as much as a factorisation
+        # (the balance of the two; at most as many changes as 128 MB of A^-1 G holds)
+        self.refactor_every = refactor_every
+        self.capacity = int(refactor_every) if refactor_every is not None else \
+            int(min(1024, max(16, 128e6 / (8.0 * 3 * n_points))))
         # each pair's 6 dofs and its vector g = (-e0 on i, +e0 on j)
         self.dofs = np.concatenate([3 * net.i[:, None] + np.arange(3), 3 * net.j[:, None] + np.arange(3)], axis=1)
         self.g = np.concatenate([-net.e0, net.e0], axis=1)
@@ -282,12 +288,20 @@ class _System:
         r = np.repeat(dofs, 6, axis=1).ravel()
         c = np.tile(dofs, (1, 6)).ravel()
         Kfull = sp.coo_matrix((vals, (r, c)), shape=(self.ndof, self.ndof)).tocsr()
+        # a dof no bond acts along (the out-of-plane dof of a single layer of points) carries no
+        # stiffness and no load: it stays at rest, exactly
+        idle = Kfull.diagonal() == 0.0
+        if np.any(idle & ~self.prescribed):
+            self.prescribed = self.prescribed | idle
+            self.free = np.flatnonzero(~self.prescribed)
+            self.dof_map = np.full(self.ndof, -1, dtype=np.int64)
+            self.dof_map[self.free] = np.arange(self.free.size)
         Kf = Kfull[self.free]
         Kff = Kf[:, self.free]
         Kfp = Kf[:, np.flatnonzero(self.prescribed)]
-        diag = Kff.diagonal()
-        scale = float(diag[diag > 0].mean()) if np.any(diag > 0) else 1.0
-        self.ground = self.reg * scale
+        if not hasattr(self, "ground"):      # fixed at the intact network's mean diagonal for the whole run
+            diag = Kff.diagonal()
+            self.ground = self.reg * (float(diag[diag > 0].mean()) if np.any(diag > 0) else 1.0)
         nf = self.free.size
         if nf:
             A = (Kff + sp.identity(nf, format="csr") * self.ground).tocsc()
@@ -298,7 +312,9 @@ class _System:
             self.solves += 1
         else:
             self.lu, self.f_A, self.y_A = None, np.zeros(0), np.zeros(0)
-        m = self.refactor_every
+        self.factor_last = _time.perf_counter() - t0
+        self.overhead = 0.0             # time of the Woodbury terms since: refactor when it passes the factor's
+        m = self.capacity
         self.m = 0
         self.pos = np.zeros((m, 6), dtype=np.int64)     # the changed pairs' free dofs (nf: none)
         self.val = np.zeros((m, 6))
@@ -316,7 +332,9 @@ class _System:
         pairs, dk = pairs[keep], dk[keep]
         if pairs.size == 0:
             return
-        if self.m + pairs.size > self.refactor_every or self.lu is None:
+        full = self.m + pairs.size > self.capacity
+        costly = self.refactor_every is None and self.overhead > self.factor_last
+        if full or costly or self.lu is None:
             self.factorise()            # the teeth are already updated: the new factor has them
             return
         nf = self.free.size
@@ -338,10 +356,13 @@ class _System:
         self.Zt[a:b, :nf] = Znew.T
         self.m = b
         # G^T Z of the grown set (symmetric): the new rows against every change so far
+        t1 = _time.perf_counter()
         block = self._gt(self.Zt[a:b].T)                 # (b, q): G_all^T Z_new
         self.GtZ[:b, a:b] = block
         self.GtZ[a:b, :b] = block.T
-        self.solve_time += _time.perf_counter() - t0
+        t2 = _time.perf_counter()
+        self.overhead += t2 - t1
+        self.solve_time += t2 - t0
 
     def _gt(self, V):
         """G^T V for the changes so far (V: (nf + 1, q), its last row zero)."""
@@ -361,31 +382,35 @@ class _System:
                 S = np.diag(1.0 / self.dk[:m]) - self.GtZ[:m, :m]
                 y += np.linalg.solve(S, self._gt(y[:, None])[:, 0]) @ Zt
             u[self.free] = y[:-1]
-        self.solve_time += _time.perf_counter() - t0
+        dt = _time.perf_counter() - t0
+        self.overhead += dt
+        self.solve_time += dt
         return u
 
 
-def fracture(body, material, bonds=None, *, grips=("bottom", "top"), axis: int = 1, area: float | None = None,
+def fracture(body, material=None, bonds=None, *, grips=("bottom", "top"), axis: int = 1, area: float | None = None,
              max_strain: float = math.inf, stop_fraction: float = 0.01, window: float = 1e-6,
-             max_events: int = 1_000_000, refactor_every: int = 64, regularisation: float = 1e-10,
+             max_events: int = 1_000_000, refactor_every: int | None = None, regularisation: float = 1e-10,
              teeth_per_segment: int = 1, volume_correction: bool | None = None, progress=None) -> FractureRun:
     """Pull ``body`` apart between its clamped ``grips`` and follow its fracture event by event.
 
     Parameters
     ----------
     body, material, bonds : the body (points, volumes, groups), a :class:`pdnet.PMB` or
-        :class:`pdnet.Families`, and its bonds (required with families; e.g. ``mat.bonds``)
+        :class:`pdnet.Families`, and its bonds (required with families); or a fibre mat
+        (:func:`pdnet.scenes.fibre_mat`) whole, which carries the three
     grips : the two groups (first pulled towards -axis, second towards +axis; all three components
         of both are held)
     axis : the load direction (0, 1, 2)
-    area : the cross-section for the nominal stress [m^2] (default: the body's extent across the
-        axis in the other two directions, the points' bounding box)
+    area : the cross-section for the nominal stress [m^2] (default: a mat's box across the axis,
+        else the points' bounding box across it)
     max_strain : stop when the grips' separation over the gauge passes it
     stop_fraction : stop at complete failure: bonds broken and the force after an avalanche below
         this fraction of the peak
     window : bonds whose critical separation is within this relative window of the smallest break
         together (one event): bonds that equilibrium cannot tell apart
     refactor_every : bond changes applied by low-rank updates before the matrix is factorised again
+        (None, the default: whenever the updates have cost as much time as one factorisation)
     regularisation : the spring to ground of every free dof, relative to the mean diagonal stiffness
     teeth_per_segment : the saw-tooth resolution of tabulated laws (:meth:`pdnet.law.BondLaw.teeth`)
     progress : called as ``progress(state_index, strain, stress)`` after each avalanche
@@ -400,11 +425,20 @@ def fracture(body, material, bonds=None, *, grips=("bottom", "top"), axis: int =
                         ("stop_fraction", stop_fraction, 0.0)):
         if not (math.isfinite(v) and v >= lo):
             raise ValueError(f"{name} must be a finite number >= {lo}, got {v!r}")
-    if int(refactor_every) != refactor_every or refactor_every < 1:
-        raise ValueError(f"refactor_every must be a positive integer, got {refactor_every!r}")
+    if refactor_every is not None and (int(refactor_every) != refactor_every or refactor_every < 1):
+        raise ValueError(f"refactor_every must be a positive integer or None, got {refactor_every!r}")
     if not (max_strain > 0):
         raise ValueError(f"max_strain must be > 0, got {max_strain!r}")
     t_start = _time.perf_counter()
+    if hasattr(body, "body") and hasattr(body, "bonds") and hasattr(body, "material"):     # a fibre mat
+        mat = body
+        body, material = mat.body, material if material is not None else mat.material
+        bonds = bonds if bonds is not None else mat.bonds
+        if area is None and getattr(mat, "info", None) is not None:
+            box = mat.info.box
+            area = float(np.prod([box[a] for a in range(3) if a != axis]))
+    if material is None:
+        raise ValueError("material: give a pdnet.PMB or pdnet.Families (or a fibre mat, which carries its own)")
     for g in grips:
         if g not in body.groups:
             raise ValueError(f"grips: the body has no group {g!r} (groups: {sorted(body.groups)})")

@@ -1,0 +1,163 @@
+"""The implicit event-driven fracture solver (pdnet.quasistatic.fracture) against closed forms.
+
+Spring networks whose forces follow from statics and compatibility by hand: a chain of springs in
+series (a bar), two bars side by side between the grips, a symmetric three-bar truss; elastic and
+at each break. Then the energy balance of every event on a fibre mat, and that removing bonds at
+fixed grips never raises the stored energy.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from pdnet.body import Body
+from pdnet.bonds import Bonds
+from pdnet.law import Tabulated
+from pdnet.material import BondFamily, Families
+from pdnet.quasistatic import fracture
+
+V = 1e-18          # point volume [m^3]
+C = 1e20           # micromodulus [N/m^6]
+
+
+@pytest.fixture(scope="module")
+def small_mat():
+    """A 40 x 40 x 5 um random mat of 2.5 um fibres (about 800 points)."""
+    from pdnet.scenes.mats import FibreProperties, fibre_mat
+    f = FibreProperties(E=2.5e9, strength=55e6, G0=0.365, density=1250.0)
+    return fibre_mat((40e-6, 40e-6, 5e-6), f, diameter=2.5e-6, arrangement="random2d", rng=3, grip_width=5e-6)
+
+
+def network(points, pairs, families, groups):
+    """A Body and its Bonds from explicit pairs (i, j, family code)."""
+    points = np.asarray(points, dtype=float)
+    n = len(points)
+    rows = [[] for _ in range(n)]
+    for i, j, code in pairs:
+        rows[i].append((j, code))
+        rows[j].append((i, code))
+    indptr, ind, codes = [0], [], []
+    for r in rows:
+        for j, code in sorted(r):
+            ind.append(j)
+            codes.append(code)
+        indptr.append(len(ind))
+    bonds = Bonds(np.array(indptr, dtype=np.int64), np.array(ind, dtype=np.int32), np.array(codes, dtype=np.uint8))
+    body = Body(points, np.full(n, V), groups={k: np.asarray(v) for k, v in groups.items()})
+    return body, Families(tuple(families), density=1000.0, wave_speed=1000.0), bonds
+
+
+def spring(c, r0):
+    """The axial stiffness of one bond [N/m]: c V_i V_j / r0 (no volume factor on families)."""
+    return c * V * V / r0
+
+
+def test_chain_in_series_breaks_at_its_weakest_spring():
+    h, n = 1e-6, 11
+    s0 = np.full(n - 1, 0.01)
+    s0[6] = 0.009                      # the weakest spring
+    pts = [(0.0, k * h, 0.0) for k in range(n)]
+    fams = [BondFamily(f"b{k}", C, s0[k]) for k in range(n - 1)]
+    body, mat, bonds = network(pts, [(k, k + 1, k + 1) for k in range(n - 1)], fams,
+                               {"bottom": [0], "top": [n - 1]})
+    r = fracture(body, mat, bonds, area=1e-12)
+    k = spring(C, h)
+    L = (n - 1) * h
+    # elastic: n - 1 equal springs in series, every one at the same stretch lam / L
+    assert r.force[1] / r.separation[1] == pytest.approx(k / (n - 1), rel=1e-8)
+    # the peak: the weakest spring reaches s0 at lam = s0 L, force k h s0
+    assert r.separation[1] == pytest.approx(0.009 * L, rel=1e-12)
+    assert r.force.max() == pytest.approx(k * h * 0.009, rel=1e-8)
+    assert r.stopped == "failure" and r.broken[-1] == 1 and r.force[-1] < 1e-6 * r.force.max()
+    # energies: W = 1/2 F lam; the broken spring held 1/2 k (s0 h)^2, the other nine springs' energy
+    # is released when it snaps
+    W = 0.5 * k * h * 0.009 * 0.009 * L
+    assert r.work[-1] == pytest.approx(W, rel=1e-8)
+    assert r.broken_energy[-1] == pytest.approx(0.5 * k * (0.009 * h) ** 2, rel=1e-8)
+    assert r.released[-1] == pytest.approx(W - 0.5 * k * (0.009 * h) ** 2, rel=1e-7)
+
+
+def test_two_bars_side_by_side_break_in_turn():
+    # bar a (stiff, weak) and bar b (soft, strong) between the grips, each two springs in series
+    h = 1e-6
+    pts = [(0, 0, 0), (0, h, 0), (0, 2 * h, 0), (5e-6, 0, 0), (5e-6, h, 0), (5e-6, 2 * h, 0)]
+    fams = [BondFamily("a", 2 * C, 0.01), BondFamily("b", C, 0.03)]
+    body, mat, bonds = network(pts, [(0, 1, 1), (1, 2, 1), (3, 4, 2), (4, 5, 2)], fams,
+                               {"bottom": [0, 3], "top": [2, 5]})
+    r = fracture(body, mat, bonds, area=1e-12)
+    ka, kb = spring(2 * C, h) / 2, spring(C, h) / 2           # each bar: two springs in series
+    # bar a breaks at lam = 0.01 * 2h with both bars loaded, then b alone to lam = 0.03 * 2h
+    lam_a, lam_b = 0.02 * h, 0.06 * h
+    assert r.separation[1] == pytest.approx(lam_a, rel=1e-12)
+    assert r.force[1] == pytest.approx((ka + kb) * lam_a, rel=1e-8)
+    assert r.force[2] == pytest.approx(kb * lam_a, rel=1e-8)              # a is gone: the load drop
+    assert r.separation[3] == pytest.approx(lam_b, rel=1e-12)
+    assert r.force[3] == pytest.approx(kb * lam_b, rel=1e-8)
+    # the two springs of a bar are at one stretch: they break in one event (the window)
+    assert r.broken.tolist()[1:] == [0, 2, 2, 4] and r.stopped == "failure"
+    assert r.energy_error < 1e-9
+
+
+def test_symmetric_three_bar_truss():
+    # a vertical bar from the bottom grip to node C, two inclined bars from C to the top grip at
+    # +-theta from the axis: C moves along the axis only (symmetry), so the bar forces are
+    # T_v = F and T_inclined = F / (2 cos theta), F = lam / (1/k_v + 1/k_V), k_V = 2 k_i cos^2 theta
+    L, a = 2e-6, 1e-6
+    li = math.hypot(a, L)
+    cos = L / li
+    pts = [(0, 0, 0), (0, L, 0), (-a, 2 * L, 0), (a, 2 * L, 0)]
+    fams = [BondFamily("vertical", C, 0.02), BondFamily("inclined", C, 0.02)]
+    body, mat, bonds = network(pts, [(0, 1, 1), (1, 2, 2), (1, 3, 2)], fams, {"bottom": [0], "top": [2, 3]})
+    r = fracture(body, mat, bonds, area=1e-12)
+    kv, ki = spring(C, L), spring(C, li)
+    kV = 2 * ki * cos ** 2
+    F_per_lam = 1.0 / (1.0 / kv + 1.0 / kV)
+    assert r.force[1] / r.separation[1] == pytest.approx(F_per_lam, rel=1e-8)
+    # which bar breaks first: stretch of the vertical bar T_v/(k_v L), of the inclined T_i/(k_i li)
+    s_v = F_per_lam / (kv * L)
+    s_i = F_per_lam / (2 * cos) / (ki * li)
+    lam1 = 0.02 / max(s_v, s_i)
+    assert r.separation[1] == pytest.approx(lam1, rel=1e-8)
+    assert r.force.max() == pytest.approx(F_per_lam * lam1, rel=1e-8)
+
+
+def test_tabulated_law_follows_its_saw_tooth():
+    # one bar of a bilinear law with softening: the teeth touch the envelope at their tips
+    law = Tabulated((0.0, 0.02, 0.06, 0.1), (0.0, 0.02, 0.024, 0.0))
+    h = 1e-6
+    body, mat, bonds = network([(0, 0, 0), (0, h, 0)], [(0, 1, 1)], [BondFamily("f", C, law=law)],
+                               {"bottom": [0], "top": [1]})
+    r = fracture(body, mat, bonds, area=1e-12, teeth_per_segment=4)
+    k = spring(C, h)
+    tips, secant = law.teeth(4)
+    peaks = r.force[1::2][: tips.size]
+    assert np.allclose(r.separation[1::2][: tips.size], tips * h, rtol=1e-12)
+    assert np.allclose(peaks, k * h * law.force(tips), rtol=1e-8)          # on the envelope
+    assert r.broken[-1] == 1 and r.changed[-1] == tips.size
+
+
+def test_every_event_keeps_the_energy_balance_on_a_fibre_mat(small_mat):
+    r = fracture(small_mat, area=small_mat.info.box[0] * small_mat.info.box[2])
+    assert r.stopped == "failure" and r.broken[-1] > 10
+    # W = U + E_broken + E_released at every state, to the solves' accuracy
+    assert r.energy_error < 1e-6
+    # bonds removed at fixed grips never raise the stored energy: the released part grows
+    assert np.all(np.diff(r.released) >= -1e-9 * r.work.max())
+    # the curve: zero at zero separation, rising linearly to the first break
+    E0 = r.force[1] / r.separation[1]
+    assert r.force[2] / r.separation[2] <= E0 * (1 + 1e-9)
+
+
+def test_results_do_not_depend_on_the_refactorisation(small_mat):
+    a = fracture(small_mat, refactor_every=1, max_events=60)
+    b = fracture(small_mat, refactor_every=40, max_events=60)
+    assert np.array_equal(a.order, b.order)
+    assert np.allclose(a.force, b.force, rtol=1e-8, atol=1e-12 * a.force.max())
+
+
+@pytest.mark.parametrize("kw, what", [({"axis": 3}, "axis"), ({"window": -1.0}, "window"),
+                                      ({"grips": ("bottom", "nope")}, "no group 'nope'"),
+                                      ({"refactor_every": 0}, "refactor_every")])
+def test_bad_arguments_name_the_keyword(small_mat, kw, what):
+    with pytest.raises(ValueError, match=what):
+        fracture(small_mat, **kw)
