@@ -369,6 +369,18 @@ class _System:
         m = self.m
         return np.einsum("mk,mkq->mq", self.val[:m], V[self.pos[:m]])
 
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        """``K^-1 b`` on the free dofs with the current stiffness (b: (nf,))."""
+        t0 = _time.perf_counter()
+        y = np.concatenate([self.lu.solve(b), [0.0]])
+        self.solves += 1
+        m = self.m
+        if m:
+            S = np.diag(1.0 / self.dk[:m]) - self.GtZ[:m, :m]
+            y += np.linalg.solve(S, self._gt(y[:, None])[:, 0]) @ self.Zt[:m]
+        self.solve_time += _time.perf_counter() - t0
+        return y[:-1]
+
     def unit_state(self) -> np.ndarray:
         """(ndof,) the displacement of a unit grip separation with the current stiffness."""
         t0 = _time.perf_counter()
@@ -452,121 +464,147 @@ def fracture(body, material=None, bonds=None, *, grips=("bottom", "top"), axis: 
         area = float(np.prod([ext[a] for a in range(3) if a != axis]))
     net = BondNetwork.from_body(body, material, bonds, teeth_per_segment=teeth_per_segment,
                                 volume_correction=volume_correction)
-    n = body.n
-    system = _System(net, n, lo_pts, hi_pts, axis, regularisation, refactor_every)
-    variable = net.alpha > 0.0
-    # the grips' reactions along the axis per unit bond tension: the grip holds its points against
-    # the bonds' pull, -sum of their internal force on the high grip, +sum on the low one
-    on_hi = np.zeros(n, dtype=bool)
-    on_hi[hi_pts] = True
-    on_lo = np.zeros(n, dtype=bool)
-    on_lo[lo_pts] = True
-    ea = net.e0[:, axis]
-    react = 0.5 * (-ea * (on_hi[net.i].astype(float) - on_hi[net.j]) + ea * (on_lo[net.i].astype(float) - on_lo[net.j]))
-    kr = net.k * net.r0 ** 2                        # 1/2 kr sec s^2: a bond's energy at stretch s
-
-    def critical(s):
-        """(P,) the separation at which each bond leaves its tooth (inf: never, under this state)."""
-        live = system.sec > 0.0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            lam = np.where(s > 0.0, system.lim / s, np.inf)
-            if variable:
-                # s0_i = s00 - alpha lam m_i with m_i the point's least unit stretch over intact bonds
-                m = np.full(n, np.inf)
-                np.minimum.at(m, net.i[live], s[live])
-                np.minimum.at(m, net.j[live], s[live])
-                m = np.where(np.isfinite(m), m, 0.0)
-                denom = s + net.alpha * np.maximum(m[net.i], m[net.j])
-                lam = np.minimum(lam, np.where(denom > 0.0, net.s00 / denom, np.inf))
-        return np.where(live, lam, np.inf)
-
-    def state(u):
-        """(unit stretches (P,), force per unit separation [N/m], stored energy per unit separation^2 [J/m^2])."""
-        s = system.B @ u
-        ks = net.k * system.sec * s
-        f = float(react @ (ks * net.r0))
-        uf = u[system.free]
-        e = 0.5 * float(np.sum(kr * system.sec * s * s)) + 0.5 * system.ground * float(uf @ uf)
-        return s, f, e
-
-    sep, force, changed_c, broken_c, work, U_c, Eb_c, Er_c = [], [], [], [], [], [], [], []
-    aval_size, aval_sep, order, order_event = [], [], [], []
-    lam = 0.0
-    W = Eb = Er = 0.0
-    n_changed = n_broken = 0
-    peak = 0.0
-    stopped = "max_events"
-    event = 0
-
-    def record(lam_now, f_now, U_now):
-        sep.append(lam_now)
-        force.append(f_now)
-        changed_c.append(n_changed)
-        broken_c.append(n_broken)
-        work.append(W)
-        U_c.append(U_now)
-        Eb_c.append(Eb)
-        Er_c.append(Er)
-
-    s, f1, e1 = state(system.unit_state())
-    lam_b = critical(s)
-    record(0.0, 0.0, 0.0)
-    while event < max_events:
-        lam_min = float(lam_b.min(initial=np.inf))
-        if lam_min > lam:
-            # the avalanche (if any) has ended: a state after the load drop, then the next segment
-            if event:
-                record(lam, f1 * lam, e1 * lam * lam)
-                if progress is not None:
-                    progress(len(sep) - 1, lam / gauge, f1 * lam / area)
-                if n_broken > 0 and f1 * lam < stop_fraction * peak:
-                    stopped = "failure"
-                    break
-            if not math.isfinite(lam_min):
-                stopped = "no critical bond"
-                break
-            # raise the load to the next critical bond: a linear segment of the curve
-            lam_to = min(lam_min, max_strain * gauge)
-            W += 0.5 * f1 * (lam_to * lam_to - lam * lam)
-            lam = lam_to
-            record(lam, f1 * lam, e1 * lam * lam)
-            if lam_to < lam_min:
-                stopped = "max_strain"
-                break
-            peak = max(peak, f1 * lam)
-            aval_sep.append(lam)
-            aval_size.append(0)
-        # one event: the bonds within the window of the most critical
-        hit = np.flatnonzero(lam_b <= lam_min * (1.0 + window)) if lam_min > 0 else np.flatnonzero(lam_b <= 0)
-        kb_old = net.k[hit] * system.sec[hit]
-        s_hit = s[hit] * lam
-        net.tooth[hit] += 1
-        system.set_teeth(hit)
-        dk = kb_old - net.k[hit] * system.sec[hit]
-        # the energy the changed bonds give up: what their lost stiffness held at this stretch
-        e_bonds = float(np.sum(0.5 * dk * (s_hit * net.r0[hit]) ** 2))
-        U_before = e1 * lam * lam
-        system.change(hit, dk)
-        s, f1, e1 = state(system.unit_state())
-        lam_b = critical(s)
-        Eb += e_bonds
-        Er += U_before - e1 * lam * lam - e_bonds
-        n_changed += hit.size
-        n_broken += int(np.count_nonzero(system.sec[hit] == 0.0))
-        order.extend(hit.tolist())
-        order_event.extend([event] * hit.size)
-        aval_size[-1] += hit.size
-        event += 1
-    if sep[-1] != lam or changed_c[-1] != n_changed:
-        record(lam, f1 * lam, e1 * lam * lam)
-    sep_a = np.asarray(sep)
-    force_a = np.asarray(force)
+    system = _System(net, body.n, lo_pts, hi_pts, axis, regularisation, refactor_every)
+    run = _Events(system, net, body, lo_pts, hi_pts, axis, gauge, area, window, stop_fraction, progress)
+    stopped = run.linear(max_strain * gauge, max_events)
+    c = run.curve
+    sep_a = np.asarray(c["separation"])
+    force_a = np.asarray(c["force"])
     return FractureRun(separation=sep_a, force=force_a, strain=sep_a / gauge, stress=force_a / area,
-                       changed=np.asarray(changed_c), broken=np.asarray(broken_c), work=np.asarray(work),
-                       strain_energy=np.asarray(U_c), broken_energy=np.asarray(Eb_c), released=np.asarray(Er_c),
-                       avalanche_size=np.asarray(aval_size, dtype=np.int64), avalanche_separation=np.asarray(aval_sep),
-                       order=np.asarray(order, dtype=np.int64), order_event=np.asarray(order_event, dtype=np.int64),
+                       changed=np.asarray(c["changed"]), broken=np.asarray(c["broken"]), work=np.asarray(c["work"]),
+                       strain_energy=np.asarray(c["strain_energy"]), broken_energy=np.asarray(c["broken_energy"]),
+                       released=np.asarray(c["released"]),
+                       avalanche_size=np.asarray(run.aval_size, dtype=np.int64),
+                       avalanche_separation=np.asarray(run.aval_sep),
+                       order=np.asarray(run.order, dtype=np.int64), order_event=np.asarray(run.order_event, dtype=np.int64),
                        network=net, gauge=gauge, area=area, wall_time=_time.perf_counter() - t_start,
                        factorisations=system.factorisations, solves=system.solves, stopped=stopped,
                        extra={"factor_time": system.factor_time, "solve_time": system.solve_time,
-                              "events": event, "ground_stiffness": system.ground})
+                              "events": run.event, "ground_stiffness": system.ground})
+
+
+class _Events:
+    """The event loop of :func:`fracture`: the curve, the avalanches and the energy balance."""
+
+    KEYS = ("separation", "force", "changed", "broken", "work", "strain_energy", "broken_energy", "released")
+
+    def __init__(self, system, net, body, lo_pts, hi_pts, axis, gauge, area, window, stop_fraction, progress):
+        self.system, self.net, self.n, self.axis = system, net, body.n, axis
+        self.gauge, self.area, self.window, self.stop_fraction = gauge, area, window, stop_fraction
+        self.progress = progress
+        self.on_hi = np.zeros(self.n, dtype=bool)
+        self.on_hi[hi_pts] = True
+        self.on_lo = np.zeros(self.n, dtype=bool)
+        self.on_lo[lo_pts] = True
+        # the grips' reactions along the axis per unit bond tension (small displacements): the grip
+        # holds its points against the bonds' pull, -sum of their force on the high grip, +sum on the low
+        ea = net.e0[:, axis]
+        self.react = 0.5 * (-ea * (self.on_hi[net.i].astype(float) - self.on_hi[net.j])
+                            + ea * (self.on_lo[net.i].astype(float) - self.on_lo[net.j]))
+        self.kr = net.k * net.r0 ** 2              # 1/2 kr sec s^2: a bond's energy at stretch s
+        self.curve = {k: [] for k in self.KEYS}
+        self.aval_size, self.aval_sep, self.order, self.order_event = [], [], [], []
+        self.W = self.Eb = self.Er = 0.0
+        self.n_changed = self.n_broken = 0
+        self.peak = 0.0
+        self.event = 0
+
+    def record(self, lam, f, U):
+        for k, v in zip(self.KEYS, (lam, f, self.n_changed, self.n_broken, self.W, U, self.Eb, self.Er)):
+            self.curve[k].append(v)
+
+    def limits(self, s):
+        """(P,) each live bond's current limit at stretches ``s`` (inf for broken bonds): its tooth's,
+        and for a PMB point cloud with alpha > 0 ``min(s0_i, s0_j)``, ``s0 = s00 - alpha min_j s``."""
+        system, net = self.system, self.net
+        live = system.sec > 0.0
+        lim = np.where(live, system.lim, np.inf)
+        if net.alpha > 0.0:
+            m = np.full(self.n, np.inf)
+            np.minimum.at(m, net.i[live], s[live])
+            np.minimum.at(m, net.j[live], s[live])
+            m = np.where(np.isfinite(m), m, 0.0)
+            lim = np.where(live, net.s00 - net.alpha * np.maximum(m[net.i], m[net.j]), np.inf)
+        return lim
+
+    def change(self, hit, s_hit):
+        """Move bonds ``hit`` (at stretches ``s_hit``) to their next tooth; returns the energy they give up [J]."""
+        system, net = self.system, self.net
+        kb_old = net.k[hit] * system.sec[hit]
+        net.tooth[hit] += 1
+        system.set_teeth(hit)
+        dk = kb_old - net.k[hit] * system.sec[hit]
+        e_bonds = float(np.sum(0.5 * dk * (s_hit * net.r0[hit]) ** 2))
+        system.change(hit, dk)
+        self.Eb += e_bonds
+        self.n_changed += hit.size
+        self.n_broken += int(np.count_nonzero(system.sec[hit] == 0.0))
+        self.order.extend(hit.tolist())
+        self.order_event.extend([self.event] * hit.size)
+        self.aval_size[-1] += hit.size
+        self.event += 1
+        return e_bonds
+
+    def end_of_avalanche(self, lam, f, U) -> bool:
+        """Record the state after an avalanche; True at complete failure."""
+        self.record(lam, f, U)
+        if self.progress is not None:
+            self.progress(len(self.curve["force"]) - 1, lam / self.gauge, f / self.area)
+        return self.n_broken > 0 and f < self.stop_fraction * self.peak
+
+    def start_avalanche(self, lam, f):
+        """A new avalanche at separation ``lam`` with the grip force ``f`` before it."""
+        self.peak = max(self.peak, f)
+        self.aval_sep.append(lam)
+        self.aval_size.append(0)
+
+    def linear(self, lam_max, max_events) -> str:
+        """Small displacements: between two events every state is lam times the unit state."""
+        system, net = self.system, self.net
+
+        def state(u):
+            """(unit stretches, force per unit separation [N/m], stored energy per unit separation^2)."""
+            s = system.B @ u
+            f = float(self.react @ (net.k * system.sec * s * net.r0))
+            uf = u[system.free]
+            return s, f, 0.5 * float(np.sum(self.kr * system.sec * s * s)) + 0.5 * system.ground * float(uf @ uf)
+
+        def critical(s):
+            """(P,) the separation at which each bond reaches its limit (inf: never)."""
+            with np.errstate(divide="ignore", invalid="ignore"):
+                lam_b = np.where(s > 0.0, system.lim / s, np.inf)
+                if net.alpha > 0.0:
+                    # the variable limit scales with the state too: s lam = s00 - alpha lam m
+                    lim = self.limits(s)
+                    denom = s + (net.s00 - lim)
+                    lam_b = np.where(denom > 0.0, net.s00 / denom, np.inf)
+            return np.where(system.sec > 0.0, lam_b, np.inf)
+
+        lam = 0.0
+        s, f1, e1 = state(system.unit_state())
+        lam_b = critical(s)
+        self.record(0.0, 0.0, 0.0)
+        while self.event < max_events:
+            lam_min = float(lam_b.min(initial=np.inf))
+            if lam_min > lam:
+                if self.event and self.end_of_avalanche(lam, f1 * lam, e1 * lam * lam):
+                    return "failure"
+                if not math.isfinite(lam_min):
+                    return "no critical bond"
+                # raise the load to the next critical bond: a linear segment of the curve
+                lam_to = min(lam_min, lam_max)
+                self.W += 0.5 * f1 * (lam_to * lam_to - lam * lam)
+                lam = lam_to
+                self.record(lam, f1 * lam, e1 * lam * lam)
+                if lam_to < lam_min:
+                    return "max_strain"
+                self.start_avalanche(lam, f1 * lam)
+            # one event: the bonds within the window of the most critical
+            hit = np.flatnonzero(lam_b <= lam_min * (1.0 + self.window))
+            U_before = e1 * lam * lam
+            e_bonds = self.change(hit, s[hit] * lam)
+            s, f1, e1 = state(system.unit_state())
+            lam_b = critical(s)
+            self.Er += U_before - e1 * lam * lam - e_bonds
+        self.record(lam, f1 * lam, e1 * lam * lam)
+        return "max_events"
