@@ -1,0 +1,197 @@
+"""Is there a fracture toughness, and from what size? K_Q, notch sensitivity and the size effect (SI).
+
+Fracture mechanics gives a material a toughness K_IC only where the notched strength follows LEFM:
+the K computed from it must not depend on the crack length nor on the size of the specimen. A
+network of a few dozen fibres is a *structure*: a notch only removes load paths, and the notched
+strength follows the net section. These functions say which of the two a set of notched tests is.
+
+* :func:`k_q_verdict`: the provisional toughness ``K_Q`` (paper Eq. 24 at the notched peak) of tests
+  at several ``a/W`` and sizes, and whether it is a K_IC, by the logic of ASTM E399's validity
+  check: K_Q may change by at most ``tolerance`` (10 %) between the crack lengths and between the
+  sizes, and the crack and the ligament must both be at least ``2.5 (K_Q / sigma_0)^2`` (E399's size
+  rule, with the unnotched strength sigma_0 in place of the yield stress: the length over which the
+  material's own strength, not the notch, sets the failure).
+* :func:`notch_sensitivity`: ``sigma_N / sigma_0`` against the net-section line ``1 - a/W`` (a
+  notch-insensitive structure) and the LEFM line ``K / (sigma_0 sqrt(pi a) F(a/W))``.
+* :func:`fit_size_effect`: Bazant's size effect law ``sigma_N = B f_t / sqrt(1 + D / D0)`` fitted to
+  geometrically similar notched tests (size D = 2W), by its linear form
+  ``1 / sigma_N^2 = (1 + D / D0) / (B f_t)^2``: K_IC and G_f of the infinitely large specimen, the
+  process-zone length ``c_f = D0 g(alpha) / g'(alpha)`` and the transitional size D0 above which
+  the structure is notch sensitive (Bazant & Planas, *Fracture and Size Effect in Concrete and
+  Other Quasibrittle Materials*, 1998, ch. 6).
+
+For a centre crack ``2a`` in a plate of width ``D = 2W`` with ``alpha = a / W``:
+``K = sigma_N sqrt(D) k(alpha)``, ``k(alpha) = sqrt(pi alpha / 2) F(alpha)`` (F of Eq. 24), and the
+dimensionless energy release rate ``g(alpha) = k(alpha)^2``.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .fracture import k_i_centre_crack, tada_factor
+
+__all__ = ["KQVerdict", "k_q_verdict", "notch_sensitivity", "SizeEffectFit", "fit_size_effect",
+           "k_shape", "g_shape"]
+
+
+def k_shape(alpha: float) -> float:
+    """``k(alpha) = sqrt(pi alpha / 2) F(alpha)``: ``K = sigma_N sqrt(D) k(alpha)``, D = 2W."""
+    return math.sqrt(0.5 * math.pi * alpha) * tada_factor(alpha)
+
+
+def g_shape(alpha: float) -> float:
+    """``g(alpha) = k(alpha)^2``: ``G = sigma_N^2 D g(alpha) / E'``."""
+    return k_shape(alpha) ** 2
+
+
+def _g_prime(alpha: float, h: float = 1e-6) -> float:
+    return (g_shape(alpha + h) - g_shape(alpha - h)) / (2 * h)
+
+
+@dataclass
+class KQVerdict:
+    """K_Q of each test and whether the set of tests gives a K_IC.
+
+    ``K_Q`` (n,) [Pa m^0.5]; ``valid``; ``why``: one sentence with the numbers that decide;
+    ``crack_ratio``: max/min of the mean K_Q over the crack lengths (at the largest size);
+    ``size_ratio``: max/min of the mean K_Q over the sizes (at the largest a/W) or None;
+    ``size_needed`` [m]: 2.5 (K_Q / sigma_0)^2 at the largest K_Q; ``K_IC``: the mean K_Q where
+    valid, else None.
+    """
+
+    K_Q: np.ndarray
+    valid: bool
+    why: str
+    crack_ratio: float | None
+    size_ratio: float | None
+    size_needed: float
+    K_IC: float | None
+
+
+def k_q_verdict(peak_stress, a, W, sigma_0: float, *, tolerance: float = 0.10) -> KQVerdict:
+    """K_Q of notched tests (centre cracks: half lengths ``a``, half widths ``W``, peaks ``peak_stress``,
+    arrays of one length; SI) and the verdict: a K_IC only if K_Q changes by at most ``tolerance``
+    with a/W and with W, and every test's a and W - a are at least ``2.5 (K_Q / sigma_0)^2``.
+    ``sigma_0``: the unnotched strength of the same mats [Pa]."""
+    s = np.asarray(peak_stress, dtype=float)
+    a = np.broadcast_to(np.asarray(a, dtype=float), s.shape)
+    W = np.broadcast_to(np.asarray(W, dtype=float), s.shape)
+    if s.size == 0:
+        raise ValueError("peak_stress: no tests")
+    if not (sigma_0 > 0):
+        raise ValueError(f"sigma_0 must be > 0 [Pa], got {sigma_0!r}")
+    K = np.array([k_i_centre_crack(si, ai, wi) for si, ai, wi in zip(s, a, W)])
+    ratio = a / W
+    sizes = np.unique(W)
+    ratios = np.unique(np.round(ratio, 6))
+    at_size = np.isclose(W, sizes[-1])
+    by_crack = [K[at_size & np.isclose(ratio, r, atol=1e-6)].mean() for r in ratios
+                if np.any(at_size & np.isclose(ratio, r, atol=1e-6))]
+    crack_ratio = float(max(by_crack) / min(by_crack)) if len(by_crack) > 1 else None
+    at_ratio = np.isclose(ratio, ratios[-1], atol=1e-6)
+    by_size = [K[at_ratio & np.isclose(W, w)].mean() for w in sizes if np.any(at_ratio & np.isclose(W, w))]
+    size_ratio = float(max(by_size) / min(by_size)) if len(by_size) > 1 else None
+    size_needed = 2.5 * (float(K.max()) / sigma_0) ** 2
+    small = float(np.minimum(a, W - a).min())
+    reasons = []
+    if crack_ratio is None and size_ratio is None:
+        reasons.append("one crack length at one size cannot show that K_Q is a material constant")
+    if crack_ratio is not None and crack_ratio - 1 > tolerance:
+        reasons.append(f"K_Q changes by {100 * (crack_ratio - 1):.0f} % between a/W = {ratios[0]:.2g} and "
+                       f"{ratios[-1]:.2g} (at most {100 * tolerance:.0f} % allowed)")
+    if size_ratio is not None and size_ratio - 1 > tolerance:
+        reasons.append(f"K_Q changes by {100 * (size_ratio - 1):.0f} % between 2W = {2e6 * sizes[0]:.0f} and "
+                       f"{2e6 * sizes[-1]:.0f} um")
+    if small < size_needed:
+        reasons.append(f"the smallest crack or ligament, {1e6 * small:.0f} um, is below 2.5 (K_Q/sigma_0)^2 = "
+                       f"{1e6 * size_needed:.0f} um")
+    valid = not reasons
+    if valid:
+        why = (f"K_Q is within {100 * tolerance:.0f} % over the crack lengths and sizes tested and every crack and "
+               f"ligament is at least 2.5 (K_Q/sigma_0)^2 = {1e6 * size_needed:.0f} um")
+    else:
+        why = "not a K_IC: " + "; ".join(reasons)
+    return KQVerdict(K_Q=K, valid=valid, why=why, crack_ratio=crack_ratio, size_ratio=size_ratio,
+                     size_needed=size_needed, K_IC=float(K.mean()) if valid else None)
+
+
+def notch_sensitivity(a_over_W, sigma_N, sigma_0: float, *, K: float | None = None, W: float | None = None) -> dict:
+    """``sigma_N / sigma_0`` at each ``a/W`` beside the net-section line ``1 - a/W`` and, given a
+    toughness ``K`` [Pa m^0.5] and the half width ``W`` [m], the LEFM line
+    ``K / (sigma_0 sqrt(pi a) F(a/W))`` (capped at 1). ``index``: the mean of
+    ``(sigma_N / sigma_0) / (1 - a/W)``, 1 for a notch-insensitive structure, below 1 where the
+    notch concentrates the load."""
+    r = np.asarray(a_over_W, dtype=float)
+    q = np.asarray(sigma_N, dtype=float) / float(sigma_0)
+    out = {"a_over_W": r, "ratio": q, "net_section": 1.0 - r, "index": float(np.mean(q / (1.0 - r)))}
+    if K is not None and W is not None:
+        out["lefm"] = np.minimum(1.0, np.array([K / (sigma_0 * math.sqrt(math.pi * ri * W) * tada_factor(ri))
+                                                for ri in r]))
+    return out
+
+
+@dataclass
+class SizeEffectFit:
+    """Bazant's law fitted to notched tests of sizes D (SI).
+
+    ``B_ft`` [Pa] (B f_t: the strength of a small specimen), ``D0`` [m] the transitional size,
+    ``K_IC`` [Pa m^0.5] and ``G_f`` [J/m^2] (with ``E``) of the infinitely large specimen,
+    ``c_f`` [m] the effective process-zone length, ``r2`` of the linear fit
+    ``1/sigma_N^2 = A + C D``, ``residual`` the RMS relative misfit of sigma_N, ``n`` tests,
+    ``slope_ok``: whether the fitted C is positive (a size effect at all), ``alpha``.
+    """
+
+    B_ft: float
+    D0: float
+    K_IC: float
+    G_f: float | None
+    c_f: float
+    r2: float
+    residual: float
+    n: int
+    alpha: float
+    slope_ok: bool
+
+    def sigma_N(self, D):
+        """The fitted nominal strength at size(s) D [Pa]."""
+        return self.B_ft / np.sqrt(1.0 + np.asarray(D, dtype=float) / self.D0)
+
+
+def fit_size_effect(D, sigma_N, alpha: float, *, E: float | None = None) -> SizeEffectFit:
+    """Fit ``sigma_N = B f_t / sqrt(1 + D / D0)`` to tests of sizes ``D`` (= 2W, [m]) and nominal
+    strengths ``sigma_N`` [Pa] at one relative crack length ``alpha = a / W`` (geometrically similar).
+
+    ``K_IC = sqrt(1 / C) k(alpha)`` (the large-size limit of ``sigma_N sqrt(D) k``), ``G_f = K_IC^2 / E``
+    (plane stress, given the mats' modulus E) and ``c_f = D0 g(alpha) / g'(alpha)``.
+    """
+    D = np.asarray(D, dtype=float)
+    s = np.asarray(sigma_N, dtype=float)
+    if D.shape != s.shape or D.size < 3:
+        raise ValueError(f"D and sigma_N: at least 3 tests of matching shape, got {D.shape} and {s.shape}")
+    if np.unique(D).size < 2:
+        raise ValueError("D: the tests must span at least two sizes")
+    if not (0.0 < alpha < 1.0):
+        raise ValueError(f"alpha (a/W) must be in (0, 1), got {alpha!r}")
+    Y = 1.0 / s ** 2
+    C, A = np.polyfit(D, Y, 1)
+    pred = A + C * D
+    ss_res = float(np.sum((Y - pred) ** 2))
+    ss_tot = float(np.sum((Y - Y.mean()) ** 2))
+    r2 = 1.0 - ss_res / ss_tot if ss_tot > 0 else 1.0
+    slope_ok = bool(C > 0 and A > 0)
+    if slope_ok:
+        B_ft = 1.0 / math.sqrt(A)
+        D0 = A / C
+        K = math.sqrt(1.0 / C) * k_shape(alpha)
+        c_f = D0 * g_shape(alpha) / _g_prime(alpha)
+        fit = B_ft / np.sqrt(1.0 + D / D0)
+    else:
+        B_ft = D0 = K = c_f = math.nan
+        fit = np.full_like(s, math.nan)
+    resid = float(np.sqrt(np.mean((fit / s - 1.0) ** 2))) if slope_ok else math.nan
+    G_f = K * K / E if (E is not None and slope_ok) else None
+    return SizeEffectFit(B_ft=B_ft, D0=D0, K_IC=K, G_f=G_f, c_f=c_f, r2=r2, residual=resid, n=int(D.size),
+                         alpha=float(alpha), slope_ok=slope_ok)
