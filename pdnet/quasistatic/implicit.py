@@ -48,6 +48,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import splu
+from threadpoolctl import threadpool_limits
 
 from ..material import Families, PMB
 
@@ -464,9 +465,12 @@ def fracture(body, material=None, bonds=None, *, grips=("bottom", "top"), axis: 
         area = float(np.prod([ext[a] for a in range(3) if a != axis]))
     net = BondNetwork.from_body(body, material, bonds, teeth_per_segment=teeth_per_segment,
                                 volume_correction=volume_correction)
-    system = _System(net, body.n, lo_pts, hi_pts, axis, regularisation, refactor_every)
-    run = _Events(system, net, body, lo_pts, hi_pts, axis, gauge, area, window, stop_fraction, progress)
-    stopped = run.linear(max_strain * gauge, max_events)
+    # one BLAS thread: the dense terms are small, and a threaded BLAS on a machine whose cores are
+    # busy waits for them at every product (the quick mat: 4-5x slower with two busy processes)
+    with threadpool_limits(limits=1, user_api="blas"):
+        system = _System(net, body.n, lo_pts, hi_pts, axis, regularisation, refactor_every)
+        run = _Events(system, net, body, lo_pts, hi_pts, axis, gauge, area, window, stop_fraction, progress)
+        stopped = run.linear(max_strain * gauge, max_events)
     c = run.curve
     sep_a = np.asarray(c["separation"])
     force_a = np.asarray(c["force"])
