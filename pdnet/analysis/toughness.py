@@ -56,8 +56,9 @@ class KQVerdict:
     """K_Q of each test and whether the set of tests gives a K_IC.
 
     ``K_Q`` (n,) [Pa m^0.5]; ``valid``; ``why``: one sentence with the numbers that decide;
-    ``crack_ratio``: max/min of the mean K_Q over the crack lengths (at the largest size);
-    ``size_ratio``: max/min of the mean K_Q over the sizes (at the largest a/W) or None;
+    ``crack_ratio``: max/min of the mean K_Q over the crack lengths (at the size tested with the most
+    crack lengths); ``size_ratio``: max/min of the mean K_Q over the sizes (at the a/W tested at the
+    most sizes), each None where only one was tested;
     ``size_needed`` [m]: 2.5 (K_Q / sigma_0)^2 at the largest K_Q; ``K_IC``: the mean K_Q where
     valid, else None.
     """
@@ -84,15 +85,20 @@ def k_q_verdict(peak_stress, a, W, sigma_0: float, *, tolerance: float = 0.10) -
     if not (sigma_0 > 0):
         raise ValueError(f"sigma_0 must be > 0 [Pa], got {sigma_0!r}")
     K = np.array([k_i_centre_crack(si, ai, wi) for si, ai, wi in zip(s, a, W)])
-    ratio = a / W
+    ratio = np.round(a / W, 6)
     sizes = np.unique(W)
-    ratios = np.unique(np.round(ratio, 6))
-    at_size = np.isclose(W, sizes[-1])
-    by_crack = [K[at_size & np.isclose(ratio, r, atol=1e-6)].mean() for r in ratios
-                if np.any(at_size & np.isclose(ratio, r, atol=1e-6))]
+    ratios = np.unique(ratio)
+    # the crack-length check at the size with the most crack lengths, the size check at the crack
+    # length tested at the most sizes
+    w_c = max(sizes, key=lambda w: (np.unique(ratio[np.isclose(W, w)]).size, w))
+    at_size = np.isclose(W, w_c)
+    crack_ratios = np.unique(ratio[at_size])
+    by_crack = [K[at_size & (ratio == r)].mean() for r in crack_ratios]
     crack_ratio = float(max(by_crack) / min(by_crack)) if len(by_crack) > 1 else None
-    at_ratio = np.isclose(ratio, ratios[-1], atol=1e-6)
-    by_size = [K[at_ratio & np.isclose(W, w)].mean() for w in sizes if np.any(at_ratio & np.isclose(W, w))]
+    r_s = max(ratios, key=lambda r: (np.unique(W[ratio == r]).size, r))
+    at_ratio = ratio == r_s
+    size_list = np.unique(W[at_ratio])
+    by_size = [K[at_ratio & np.isclose(W, w)].mean() for w in size_list]
     size_ratio = float(max(by_size) / min(by_size)) if len(by_size) > 1 else None
     size_needed = 2.5 * (float(K.max()) / sigma_0) ** 2
     small = float(np.minimum(a, W - a).min())
@@ -100,11 +106,11 @@ def k_q_verdict(peak_stress, a, W, sigma_0: float, *, tolerance: float = 0.10) -
     if crack_ratio is None and size_ratio is None:
         reasons.append("one crack length at one size cannot show that K_Q is a material constant")
     if crack_ratio is not None and crack_ratio - 1 > tolerance:
-        reasons.append(f"K_Q changes by {100 * (crack_ratio - 1):.0f} % between a/W = {ratios[0]:.2g} and "
-                       f"{ratios[-1]:.2g} (at most {100 * tolerance:.0f} % allowed)")
+        reasons.append(f"K_Q changes by {100 * (crack_ratio - 1):.0f} % between a/W = {crack_ratios[0]:.2g} and "
+                       f"{crack_ratios[-1]:.2g} at 2W = {2e6 * w_c:.0f} um (at most {100 * tolerance:.0f} % allowed)")
     if size_ratio is not None and size_ratio - 1 > tolerance:
-        reasons.append(f"K_Q changes by {100 * (size_ratio - 1):.0f} % between 2W = {2e6 * sizes[0]:.0f} and "
-                       f"{2e6 * sizes[-1]:.0f} um")
+        reasons.append(f"K_Q changes by {100 * (size_ratio - 1):.0f} % between 2W = {2e6 * size_list[0]:.0f} and "
+                       f"{2e6 * size_list[-1]:.0f} um at a/W = {r_s:.2g}")
     if small < size_needed:
         reasons.append(f"the smallest crack or ligament, {1e6 * small:.0f} um, is below 2.5 (K_Q/sigma_0)^2 = "
                        f"{1e6 * size_needed:.0f} um")

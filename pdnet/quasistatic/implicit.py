@@ -223,8 +223,9 @@ class _System:
     """
 
     def __init__(self, net: BondNetwork, n_points: int, grip_lo: np.ndarray, grip_hi: np.ndarray, axis: int,
-                 regularisation: float, refactor_every: int):
+                 regularisation: float, refactor_every: int, clamped: bool = True):
         self.net = net
+        self.clamped = bool(clamped)
         self.n = n_points
         self.ndof = 3 * n_points
         self.lo, self.hi, self.axis = grip_lo, grip_hi, axis
@@ -272,6 +273,12 @@ class _System:
         fixed_pt = on_lo | on_hi | ~loaded
         shift = np.where(on_lo | (has_lo[label] & ~loaded), -0.5, np.where(on_hi | (has_hi[label] & ~loaded), 0.5, 0.0))
         prescribed = np.repeat(fixed_pt, 3)
+        if not self.clamped:
+            # grips that hold the load direction only: the grips' points slide freely across it
+            grip = (on_lo | on_hi) & loaded
+            for a in range(3):
+                if a != self.axis:
+                    prescribed[3 * np.flatnonzero(grip) + a] = False
         u_p = np.zeros(self.ndof)
         u_p[self.axis::3] = shift
         return prescribed, u_p
@@ -404,7 +411,8 @@ class _System:
 def fracture(body, material=None, bonds=None, *, grips=("bottom", "top"), axis: int = 1, area: float | None = None,
              max_strain: float = math.inf, stop_fraction: float = 0.01, window: float = 1e-6,
              max_events: int = 1_000_000, refactor_every: int | None = None, regularisation: float = 1e-10,
-             teeth_per_segment: int = 1, volume_correction: bool | None = None, progress=None) -> FractureRun:
+             teeth_per_segment: int = 1, volume_correction: bool | None = None, grip: str = "clamped",
+             protect: float = 0.0, progress=None) -> FractureRun:
     """Pull ``body`` apart between its clamped ``grips`` and follow its fracture event by event.
 
     Parameters
@@ -412,11 +420,15 @@ def fracture(body, material=None, bonds=None, *, grips=("bottom", "top"), axis: 
     body, material, bonds : the body (points, volumes, groups), a :class:`pdnet.PMB` or
         :class:`pdnet.Families`, and its bonds (required with families); or a fibre mat
         (:func:`pdnet.scenes.fibre_mat`) whole, which carries the three
-    grips : the two groups (first pulled towards -axis, second towards +axis; all three components
-        of both are held)
+    grips : the two groups (first pulled towards -axis, second towards +axis)
+    grip : "clamped" (all three components of the grips' points held, as a tensile machine's
+        wedge grips) or "sliding" (the load direction only: the grips' points slide freely across
+        it, so the specimen contracts laterally without the clamp's corner stresses)
     axis : the load direction (0, 1, 2)
     area : the cross-section for the nominal stress [m^2] (default: a mat's box across the axis,
         else the points' bounding box across it)
+    protect : [m] bonds with an end within this distance of a grip's edge never break (the end tabs
+        of a composite specimen: the failure is made to start in the gauge, not at the clamps)
     max_strain : stop when the grips' separation over the gauge passes it
     stop_fraction : stop at complete failure: bonds broken and the force after an avalanche below
         this fraction of the peak
@@ -432,6 +444,10 @@ def fracture(body, material=None, bonds=None, *, grips=("bottom", "top"), axis: 
     -------
     FractureRun
     """
+    if grip not in ("clamped", "sliding"):
+        raise ValueError(f"grip must be 'clamped' or 'sliding', got {grip!r}")
+    if not (math.isfinite(protect) and protect >= 0.0):
+        raise ValueError(f"protect must be a length >= 0 [m], got {protect!r}")
     if axis not in (0, 1, 2):
         raise ValueError(f"axis must be 0, 1 or 2, got {axis!r}")
     for name, v, lo in (("window", window, 0.0), ("regularisation", regularisation, 0.0),
@@ -465,10 +481,17 @@ def fracture(body, material=None, bonds=None, *, grips=("bottom", "top"), axis: 
         area = float(np.prod([ext[a] for a in range(3) if a != axis]))
     net = BondNetwork.from_body(body, material, bonds, teeth_per_segment=teeth_per_segment,
                                 volume_correction=volume_correction)
+    if protect > 0.0:
+        # the tabs: bonds with an end within ``protect`` of a grip never break
+        ya = x0[:, axis]
+        lo_edge, hi_edge = x0[lo_pts, axis].max(), x0[hi_pts, axis].min()
+        tab = (ya <= lo_edge + protect) | (ya >= hi_edge - protect)
+        held = tab[net.i] | tab[net.j]
+        net.limit[held] = np.inf
     # one BLAS thread: the dense terms are small, and a threaded BLAS on a machine whose cores are
     # busy waits for them at every product (the quick mat: 4-5x slower with two busy processes)
     with threadpool_limits(limits=1, user_api="blas"):
-        system = _System(net, body.n, lo_pts, hi_pts, axis, regularisation, refactor_every)
+        system = _System(net, body.n, lo_pts, hi_pts, axis, regularisation, refactor_every, clamped=grip == "clamped")
         run = _Events(system, net, body, lo_pts, hi_pts, axis, gauge, area, window, stop_fraction, progress)
         stopped = run.linear(max_strain * gauge, max_events)
     c = run.curve
