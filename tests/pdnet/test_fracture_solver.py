@@ -161,3 +161,37 @@ def test_results_do_not_depend_on_the_refactorisation(small_mat):
 def test_bad_arguments_name_the_keyword(small_mat, kw, what):
     with pytest.raises(ValueError, match=what):
         fracture(small_mat, **kw)
+
+
+def test_sliding_grips_let_the_specimen_contract():
+    # a square of four springs with a diagonal pair: clamped grips hold the lateral contraction, sliding
+    # grips let it go, so the sliding specimen is softer (the clamp's constraint stiffens it)
+    h = 1e-6
+    pts = [(0, 0, 0), (h, 0, 0), (0, h, 0), (h, h, 0)]
+    fams = [BondFamily("side", C, 0.05), BondFamily("diagonal", C, 0.05)]
+    pairs = [(0, 2, 1), (1, 3, 1), (0, 3, 2), (1, 2, 2), (0, 1, 1), (2, 3, 1)]
+    body, mat, bonds = network(pts, pairs, fams, {"bottom": [0, 1], "top": [2, 3]})
+    clamped = fracture(body, mat, bonds, area=1e-12, max_events=1)
+    sliding = fracture(body, mat, bonds, area=1e-12, max_events=1, grip="sliding")
+    k_side, k_diag = spring(C, h), spring(C, math.sqrt(2) * h)
+    # clamped: two sides in parallel and two diagonals whose axial share is cos^2 45 = 1/2
+    assert clamped.force[1] / clamped.separation[1] == pytest.approx(2 * k_side + 2 * 0.5 * k_diag, rel=1e-8)
+    assert sliding.force[1] / sliding.separation[1] < clamped.force[1] / clamped.separation[1] * (1 - 1e-3)
+
+
+def test_protected_tabs_never_break():
+    h, n = 1e-6, 9
+    pts = [(0.0, k * h, 0.0) for k in range(n)]
+    s0 = np.full(n - 1, 0.01)
+    s0[0] = 0.005                      # the weakest spring is next to the bottom grip
+    fams = [BondFamily(f"b{k}", C, s0[k]) for k in range(n - 1)]
+    body, mat, bonds = network(pts, [(k, k + 1, k + 1) for k in range(n - 1)], fams,
+                               {"bottom": [0], "top": [n - 1]})
+    free = fracture(body, mat, bonds, area=1e-12)
+    tabbed = fracture(body, mat, bonds, area=1e-12, protect=1.5 * h)
+    assert free.order[0] == 0
+    # springs 0, 1 and 6, 7 lie in the tabs: the first break is in the gauge, at the 0.01 springs
+    assert tabbed.order[0] not in (0, 1, 6, 7)
+    assert tabbed.separation[1] == pytest.approx(0.01 * (n - 1) * h, rel=1e-9)
+    with pytest.raises(ValueError, match="protect"):
+        fracture(body, mat, bonds, protect=-1.0)
