@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import re
 import sys
 import warnings
 
@@ -36,9 +35,9 @@ def _parser() -> argparse.ArgumentParser:
     a.add_argument("-o", "--output", metavar="DIR",
                    help="write parameters.json and the figures into this folder (as pdnet's -o)")
     a.add_argument("--json", help="write the results to this JSON file")
-    a.add_argument("--overwrite", action="store_true", help="replace an existing --json file")
+    a.add_argument("--overwrite", action="store_true", help="replace an existing --json file and figures")
     a.add_argument("--plots", help="write figures into this directory")
-    a.add_argument("--lj-scales", nargs=3, type=_lj_scale, metavar=("SIGMA", "EPSILON", "MASS"),
+    a.add_argument("--lj-scales", nargs=3, metavar=("SIGMA", "EPSILON", "MASS"),
                    help="the LJ units (units lj only), SI numbers or with units, e.g. '0.5 nm' 4e-21 1.66e-25 "
                         "(as pdnet paper --lj-scales): results in GPa, nm, mJ/m^2")
     a.add_argument("--window", nargs=2, type=float, metavar=("EPS_LO", "EPS_HI"), help="linear fit window in strain")
@@ -51,23 +50,18 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _lj_scale(text: str) -> float:
-    """One LJ scale: an SI number or '<number> <unit>' (m, nm, J, kg, ...), > 0."""
+def _lj_scales(values):
+    """The three ``--lj-scales`` (a length, an energy, a mass), each checked for its dimension."""
+    if values is None:
+        return None
+    from pdnet.units import parse_lj_scales
+
+    from .errors import MDParamsError
+
     try:
-        v = float(text)
-    except ValueError:
-        m = re.fullmatch(r"\s*([-+0-9.eE]+)\s*([A-Za-z]+)\s*", text)
-        if not m or m.group(2) not in _SCALE_UNITS:
-            raise argparse.ArgumentTypeError(f"{text!r}: give an SI number or one of the units "
-                                             f"{', '.join(_SCALE_UNITS)}") from None
-        v = float(m.group(1)) * _SCALE_UNITS[m.group(2)]
-    if not v > 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be > 0")
-    return v
-
-
-_SCALE_UNITS = {"m": 1.0, "nm": 1e-9, "A": 1e-10, "J": 1.0, "eV": 1.602176634e-19, "kg": 1.0, "g": 1e-3,
-                "amu": 1.66053906660e-27}
+        return parse_lj_scales(values)
+    except ValueError as exc:
+        raise MDParamsError(str(exc)) from None
 
 
 def _criterion(text: str):
@@ -94,7 +88,15 @@ def _info(path: str) -> str:
 
     with open(path, "rb") as fh:
         head = fh.read(5)
-    if head.startswith(b"ITEM:") or head.startswith(b"\x1f\x8b"):
+    if head.startswith(b"\x1f\x8b"):              # gzip: a dump or a log inside
+        import gzip
+
+        try:
+            with gzip.open(path, "rb") as fh:
+                head = fh.read(5)
+        except (OSError, EOFError):
+            head = b"ITEM:"                          # the dump reader names what is wrong with it
+    if head.startswith(b"ITEM:"):
         s = dump_summary(path)
         natoms = sorted(set(s.natoms))
         lines = [
@@ -126,8 +128,6 @@ def _info(path: str) -> str:
 
 
 def _check_output(path: str, inputs: list[str], overwrite: bool) -> None:
-    import os
-
     from .errors import MDParamsError
 
     for src in inputs:
@@ -151,22 +151,37 @@ def _run(args) -> int:
             else:
                 from .pipeline import analyze_run
 
+                if args.output:
+                    if os.path.exists(args.output) and not os.path.isdir(args.output):
+                        from .errors import MDParamsError
+
+                        raise MDParamsError("exists and is not a folder (-o takes a folder)", args.output)
+                    args.json = args.json or os.path.join(args.output, "parameters.json")
+                    args.plots = args.plots or args.output
                 if args.json:
-                    _check_output(args.json, [args.log, args.dump], args.overwrite)
+                    folder = os.path.dirname(os.path.abspath(args.json))
+                    if not (args.output and folder == os.path.abspath(args.output) and not os.path.isdir(folder)):
+                        _check_output(args.json, [args.log, args.dump], args.overwrite)   # (-o makes its folder)
+                if args.plots and os.path.exists(args.plots):
+                    from .errors import MDParamsError
+                    from .plots import FIGURES
+
+                    if not os.path.isdir(args.plots):
+                        raise MDParamsError("exists and is not a folder (--plots takes a folder)", args.plots)
+                    there = [f for f in FIGURES if os.path.exists(os.path.join(args.plots, f))]
+                    if there and not args.overwrite:
+                        raise MDParamsError(f"holds {', '.join(there)} (give --overwrite to replace them)", args.plots)
                 result = analyze_run(
-                    args.log, args.dump, args.axis, _types(args.types), args.lj_scales,
+                    args.log, args.dump, args.axis, _types(args.types), _lj_scales(args.lj_scales),
                     window=None if args.window is None else tuple(args.window),
                     initiation=_criterion(args.initiation), separation=_criterion(args.separation),
                     on_truncated="warn" if args.allow_truncated else "error",
+                    _labels={"window": "--window", "initiation": "--initiation", "separation": "--separation"},
                 )
                 print(result.parameters.table())
                 if args.output:
                     os.makedirs(args.output, exist_ok=True)
-                    args.json = args.json or os.path.join(args.output, "parameters.json")
-                    args.plots = args.plots or args.output
                 if args.json:
-                    import os
-
                     tmp = args.json + ".part"
                     result.parameters.to_json(tmp)
                     os.replace(tmp, args.json)
@@ -187,6 +202,9 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     debug = "--debug" in argv
     argv = (["--debug"] if debug else []) + [a for a in argv if a != "--debug"]
+    from pdnet.units import protect_negative_values
+
+    argv = protect_negative_values(argv, "--lj-scales", 3)
     args = _parser().parse_args(argv)
     from pdnet.errors import run_cli
 

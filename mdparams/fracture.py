@@ -204,6 +204,11 @@ def energy_release_rate(
         return (db - da) / area, da, db
 
     value, d_i, d_s = g0(initiation, separation)
+    if not value > 0:
+        raise MDParamsError(
+            f"D = W_ext - U falls from {d_i:.4g} at initiation (strain {initiation:.4g}) to {d_s:.4g} at separation "
+            f"(strain {separation:.4g}): G0 = {value:.4g} would be negative, which no crack gives "
+            "(check the criteria or the strains given)", path)
     spread = 0.0
     for a, b in alternatives or []:
         if a is not None and b is not None and b > a:

@@ -113,14 +113,33 @@ def analyze_run(
     force_fraction: float = 0.05,
     cutoff: float | None = None,
     on_truncated: str = "error",
+    _labels: dict | None = None,
 ) -> Analysis:
     """Analyse a tensile run; see :func:`analyze` for the parameters. Returns the
-    :class:`Analysis` with every intermediate series (for plots and checks)."""
+    :class:`Analysis` with every intermediate series (for plots and checks).
+
+    ``_labels`` maps ``window``, ``initiation``, ``separation`` to the names errors give them
+    (the command line's flags); by default the keywords."""
+    label = {"window": "window", "initiation": "initiation", "separation": "separation", **(_labels or {})}
+    _check_options(window, smooth, force_fraction, cutoff, label)
     lg = log if isinstance(log, LammpsLog) else read_log(log)
     style = lg.unit_style()
     units = unit_system(style, _scales(lj_scales))
     ax = fibre_axis(lg, axis)
     series = tension_series(lg, ax, units)
+    # options that name strains are checked against the run's strains before the dump is read
+    span = (float(np.nanmin(series.strain)), float(np.nanmax(series.strain)))
+    if window is not None:
+        lo, hi = float(window[0]), float(window[1])
+        if lo < span[0] - 1e-12 or hi > span[1] + 1e-12:
+            raise MDParamsError(f"{label['window']} {lo:g} {hi:g} reaches outside the run's strains "
+                                f"{span[0]:.4g}..{span[1]:.4g}", lg.path)
+    for kind, choice in (("initiation", initiation), ("separation", separation)):
+        if isinstance(choice, (int, float)) and not isinstance(choice, bool) and \
+                not (math.isfinite(choice) and span[0] <= choice <= span[1]):
+            raise MDParamsError(f"{label[kind]} {choice:g}: a strain outside the run's strains "
+                                f"{span[0]:.4g}..{span[1]:.4g}", lg.path)
+
     seen: dict = {"natoms": set(), "units": set()}
 
     def frames():
@@ -150,13 +169,24 @@ def analyze_run(
         )
     stress = series.force / (np.pi * r_rows**2)
     eps = series.strain
-
     elastic = youngs_modulus(eps, stress, window, smooth=smooth, path=lg.path)
+    if not elastic.E > 0:
+        f_st, u_st = units.report("stress")
+        raise MDParamsError(
+            f"Young's modulus {elastic.E * f_st:.4g} {u_st} in the strain window {elastic.window[0]:.4g}.."
+            f"{elastic.window[1]:.4g} is not positive: that window is not the linear elastic part of the run"
+            + (f" (give another {label['window']})" if window is not None else ""), lg.path)
     poisson = poisson_ratio(frame_strain, geometry.r_eff, elastic.window, path=dump)
     if not poisson.nu < 0.5:
         raise MDParamsError(
             f"Poisson's ratio {poisson.nu:.4g} >= 0.5 in the window {elastic.window}: K is not defined", dump
         )
+    if not poisson.nu > -1.0:
+        raise MDParamsError(
+            f"Poisson's ratio {poisson.nu:.4g} <= -1 in the window {elastic.window}: not a stable elastic solid "
+            "(the radius grows faster than the fibre stretches)", dump)
+    if not poisson.R0 > 0:
+        raise MDParamsError(f"the fit of R_eff in the window {elastic.window} gives R0 = {poisson.R0:.4g} <= 0", dump)
     k, k_unc = bulk_modulus(elastic.E, poisson.nu, elastic.E_uncertainty, poisson.nu_uncertainty)
 
     W, U, D = dissipation(series.length, series.force, series.potential)
@@ -279,6 +309,24 @@ def analyze_run(
         },
     )
     return Analysis(params, series, geometry, frame_strain, r_rows, stress, W, U, D, elastic, poisson, fracture, crit, units)
+
+
+def _check_options(window, smooth, force_fraction, cutoff, label) -> None:
+    """Refuse options that cannot be a strain window, a smoothing width, a force fraction or a cutoff."""
+    if window is not None:
+        try:
+            lo, hi = (float(w) for w in window)
+        except (TypeError, ValueError):
+            raise MDParamsError(f"{label['window']} must be two strains (eps_lo, eps_hi), got {window!r}") from None
+        if not (math.isfinite(lo) and math.isfinite(hi) and hi > lo):
+            raise MDParamsError(f"{label['window']} must be two finite strains with eps_hi > eps_lo, got {lo:g} {hi:g}")
+    for name, v, ok in (("smooth", smooth, lambda x: 0 < x < 1), ("force_fraction", force_fraction, lambda x: 0 < x < 1),
+                        ("cutoff", cutoff, lambda x: x is None or x > 0)):
+        if v is None and name == "cutoff":
+            continue
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not ok(v):
+            raise MDParamsError(f"{name} must be " + ("> 0 (a length)" if name == "cutoff" else
+                                                      "a number between 0 and 1") + f", got {v!r}")
 
 
 def peak_stress(eps, force, stress, smooth):

@@ -9,6 +9,10 @@ import numpy as np
 __all__ = ["write_plots"]
 
 
+#: the figures :func:`write_plots` writes
+FIGURES = ("stress_strain.png", "radius_strain.png", "energy_strain.png")
+
+
 def write_plots(analysis, directory: str | Path) -> list[Path]:
     """Write ``stress_strain.png`` (with the fit window), ``radius_strain.png`` (R_eff and the
     nu fit) and ``energy_strain.png`` (W_ext, U, D with the initiation / separation markers).

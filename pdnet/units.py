@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 __all__ = [
     "UnitSystem", "LAMMPS_STYLES", "KERNEL_UNITS", "DIMENSIONS", "parse_quantity", "to_si", "from_si",
-    "lj_system", "AVOGADRO", "KCAL", "EV", "ATM", "AMU", "HARTREE", "BOHR",
+    "lj_system", "parse_lj_scales", "LJ_SCALES", "protect_negative_values", "AVOGADRO", "KCAL", "EV", "ATM", "AMU", "HARTREE", "BOHR",
 ]
 
 AVOGADRO = 6.02214076e23  # 1/mol, exact (SI 2019)
@@ -171,7 +171,8 @@ _UNITS: dict[str, tuple[float, str]] = {
     "Pa": (1.0, "pressure"), "kPa": (1e3, "pressure"), "MPa": (1e6, "pressure"), "GPa": (1e9, "pressure"),
     "J/m^2": (1.0, "energy per area"), "mJ/m^2": (1e-3, "energy per area"), "N/m": (1.0, "energy per area"),
     "N": (1.0, "force"), "nN": (1e-9, "force"), "uN": (1e-6, "force"),
-    "J": (1.0, "energy"),
+    "J": (1.0, "energy"), "eV": (EV, "energy"), "kcal/mol": (KCAL / AVOGADRO, "energy"),
+    "A": (1e-10, "length"), "amu": (AMU, "mass"),
     "m^2": (1.0, "area"), "um^2": (1e-12, "area"), "nm^2": (1e-18, "area"),
     "m^3": (1.0, "volume"), "um^3": (1e-18, "volume"),
     "N/m^6": (1.0, "micromodulus"), "pg/(us^2 um^5)": (KERNEL_UNITS.micromodulus, "micromodulus"),
@@ -181,6 +182,11 @@ _UNITS: dict[str, tuple[float, str]] = {
 }
 
 _QUANTITY = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
+
+
+def _a(word: str) -> str:
+    """``word`` with its indefinite article: "a length", "an energy"."""
+    return ("an " if word[0] in "aeiou" else "a ") + word
 
 
 def _units_of(dimension: str | None) -> str:
@@ -212,12 +218,57 @@ def parse_quantity(value, name: str = "value", dimension: str | None = None) -> 
                              + (f" of {dimension}" if dimension else "") + ": " + _units_of(dimension))
         factor, dim = _UNITS[unit]
         if dimension is not None and dim != dimension:
-            raise ValueError(f"{name}: {value!r} is a {dim}, expected a {dimension} (units: {_units_of(dimension)})")
+            raise ValueError(f"{name}: {value!r} is {_a(dim)}, expected {_a(dimension)} (units: {_units_of(dimension)})")
         out = float(number) * factor
     else:
         raise ValueError(f"{name}: expected a number (SI) or '<number> <unit>', got {value!r}")
     if not math.isfinite(out):
         raise ValueError(f"{name}: must be a finite number, got {value!r}")
+    return out
+
+
+#: the LJ scales a user gives (``--lj-scales SIGMA EPSILON MASS``) and the dimension of each
+LJ_SCALES = (("sigma", "length"), ("epsilon", "energy"), ("mass", "mass"))
+
+
+def parse_lj_scales(values, flag: str = "--lj-scales") -> tuple[float, float, float]:
+    """(sigma [m], epsilon [J], mass [kg]) from three SI numbers or ``"<number> <unit>"`` strings.
+
+    Each unit must have its scale's dimension (a length, an energy, a mass) and each value be
+    finite and > 0; anything else raises ``ValueError`` naming ``flag``, the scale and the
+    expected dimension, e.g. ``--lj-scales sigma: '0.5 kg' is a mass, expected a length``.
+    """
+    values = list(values)
+    if len(values) != 3:
+        raise ValueError(f"{flag}: expected 3 values (SIGMA EPSILON MASS), got {len(values)}")
+    out = []
+    for (name, dim), v in zip(LJ_SCALES, values):
+        v = v.strip() if isinstance(v, str) else v
+        try:
+            x = float(v)                       # a bare number is SI
+        except (TypeError, ValueError):
+            x = parse_quantity(v, name=f"{flag} {name}", dimension=dim)
+        if not math.isfinite(x):
+            raise ValueError(f"{flag} {name} must be a finite {dim}, got {v!r}")
+        if not x > 0:
+            raise ValueError(f"{flag} {name} must be > 0 ({_a(dim)}), got {v!r}")
+        out.append(x)
+    return tuple(out)
+
+
+def protect_negative_values(argv: list[str], flag: str, n: int) -> list[str]:
+    """``argv`` with the ``n`` values after ``flag`` prefixed by a space when they start with '-'.
+
+    argparse takes ``-0.5e-9`` (a negative number in exponent notation) for an option and then
+    reports "expected 3 arguments"; with the space it reaches the value's own check, which says
+    what is wrong with it. Values that parse as a number (an optional unit after it) only.
+    """
+    out = list(argv)
+    for i, a in enumerate(out):
+        if a == flag:
+            for j in range(i + 1, min(i + 1 + n, len(out))):
+                if out[j].startswith("-") and _QUANTITY.match(out[j]):
+                    out[j] = " " + out[j]
     return out
 
 

@@ -40,6 +40,10 @@ __all__ = ["Box", "Frame", "iter_dump", "read_dump", "dump_summary", "INTEGER_CO
 #: Columns LAMMPS writes as integers.
 INTEGER_COLUMNS = frozenset({"id", "type", "mol", "ix", "iy", "iz", "proc", "procp1"})
 
+#: Columns that may hold text (``dump_modify element``, type labels); every other column must be
+#: numbers, and a word that is not is refused with its line.
+TEXT_COLUMNS = frozenset({"element", "type"})
+
 _COORDINATE_SETS = {
     # name: (columns, scaled, unwrapped)
     "unwrapped": (("xu", "yu", "zu"), False, True),
@@ -249,10 +253,35 @@ def _parse_atoms(blob: bytes, names: list[str], natoms: int, path: str, first_li
         try:
             arr = col.astype(float)
         except ValueError:
+            if n not in TEXT_COLUMNS:
+                k = next(k for k, w in enumerate(col) if not _is_float(w))
+                raise MDParamsError(f"column {n!r} holds {col[k][:40]!r}, not a number", path,
+                                    first_line + k) from None
             out[n] = col.astype(str)
             continue
         out[n] = arr.astype(np.int64) if n in INTEGER_COLUMNS else arr
     return out
+
+
+def _is_float(word: str) -> bool:
+    try:
+        float(word)
+    except ValueError:
+        return False
+    return True
+
+
+def _header_int(value: bytes, what: str, path: str, line: int, minimum: int = 0) -> int:
+    """An integer header value (``TIMESTEP``, ``NUMBER OF ATOMS``), refused with its line when it is
+    not an integer >= ``minimum``."""
+    try:
+        n = int(value)
+    except ValueError:
+        raise MDParamsError(f"ITEM: {what} is {value.decode('ascii', 'replace').strip()[:40]!r}, "
+                            "not an integer", path, line) from None
+    if n < minimum:
+        raise MDParamsError(f"ITEM: {what} is {n}, expected an integer >= {minimum}", path, line)
+    return n
 
 
 def _parse_box(header: str, lines: list[bytes], path: str, lineno: int) -> Box:
@@ -347,7 +376,7 @@ def _frames(fh, path: str, on_truncated: str, parse_atoms: bool) -> Iterator[Fra
     while line:
         frame_line = lineno
         time = None
-        timestep = natoms = None
+        timestep = natoms = natoms_line = None
         box = None
         while True:
             text = line.decode("ascii", "replace").strip()
@@ -357,17 +386,23 @@ def _frames(fh, path: str, on_truncated: str, parse_atoms: bool) -> Iterator[Fra
             if item == "UNITS":
                 units = readline().decode().strip()
             elif item == "TIME":
-                time = float(readline())
+                value = readline()
+                try:
+                    time = float(value)
+                except ValueError:
+                    raise MDParamsError(f"ITEM: TIME is {value.decode('ascii', 'replace').strip()[:40]!r}, "
+                                        "not a number", path, lineno) from None
             elif item == "TIMESTEP":
                 value = readline()
                 if not value:
                     return _truncated(path, lineno, on_truncated, "after ITEM: TIMESTEP")
-                timestep = int(value)
+                timestep = _header_int(value, "TIMESTEP", path, lineno)
             elif item.startswith("NUMBER OF ATOMS"):
                 value = readline()
                 if not value:
                     return _truncated(path, lineno, on_truncated, "after ITEM: NUMBER OF ATOMS")
-                natoms = int(value)
+                natoms = _header_int(value, "NUMBER OF ATOMS", path, lineno)
+                natoms_line = lineno
             elif item.startswith("BOX BOUNDS"):
                 hline = lineno
                 blines = [readline() for _ in range(3)]
@@ -387,14 +422,27 @@ def _frames(fh, path: str, on_truncated: str, parse_atoms: bool) -> Iterator[Fra
             raise MDParamsError("frame lacks TIMESTEP, NUMBER OF ATOMS or BOX BOUNDS before ITEM: ATOMS", path, atoms_line)
         if not names:
             raise MDParamsError("ITEM: ATOMS without column names (pre-2011 dump format)", path, atoms_line)
-        lines = [fh.readline() for _ in range(natoms)]
-        got = sum(1 for ln in lines if ln)
+        # at most the lines the file has: the header's count is not trusted (a count of 10^12
+        # must not loop 10^12 times past the end of the file)
+        lines = []
+        for _ in range(natoms):
+            ln = fh.readline()
+            if not ln:
+                break
+            if ln.startswith(b"ITEM:"):
+                raise MDParamsError(
+                    f"frame at step {timestep}: its NUMBER OF ATOMS (line {natoms_line}) gives {natoms} atoms "
+                    f"but the next ITEM: header follows after {len(lines)} atom lines", path,
+                    atoms_line + len(lines) + 1)
+            lines.append(ln)
+        got = len(lines)
         lineno += got
         complete = got == natoms and (natoms == 0 or lines[-1].endswith(b"\n"))
         if not complete:
             return _truncated(
                 path, atoms_line, on_truncated,
-                f"frame at step {timestep} ends early: {got} of {natoms} atom lines"
+                f"frame at step {timestep} ends early: {got} of the {natoms} atom lines its "
+                f"NUMBER OF ATOMS (line {natoms_line}) gives"
                 + ("" if got < natoms else " (last line incomplete)"),
             )
         columns = _parse_atoms(b"".join(lines), names, natoms, path, atoms_line + 1) if parse_atoms else {}

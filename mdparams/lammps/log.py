@@ -22,9 +22,11 @@ Only echoed commands that LAMMPS has already expanded are used: lines that still
 
 from __future__ import annotations
 
+import gzip
 import math
 import re
 import warnings
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -397,8 +399,14 @@ def read_log(path: str | Path) -> LammpsLog:
     try:
         with open(path, "rb") as fh:
             raw = fh.read()
+        if raw[:2] == b"\x1f\x8b":            # a gzipped log (log.lammps.gz) is read as the log
+            raw = gzip.decompress(raw)
     except OSError as exc:
-        raise MDParamsError(f"cannot read log: {exc.strerror}", path) from None
+        if isinstance(exc, gzip.BadGzipFile):
+            raise MDParamsError(f"the gzip stream is corrupted ({exc})", path) from None
+        raise MDParamsError(f"cannot read log: {exc.strerror or exc}", path) from None
+    except (EOFError, zlib.error) as exc:
+        raise MDParamsError(f"the gzip stream is cut off or corrupted ({exc or type(exc).__name__})", path) from None
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError:
@@ -497,6 +505,12 @@ def read_log(path: str | Path) -> LammpsLog:
                 run._rows.append([float(w) for w in words])
                 run._lines.append(lineno)
                 run.last_line = lineno
+            elif len(words) == len(run._names) and _is_number(words[0]) and not incomplete:
+                # a row with a word that is not a number: an error, as a NaN in a used column is
+                # (a message line has the header's count of words and starts with a number rarely)
+                k = next(k for k, w in enumerate(words) if not _is_number(w))
+                raise MDParamsError(f"thermo row: column {run._names[k]!r} holds {words[k][:40]!r}, not a number",
+                                    path, lineno)
             elif stripped:
                 run.messages.append((lineno, stripped))
             continue
@@ -511,6 +525,9 @@ def read_log(path: str | Path) -> LammpsLog:
                 run.last_line = lineno
                 continue
             pairs = _KEY_VALUE.findall(line)
+            bad = [(k, v) for k, v in pairs if k in run._names and not _is_number(v)]
+            if bad and not incomplete:
+                raise MDParamsError(f"thermo row: {bad[0][0]} = {bad[0][1][:40]!r} is not a number", path, lineno)
             if pairs and not incomplete and all(_is_number(v) for _, v in pairs):
                 for k, v in pairs:
                     if k not in run._names:
