@@ -122,6 +122,10 @@ def analyze_run(
     (the command line's flags); by default the keywords."""
     label = {"window": "window", "initiation": "initiation", "separation": "separation", **(_labels or {})}
     _check_options(window, smooth, force_fraction, cutoff, label)
+    for kind, choice, names in (("initiation", initiation, ("peak", "dissipation")),
+                                ("separation", separation, ("auto", "force", "gap"))):
+        if not (isinstance(choice, (int, float)) and not isinstance(choice, bool)) and choice not in names:
+            raise MDParamsError(f"{label[kind]} must be one of {', '.join(names)} or a strain, not {choice!r}")
     lg = log if isinstance(log, LammpsLog) else read_log(log)
     style = lg.unit_style()
     units = unit_system(style, _scales(lj_scales))
@@ -229,7 +233,7 @@ def analyze_run(
         if isinstance(choice, (int, float)) and not isinstance(choice, bool):
             return float(choice)
         if choice not in crit[kind]:
-            raise MDParamsError(f"{kind} criterion must be one of {', '.join(crit[kind])}"
+            raise MDParamsError(f"{label[kind]} must be one of {', '.join(crit[kind])}"
                                 + (", auto" if kind == "separation" else "") + f" or a strain, not {choice!r}")
         return crit[kind][choice]
 

@@ -23,25 +23,56 @@ commands:
 """
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line on stderr (exit status 2), as mdparams' is."""
+
+    def error(self, message: str):  # noqa: D401 - argparse API
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _integer(minimum: int):
+    """argparse type: an integer >= ``minimum`` (the flag is named by argparse's message)."""
+    def read(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {text!r}") from None
+        if n < minimum:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {n}")
+        return n
+    return read
+
+
+def _positive(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    import math
+    try:
+        x = float(text)
+    except ValueError:
+        x = float("nan")
+    if not (math.isfinite(x) and x > 0):
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
+    return x
+
+
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="pdnet", description=_DESC,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = _Parser(prog="pdnet", description=_DESC, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--version", action="store_true", help="print the version and exit")
     p.add_argument("--debug", action="store_true", help="show the traceback of an error")
-    sub = p.add_subparsers(dest="command")
+    sub = p.add_subparsers(dest="command", parser_class=_Parser)
     r = sub.add_parser("run", help="run a scene file")
     r.add_argument("scene", nargs="?", help="scene TOML file, or the name of a shipped scene (fibre, plate)")
     r.add_argument("-o", "--output", help="HDF5 run file to write")
     r.add_argument("--overwrite", action="store_true",
                    help="replace an existing run file (written beside it, renamed when the run ends)")
     r.add_argument("--resume", metavar="RUN.h5", help="continue this run file from its last complete checkpoint")
-    r.add_argument("--refine-dt", type=int, default=None, metavar="K",
+    r.add_argument("--refine-dt", type=_integer(1), default=None, metavar="K",
                    help="with --resume of a failed run: continue from the last checkpoint with dt / K")
-    r.add_argument("--checkpoint-every", type=int, default=None, metavar="N",
+    r.add_argument("--checkpoint-every", type=_integer(0), default=None, metavar="N",
                    help="write a checkpoint every N steps (overrides the scene's [output] checkpoint_every)")
-    r.add_argument("--checkpoint-minutes", type=float, default=None, metavar="M",
+    r.add_argument("--checkpoint-minutes", type=_positive, default=None, metavar="M",
                    help="write a checkpoint every M minutes of wall time")
-    r.add_argument("--threads", type=int, default=None, help="Numba threads (default: all cores)")
+    r.add_argument("--threads", type=_integer(1), default=None, help="Numba threads (default: all cores)")
     r.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
     e = sub.add_parser("ensemble", help="run seeds x parameter values of a scene on Dask")
     e.add_argument("scene", help="scene TOML file (or a shipped scene name)")
@@ -49,12 +80,12 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("--vary", action="append", default=[], metavar="TABLE.KEY=V1,V2",
                    help="a scene key and its values, e.g. material.horizon='60 um','50 um' (repeatable)")
     e.add_argument("--scheduler", default=None, help="address of a running Dask scheduler (default: a LocalCluster)")
-    e.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: cores / --numba-threads)")
-    e.add_argument("--numba-threads", type=int, default=1, help="Numba threads per task (default 1)")
+    e.add_argument("--workers", type=_integer(1), default=None, help="LocalCluster workers (default: cores / --numba-threads)")
+    e.add_argument("--numba-threads", type=_integer(1), default=1, help="Numba threads per task (default 1)")
     e.add_argument("-o", "--output", required=True, help="folder for run files and the summary")
-    e.add_argument("--max-tasks", type=int, default=None, metavar="N",
+    e.add_argument("--max-tasks", type=_integer(1), default=None, metavar="N",
                    help="allow up to N tasks (default 10000: a larger seed range is refused)")
-    e.add_argument("--timeout", type=float, default=30.0, metavar="S",
+    e.add_argument("--timeout", type=_positive, default=30.0, metavar="S",
                    help="seconds to wait for --scheduler to answer (default 30)")
     pt = sub.add_parser("paper-table", add_help=False,
                         help="Table 2: E, strength, K_IC, K_IIC, theta_0 of the four network cases")
@@ -77,15 +108,15 @@ def _parser() -> argparse.ArgumentParser:
     pp.add_argument("--lj-scales", nargs=3, metavar=("SIGMA", "EPSILON", "MASS"),
                     help="the LJ units (LJ runs only), SI numbers or with units, e.g. '0.5 nm' '4e-21 J' '1.66e-25 kg' "
                          "(as mdparams analyze --lj-scales)")
-    pp.add_argument("--fibres", type=int, default=None,
+    pp.add_argument("--fibres", type=_integer(1), default=None,
                     help="--model paper: fibres per face pair (overrides --quick/--full)")
-    pp.add_argument("--seed", type=int, default=1, help="random network seed (default 1)")
+    pp.add_argument("--seed", type=_integer(0), default=1, help="random network seed (default 1)")
     pp.add_argument("--from", dest="from_stage", default=None,
                     help="re-run from this stage on: parameters, fibres, networks, report (--model paper: "
                          "parameters, calibration, networks, report)")
     pp.add_argument("--overwrite", action="store_true",
                     help="recompute stages whose inputs changed, replacing the earlier report in the folder")
-    pp.add_argument("--threads", type=int, default=None, help="Numba threads")
+    pp.add_argument("--threads", type=_integer(1), default=None, help="Numba threads")
     i = sub.add_parser("info", help="summarise a run file")
     i.add_argument("run", help="HDF5 run file")
     x = sub.add_parser("export", help="write the scene as a LAMMPS data file and deck (docs/lammps.md)")
@@ -263,38 +294,55 @@ def _cmd_ensemble(args) -> int:
     return 0 if not res.failed() else 1
 
 
-def _cmd_paper(args) -> int:
-    from .paper.pipeline import Pipeline, PipelineError
+def _paper_arguments(args):
+    """Every ``pdnet paper`` argument checked, with its flag, before any stage runs:
+    (md folders or None, LJ scales or None, atom types or None)."""
     md = None
     if args.md_pristine or args.md_doped:
         if not (args.md_pristine and args.md_doped):
-            return _fail("give both --md-pristine and --md-doped")
+            raise UserError("give both --md-pristine and --md-doped")
         md = {"pristine": args.md_pristine, "doped": args.md_doped}
         for k, d in md.items():
             if not os.path.isdir(d):
-                return _fail(f"--md-{k} {d}: not a folder")
+                raise UserError(f"--md-{k} {d}: not a folder")
     lj = None
     if args.lj_scales:
-        from .units import parse_quantity
-        lj = []
-        for name, text in zip(("sigma", "epsilon", "mass"), args.lj_scales):
-            try:
-                v = float(text)
-            except ValueError:
-                try:
-                    v = parse_quantity(text, name=f"--lj-scales {name}")
-                except ValueError as e:
-                    return _fail(str(e))
-            if not v > 0:
-                return _fail(f"--lj-scales {name} must be > 0, got {text!r}")
-            lj.append(v)
-        lj = tuple(lj)
+        if not md:
+            raise UserError("--lj-scales are the LJ units of the MD runs: they go with --md-pristine and "
+                            "--md-doped (the shipped Table 1 values are SI)")
+        from .units import parse_lj_scales
+        try:
+            lj = parse_lj_scales(args.lj_scales)
+        except ValueError as e:
+            raise UserError(str(e)) from None
     types = None
     if args.md_types:
+        if not md:
+            raise UserError("--md-types selects atoms of the MD runs: it goes with --md-pristine and --md-doped")
         try:
             types = [int(t) for t in args.md_types.split(",")]
         except ValueError:
-            return _fail(f"--md-types must be a comma list of integers, got {args.md_types!r}")
+            raise UserError(f"--md-types must be a comma list of integers, got {args.md_types!r}") from None
+        if any(t < 1 for t in types):
+            raise UserError(f"--md-types: LAMMPS atom types are integers >= 1, got {args.md_types!r}")
+    if args.seed < 0:
+        raise UserError(f"--seed must be an integer >= 0, got {args.seed}")
+    if args.fibres is not None:
+        if args.model != "paper":
+            raise UserError("--fibres (fibres per face pair) belongs to --model paper; the fibre-resolved "
+                            "mats are set by their solid volume fraction and fibre diameter")
+        if args.fibres < 1:
+            raise UserError(f"--fibres must be an integer >= 1, got {args.fibres}")
+    if args.threads is not None:
+        import numba
+        if not 1 <= args.threads <= numba.config.NUMBA_NUM_THREADS:
+            raise UserError(f"--threads must be in 1..{numba.config.NUMBA_NUM_THREADS}, got {args.threads}")
+    return md, lj, types
+
+
+def _cmd_paper(args) -> int:
+    from .paper.pipeline import Pipeline, PipelineError, PipelineStopped
+    md, lj, types = _paper_arguments(args)
     if args.threads:
         import numba
         numba.set_num_threads(args.threads)
@@ -307,6 +355,9 @@ def _cmd_paper(args) -> int:
         pipe.run(from_stage=args.from_stage)
     except PipelineError as e:
         raise UserError(str(e)) from None
+    except PipelineStopped as e:
+        print(f"pdnet: {args.output}: {e}", file=sys.stderr)
+        return e.status
     if args.model == "paper":
         cal = pipe.load("calibration")["result"]
         for m, c in cal.items():
@@ -327,6 +378,8 @@ def main(argv=None) -> int:
         from .paper.table import main as paper_table_main
         rest = argv[argv.index("paper-table") + 1:]
         return run_cli("pdnet", lambda: paper_table_main(rest), debug=debug)
+    from .units import protect_negative_values
+    argv = protect_negative_values(protect_negative_values(argv, "--lj-scales", 3), "--seeds", 1)
     return run_cli("pdnet", lambda: _main(argv), debug=debug)
 
 

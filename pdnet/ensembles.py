@@ -41,7 +41,7 @@ import numpy as np
 
 from .errors import UserError
 
-__all__ = ["ensemble", "EnsembleResult", "parse_seeds", "parse_vary", "summarise_run"]
+__all__ = ["ensemble", "EnsembleResult", "parse_seeds", "check_seeds", "parse_vary", "summarise_run"]
 
 #: quantities aggregated over seeds (when a task's summary has them)
 QUANTITIES = ("E", "strength", "K_IC", "K_IIC", "crack_angle", "peak_force", "strain_at_peak",
@@ -72,7 +72,25 @@ def parse_seeds(text: str, max_tasks: int = MAX_TASKS) -> list[int]:
         raise ValueError(f"--seeds: expected 'A:B' or 'a,b,c' of integers, got {text!r}") from None
     if not seeds:
         raise ValueError(f"--seeds {text!r} gives no seed")
-    return seeds
+    return check_seeds(seeds, "--seeds")
+
+
+def check_seeds(seeds, name: str = "seeds") -> list[int]:
+    """``seeds`` as a list of distinct integers >= 0; a negative or repeated seed is an error (a
+    repeated seed is the same run again, not another sample: it would narrow the interval)."""
+    seeds = list(seeds)
+    bad = [s for s in seeds if isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 0]
+    if bad:
+        raise ValueError(f"{name}: seeds are integers >= 0, got {bad[0]!r}")
+    seen, repeated = set(), []
+    for s in seeds:
+        if s in seen and s not in repeated:
+            repeated.append(s)
+        seen.add(s)
+    if repeated:
+        raise ValueError(f"{name}: seed {', '.join(map(str, repeated))} given more than once (a repeated seed "
+                         "is the same run, not another sample)")
+    return [int(s) for s in seeds]
 
 
 def _value(v: str):
@@ -160,9 +178,11 @@ def summarise_run(run: dict, scene) -> dict:
         out["peak_force"] = out["strength"] * ld["cross_section"]
         out["time_at_peak"] = float(curve.time[int(np.argmax(curve.stress))])
         try:
-            out["E"] = float(young_modulus(curve).E)
+            E = float(young_modulus(curve).E)
         except ValueError:          # too few points or no linear part: E is left out, not invented
-            pass
+            E = math.nan
+        if E > 0:                   # a fit that is not positive is no modulus: left out, not averaged
+            out["E"] = E
     return out
 
 
@@ -294,6 +314,8 @@ def _check_scheduler(address: str, timeout: float) -> None:
         port = int(port)
     except ValueError:
         raise UserError(f"--scheduler {address!r}: expected host:port or tcp://host:port") from None
+    t0 = time.monotonic()
+    closed = False
     try:
         with socket.create_connection((host.strip("[]") or "127.0.0.1", port), timeout=timeout) as sock:
             sock.settimeout(timeout)
@@ -302,12 +324,19 @@ def _check_scheduler(address: str, timeout: float) -> None:
             while len(head) < 8 and time.monotonic() < t_end:
                 chunk = sock.recv(8 - len(head))
                 if not chunk:
+                    closed = True
                     break
                 head += chunk
     except socket.timeout:
         raise UserError(f"--scheduler {address}: no answer within {timeout:g} s (not a Dask scheduler?)") from None
+    except ConnectionResetError:
+        closed = True
+        head = b""
     except OSError as e:
         raise UserError(f"--scheduler {address}: cannot connect ({e.strerror or e})") from None
+    if len(head) < 8 and closed:
+        raise UserError(f"--scheduler {address}: closed the connection after {time.monotonic() - t0:.2g} s "
+                        f"{'without a word' if not head else f'after {len(head)} bytes'} (not a Dask scheduler?)")
     if len(head) < 8:
         raise UserError(f"--scheduler {address}: did not answer as a Dask scheduler within {timeout:g} s")
     (nbytes,) = struct.unpack("<Q", head)
@@ -354,7 +383,10 @@ def ensemble(scene, seeds, vary=None, out_dir="ensemble", scheduler=None, n_work
     vary = dict(vary or {})
     keys = list(vary)
     combos = [dict(zip(keys, vals)) for vals in itertools.product(*(vary[k] for k in keys))] or [{}]
-    seeds = list(seeds)
+    try:
+        seeds = check_seeds(seeds)
+    except ValueError as e:
+        raise UserError(str(e)) from None
     if len(seeds) * len(combos) > max_tasks:
         raise UserError(f"{len(seeds)} seeds x {len(combos)} parameter combinations = {len(seeds) * len(combos)} "
                         f"tasks, more than {max_tasks} (give --max-tasks to allow more)")

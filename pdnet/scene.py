@@ -11,6 +11,7 @@ the table and the key. See ``pdnet/data/fibre.toml`` for a complete, commented e
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import tomllib
 from dataclasses import dataclass, field
@@ -22,6 +23,7 @@ from . import scenes
 from .body import BandCrack, Body, SegmentCrack
 from .errors import UserError
 from .io.lammps_data import read_lammps_data
+from .limits import PAIR_BYTES, POINT_BYTES, check_memory, format_bytes, lattice_neighbours
 from .material import PMB
 from .scenes import networks
 from .solver import Simulation, Velocity
@@ -62,7 +64,7 @@ def _quantities(dimension, n):
 def _integer(minimum=0):
     def read(value, name):
         if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
-            what = "a non-negative integer" if minimum == 0 else f"an integer >= {minimum}"
+            what = {0: "a non-negative integer", 1: "a positive integer"}.get(minimum, f"an integer >= {minimum}")
             raise ValueError(f"{name} must be {what}, got {value!r}")
         return value
     return read
@@ -172,6 +174,10 @@ class FibreBody(_Table):
     def build(self, base: str) -> Body:
         return scenes.fibre(self.length, self.spacing, n=self.points_across)
 
+    def estimate(self, horizon: float):
+        return _lattice_estimate((self.length, self.points_across * self.spacing, self.points_across * self.spacing),
+                                 self.spacing, horizon)
+
 
 @dataclass(frozen=True, kw_only=True)
 class PlateBody(_Table):
@@ -187,6 +193,10 @@ class PlateBody(_Table):
         thickness = self.spacing if self.thickness is None else self.thickness
         return scenes.plate(self.width, self.height, thickness, self.spacing)
 
+    def estimate(self, horizon: float):
+        thickness = self.spacing if self.thickness is None else self.thickness
+        return _lattice_estimate((self.width, self.height, thickness), self.spacing, horizon)
+
 
 @dataclass(frozen=True, kw_only=True)
 class BlockBody(_Table):
@@ -198,6 +208,9 @@ class BlockBody(_Table):
 
     def build(self, base: str) -> Body:
         return scenes.block(list(self.size), self.spacing)
+
+    def estimate(self, horizon: float):
+        return _lattice_estimate(self.size, self.spacing, horizon)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -218,6 +231,13 @@ class RandomNetworkBody(_Table):
                                               merge_tolerance=self.merge_tolerance)
         return body
 
+    def estimate(self, horizon: float):
+        box = np.asarray(self.size, dtype=float)
+        # a fibre joins opposite faces: its mean length with both transverse ends uniform (mean
+        # distance L/3 along each transverse side)
+        length = sum(math.sqrt(box[a] ** 2 + sum((box[o] / 3) ** 2 for o in range(3) if o != a)) for a in range(3))
+        return _network_estimate(self.fibres_per_pair * length / self.spacing, box, self.spacing, horizon)
+
 
 @dataclass(frozen=True, kw_only=True)
 class AlignedNetworkBody(_Table):
@@ -235,6 +255,11 @@ class AlignedNetworkBody(_Table):
                                                cross_section=self.cross_section, fibres=self.fibres)
         return body
 
+    def estimate(self, horizon: float):
+        box = np.asarray(self.size, dtype=float)
+        n = self.n_points if self.fibres is None else math.prod(self.fibres) * box[1] / self.spacing
+        return _network_estimate(n, box, self.spacing, horizon)
+
 
 @dataclass(frozen=True, kw_only=True)
 class LammpsDataBody(_Table):
@@ -246,9 +271,33 @@ class LammpsDataBody(_Table):
     load_axis: ClassVar[str] = "y"
 
     def build(self, base: str) -> Body:
-        body, _info = read_lammps_data(os.path.join(base, self.path), units=self.units,
-                                       lattice_constant=self.lattice_constant)
+        path = os.path.join(base, self.path)
+        try:
+            body, _info = read_lammps_data(path, units=self.units, lattice_constant=self.lattice_constant)
+        except UnicodeDecodeError as e:
+            raise ValueError(f"{path}: not a text LAMMPS data file (byte {e.start}: {e.reason})") from None
         return body
+
+    def estimate(self, horizon: float):
+        return None          # bounded by the file; the neighbour list is estimated before it is built
+
+
+def _lattice_estimate(size, spacing: float, horizon: float):
+    """(points, neighbours per point) of a simple-cubic body of ``size`` [m]; None for a size that is
+    not a finite number of spacings (the builder says what is wrong with it)."""
+    ratios = [float(s) / spacing for s in size]
+    if not all(math.isfinite(r) and r < 1e30 for r in ratios):
+        return None
+    counts = [max(1.0, round(r)) for r in ratios]
+    return math.prod(counts), lattice_neighbours(counts, horizon / spacing)
+
+
+def _network_estimate(points: float, box, spacing: float, horizon: float):
+    """(points, neighbours per point) of a fibre network: its own fibre's points within the horizon,
+    or those of a uniform density in the box cut by its thickness, whichever is more."""
+    r = min(horizon, float(np.max(box)))
+    ball = math.pi * r * r * min(2 * r, float(np.min(box))) if float(np.min(box)) < 2 * r else 4 / 3 * math.pi * r**3
+    return points, max(2 * horizon / spacing, points * min(1.0, ball / float(np.prod(box))))
 
 
 #: ``[body] kind`` -> its table
@@ -342,7 +391,7 @@ class SolverTable(_Table):
     volume_correction: bool | None = key(_boolean)
     setup_bonds: bool | None = key(_boolean)
     seed: int | None = key(_integer(0))
-    threads: int | None = key(_integer(0))
+    threads: int | None = key(_integer(1))                              #: Numba threads (pdnet run)
 
     def problems(self):
         return [] if (self.steps is None) != (self.t_end is None) else ["give exactly one of t_end and steps"]
@@ -352,7 +401,7 @@ class SolverTable(_Table):
 class OutputTable(_Table):
     """``[output]``: what a run writes (None: the engine's default)."""
 
-    every: int | None = key(_integer(0))                                 #: series interval [steps]
+    every: int | None = key(_integer(1))                                 #: series interval [steps]
     fields_every: int | None = key(_integer(0))                          #: snapshots [steps], 0 = none
     fields: tuple | None = key(_names("displacement", "velocity", "damage", "force"))
     checkpoint_every: int | None = key(_integer(0))                      #: [steps]
@@ -502,6 +551,16 @@ def parse_scene(data: dict, source: str = "<dict>", base: str = ".") -> Scene:
     except ValueError as e:
         raise err(f"[material] {e}") from None
     b = tables["body"]
+    estimate = b.estimate(tables["material"].horizon)
+    if estimate is not None:                 # before anything is built
+        points, neighbours = estimate
+        bonds = 0.5 * points * neighbours
+        try:
+            check_memory(POINT_BYTES * points + PAIR_BYTES * bonds,
+                         f"[body] (about {points:.3g} points, {bonds:.3g} bonds within the horizon "
+                         f"{tables['material'].horizon:.4g} m)")
+        except UserError as e:
+            raise err(str(e)) from None
     try:
         body = b.build(base)
     except ValueError as e:

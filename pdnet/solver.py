@@ -107,6 +107,16 @@ class _StopOnSignal:
         if threading.current_thread() is threading.main_thread():
             for sig in (signal.SIGINT, signal.SIGTERM):
                 self._old[sig] = signal.signal(sig, self._handle)
+        self._before = dict(self._old)
+
+    def pass_on(self):
+        """A signal that came after the run's last stop (the run completed) goes on to the handler
+        a caller installed before the run (``pdnet paper`` stops between two runs); Python's and
+        the system's default handlers do not get it (a complete run is not interrupted)."""
+        sig = getattr(signal, self.received or "", None)
+        old = getattr(self, "_before", {}).get(sig)
+        if sig is not None and callable(old) and old is not signal.default_int_handler:
+            signal.raise_signal(sig)
 
     def restore(self):
         for sig, old in self._old.items():
@@ -799,6 +809,8 @@ class Simulation:
             self.wall_time += _time.perf_counter() - t0
             for ob in observers:
                 ob.close(self, status, message, self.wall_time)
+        if status == "complete" and stop_signal.received:
+            stop_signal.pass_on()
         series = next((ob.result() for ob in observers if isinstance(ob, TimeSeries)),
                       {k: np.zeros(0) for k in SERIES_KEYS})
         path = next((ob.path for ob in observers if getattr(ob, "path", None)), None)

@@ -31,7 +31,10 @@ from __future__ import annotations
 import fcntl
 import hashlib
 import json
+import math
 import os
+import signal
+import threading
 import time
 import warnings
 from pathlib import Path
@@ -58,6 +61,70 @@ class PipelineError(ValueError):
     """A pipeline input that cannot be used (the message says which)."""
 
 
+class PipelineStopped(KeyboardInterrupt):
+    """SIGINT or SIGTERM stopped the pipeline in ``stage``; the stages before it are kept.
+
+    Attributes: ``signal`` (``"SIGINT"`` or ``"SIGTERM"``), ``stage``, ``done`` (the stages whose
+    results are in the folder), ``status`` (the conventional exit status, 128 + the signal number).
+    """
+
+    def __init__(self, signame: str, stage: str | None, done: list):
+        self.signal, self.stage, self.done = signame, stage, list(done)
+        self.status = 128 + int(getattr(signal, signame, signal.SIGINT))
+        where = f"in stage {stage!r}" if stage else "between stages"
+        kept = f"finished stages kept: {', '.join(done)}" if done else "no stage had finished"
+        super().__init__(f"stopped by {signame} {where}; {kept}; the same command continues from "
+                         + (repr(stage) if stage else "the next stage"))
+
+
+def _check_int(name: str, value, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise PipelineError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def _check_positive(name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
+        raise PipelineError(f"{name} must be a finite number > 0, got {value!r}")
+    return float(value)
+
+
+class _StopOnSignal:
+    """While a pipeline runs (main thread only), SIGINT and SIGTERM raise :class:`KeyboardInterrupt`
+    naming the signal, wherever the pipeline is: set-up, a stage's own work, or between two runs
+    (during a run the engine's own handler stops the run at its next step and raises the same;
+    a signal it received after the run's last stop is passed on here)."""
+
+    def __init__(self):
+        self._old = {}
+
+    def _handle(self, signum, frame):
+        raise KeyboardInterrupt(f"{signal.Signals(signum).name} received")
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def __exit__(self, *exc):
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        self._old = {}
+        return False
+
+
+def _signal_name(exc: KeyboardInterrupt) -> str:
+    """The signal a KeyboardInterrupt came from (its message starts with the name; Ctrl-C: SIGINT)."""
+    text = str(exc.args[0]) if exc.args else ""
+    return "SIGTERM" if text.startswith("SIGTERM") else "SIGINT"
+
+
+def _md_dumps(d: Path) -> list:
+    """The dumps in an MD run folder (``*.lammpstrj``, ``dump.*``, ``*.dump*``), sorted."""
+    return sorted(set(d.glob("*.lammpstrj")) | set(d.glob("dump.*")) | set(d.glob("*.dump*")))
+
+
 def _hash(obj) -> str:
     return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
@@ -75,17 +142,41 @@ class Pipeline:
         if model == "fibres" and fibres is not None:
             raise PipelineError("--fibres (fibres per face pair) belongs to --model paper; the fibre-resolved "
                                 "mats are set by their solid volume fraction and fibre diameter")
+        # every argument is checked here, before any stage runs
+        seed = _check_int("seed", seed, 0)
+        if fibres is not None:
+            fibres = _check_int("fibres", fibres, 1)
+        if lj_scales is not None:
+            if not md:
+                raise PipelineError("lj_scales are the LJ units of the MD runs: they go with md (the paper's "
+                                    "Table 1 values are SI)")
+            if isinstance(lj_scales, (str, bytes)) or len(lj_scales) != 3:
+                raise PipelineError(f"lj_scales must be (sigma [m], epsilon [J], mass [kg]), got {lj_scales!r}")
+            lj_scales = tuple(_check_positive(f"lj_scales {n}", v) for n, v in zip(("sigma", "epsilon", "mass"),
+                                                                                  lj_scales))
+        if md_types is not None:
+            if not md:
+                raise PipelineError("md_types select atoms of the MD runs: they go with md")
+            md_types = [_check_int("md_types", t, 1) for t in md_types]
+        if md:
+            if set(md) != set(MATERIALS):
+                raise PipelineError(f"md must give the folders of both {' and '.join(MATERIALS)} runs, got {sorted(md)}")
+            for m, d in md.items():
+                if not Path(d).is_dir():
+                    raise PipelineError(f"md {m}: {d} is not a folder")
+                if not (Path(d) / "log.lammps").is_file() or not _md_dumps(Path(d)):
+                    raise PipelineError(f"--md-{m} {d}: needs log.lammps and a dump (*.lammpstrj, dump.*)")
         self.stages = MODEL_STAGES[model]
         fm = fibre_model.MODES[mode]
-        self.mat_scale = float(mat_scale if mat_scale is not None else fm["scale"])
-        self.diameter = float(diameter if diameter is not None else fm["diameter"])
+        self.mat_scale = _check_positive("mat_scale", mat_scale if mat_scale is not None else fm["scale"])
+        self.diameter = _check_positive("diameter", diameter if diameter is not None else fm["diameter"])
         self.out = Path(out)
         self.mode = mode
         self.md = md            # {"pristine": dir, "doped": dir} or None
         self.lj_scales = lj_scales
         self.md_types = md_types
         self.seed = seed
-        self.fibres = fibres or MODES[mode]["fibres"]
+        self.fibres = fibres if fibres is not None else MODES[mode]["fibres"]
         self.t_end = MODES[mode]["t_end"]
         self.model = model
         self.log = log
@@ -155,7 +246,15 @@ class Pipeline:
                 raise PipelineError(f"{self.out}: another pdnet paper is writing this report "
                                     f"(lock {lock} is held)") from None
             self._check_replace(from_stage, last)
-            return self._run(from_stage, last)
+            self._current = None
+            try:
+                with _StopOnSignal():
+                    return self._run(from_stage, last)
+            except KeyboardInterrupt as e:
+                if isinstance(e, PipelineStopped):
+                    raise
+                done = [st for st in self.stages if self._path(st).exists()]
+                raise PipelineStopped(_signal_name(e), self._current, done) from None
         finally:
             os.close(fd)
 
@@ -193,13 +292,19 @@ class Pipeline:
                     times[stage] = {"wall_time": done["wall_time"], "reused": True}
                     continue
             forced = True          # a stage that ran invalidates every later stage
+            self._current = stage
+            if p.exists():
+                p.unlink()         # its old result is not this stage's: a stop now must not leave it
             self.log(f"[{stage}] running")
             t0 = time.perf_counter()
             result = getattr(self, f"_stage_{stage}")()
             wall = time.perf_counter() - t0
             record = {"stage": stage, "inputs_hash": h, "wall_time": wall, "result": _jsonable(result)}
             record["hash"] = _hash(record["result"])
-            p.write_text(json.dumps(record, indent=1))
+            tmp = p.with_suffix(".json.part")      # written whole, then renamed: a stop leaves no half record
+            tmp.write_text(json.dumps(record, indent=1))
+            os.replace(tmp, p)
+            self._current = None
             times[stage] = {"wall_time": wall, "reused": False}
             self.log(f"[{stage}] done in {wall:.3g} s")
         return times
@@ -223,7 +328,7 @@ class Pipeline:
         for m in MATERIALS:
             d = Path(self.md[m])
             log = d / "log.lammps"
-            dumps = sorted(list(d.glob("*.lammpstrj")) + list(d.glob("dump.*")) + list(d.glob("*.dump*")))
+            dumps = _md_dumps(d)
             if not log.exists() or not dumps:
                 raise PipelineError(f"--md-{m} {d}: needs log.lammps and a dump (*.lammpstrj, dump.*)")
             try:

@@ -219,3 +219,10 @@ def test_output_folder_gets_the_json_and_the_figures_and_is_kept(md, tmp_path, c
     status, out = _cli(capsys, *args[:-1], tmp_path / "file")
     assert status == 2 and (tmp_path / "file").read_text() == "mine"
     _one_line(out.err, "exists and is not a folder")
+
+
+def test_unknown_criterion_is_refused_before_the_dump_is_read(tmp_path, capsys):
+    status, out = _cli(capsys, "analyze", "--log", tmp_path / "missing.lammps", "--dump", tmp_path / "no",
+                       "--initiation", "peek")
+    assert status == 2
+    _one_line(out.err, "--initiation must be one of peak, dissipation or a strain, not 'peek'")

@@ -50,7 +50,7 @@ def test_every_problem_is_reported_before_anything_is_built(tmp_path):
               "[[crack]] 0: (kind = 'segment') needs 'p1'",
               "[loading] axis must be 'x', 'y' or 'z', got 'w'",
               "[solver] give exactly one of t_end and steps",
-              "[output] every must be a non-negative integer, got -1"]
+              "[output] every must be a positive integer, got -1"]
     assert [ln[len("s.toml: "):] for ln in lines] == expect
     assert "nowhere.data" not in str(e.value)
 
