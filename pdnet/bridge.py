@@ -27,8 +27,15 @@ __all__ = ["pmb_constants", "pmb_from_md", "fibre_test", "calibrate_horizon", "C
            "BracketError", "strain_scale"]
 
 
+#: the dimension of each quantity the bridge takes (a unit of another dimension is refused)
+_DIMENSIONS = {"G0": "energy per area", "horizon": "length", "density": "density", "E": "pressure",
+               "K": "pressure", "nu": "dimensionless", "target_strength": "pressure", "bracket": "length"}
+
+
 def _si(value, name, unit_kind=None):
-    """A number (SI), a '<number> <unit>' string, or an mdparams Quantity -> SI float."""
+    """A number (SI), a '<number> <unit>' string, or an mdparams Quantity -> SI float; a unit must
+    have the dimension of ``name`` (:data:`_DIMENSIONS`)."""
+    dimension = unit_kind or _DIMENSIONS.get(name)
     if value is None:
         return None
     if hasattr(value, "value") and hasattr(value, "unit"):          # mdparams Quantity
@@ -38,11 +45,15 @@ def _si(value, name, unit_kind=None):
         if unit in ("1", "", "-"):
             return float(value.value)
         try:
-            return to_si(float(value.value), unit)
+            to_si(1.0, unit)
         except ValueError:
             raise ValueError(f"{name} is in {unit!r}, which is not an SI-convertible unit: reduced LJ "
                              f"results need the LJ scales (sigma, epsilon, mass) in mdparams") from None
-    return parse_quantity(value, name=name)
+        try:
+            return to_si(float(value.value), unit, dimension)
+        except ValueError as e:
+            raise ValueError(f"{name}: {e}") from None
+    return parse_quantity(value, name=name, dimension=dimension)
 
 
 def pmb_constants(*, G0, horizon, density, K=None, E=None, nu=None, alpha: float = 0.25,

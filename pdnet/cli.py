@@ -171,7 +171,8 @@ def _cmd_run(args) -> int:
     import numba
     if threads:
         if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
-            return _fail(f"--threads must be in 1..{numba.config.NUMBA_NUM_THREADS}, got {threads}")
+            what = "--threads" if args.threads is not None else f"{scene.source}: [solver] threads"
+            return _fail(f"{what} must be in 1..{numba.config.NUMBA_NUM_THREADS}, got {threads}")
         numba.set_num_threads(threads)
     from .solver import BlowUpError
     import time

@@ -317,8 +317,9 @@ class Pipeline:
             for m in MATERIALS:
                 t = TABLE1[m]
                 out[m] = {"source": "paper Table 1 (no MD curve)",
-                          "E": parse_quantity(t["E"]), "nu": t["nu"], "K": parse_quantity(t["K"]),
-                          "G0": parse_quantity(t["G0"]), "md_curve": None}
+                          "E": parse_quantity(t["E"], "E", "pressure"), "nu": t["nu"],
+                          "K": parse_quantity(t["K"], "K", "pressure"),
+                          "G0": parse_quantity(t["G0"], "G0", "energy per area"), "md_curve": None}
                 if self.model == "fibres":
                     from .fibres import strength_of
                     sf, sfu, src = strength_of(m, None)
@@ -345,8 +346,9 @@ class Pipeline:
                 q = getattr(p, k)
                 if q.value is None:
                     raise PipelineError(f"--md-{m} {d}: {k} is not defined ({q}); {p.details.get('notes', '')}")
-                vals[k] = to_si(q.value, q.unit)
-                vals[k + "_uncertainty"] = to_si(q.uncertainty, q.unit) if q.uncertainty is not None else None
+                dim = "energy per area" if k == "G0" else "pressure"
+                vals[k] = to_si(q.value, q.unit, dim)
+                vals[k + "_uncertainty"] = to_si(q.uncertainty, q.unit, dim) if q.uncertainty is not None else None
             # the MD force is noisy (thermal): the peak is that of the force averaged over +-1 % strain
             # (mdparams' smoothing width for its initiation criterion); the peak strength is the
             # equally averaged stress F / (pi R_eff^2) there (after the peak the fibre necks, so the
@@ -372,8 +374,9 @@ class Pipeline:
                 if q.value is None:
                     raise PipelineError(f"--md-{m} {d}: the fibre's peak stress is not defined ({q}); the fibre "
                                         "model needs it as the fibre's strength")
-                out[m].update(sigma_f=to_si(q.value, q.unit),
-                              sigma_f_uncertainty=to_si(q.uncertainty, q.unit) if q.uncertainty is not None else None,
+                out[m].update(sigma_f=to_si(q.value, q.unit, "pressure"),
+                              sigma_f_uncertainty=to_si(q.uncertainty, q.unit, "pressure")
+                              if q.uncertainty is not None else None,
                               sigma_f_source=f"mdparams' peak stress of {log}")
         return out
 

@@ -428,9 +428,12 @@ def main(argv=None) -> int:
             pass
         else:
             raise ValueError(f"--t-end needs a unit, e.g. '{args.t_end} us', got {args.t_end!r}")
-        t_end = parse_quantity(args.t_end, name="--t-end")
+        t_end = parse_quantity(args.t_end, name="--t-end", dimension="time")
     except ValueError as e:
         print(f"pdnet paper-table: error: {e}", file=sys.stderr)
+        return 2
+    if args.seed < 0:
+        print(f"pdnet paper-table: error: --seed must be >= 0, got {args.seed}", file=sys.stderr)
         return 2
     if args.fibres < 1:
         print(f"pdnet paper-table: error: --fibres must be >= 1, got {args.fibres}", file=sys.stderr)

@@ -289,3 +289,22 @@ def test_scheduler_that_closes_the_connection_says_so(tmp_path):
     with pytest.raises(UserError, match=r"closed the connection after [0-9.e-]+ s without a word"):
         _check_scheduler(f"tcp://127.0.0.1:{srv.getsockname()[1]}", timeout=30)
     assert time.perf_counter() - t0 < 10
+
+
+# ---- other quantities a user types ---------------------------------------------------------------
+
+def test_bridge_quantities_checked_for_their_dimension():
+    from pdnet import bridge
+    with pytest.raises(ValueError, match="G0: '365 GPa' is a pressure, expected an energy per area"):
+        bridge.pmb_constants(K="1.5 GPa", G0="365 GPa", horizon="60 um", density=1250.0)
+    with pytest.raises(ValueError, match="horizon: '60 us' is a time, expected a length"):
+        bridge.pmb_constants(K="1.5 GPa", G0="365 mJ/m^2", horizon="60 us", density=1250.0)
+    m = bridge.pmb_constants(K="1.542 GPa", G0="365 mJ/m^2", horizon="60 um", density="1250 kg/m^3")
+    assert m.horizon == pytest.approx(60e-6)
+
+
+def test_paper_table_t_end_must_be_a_time(tmp_path, capsys):
+    status, err = _main(capsys, "paper-table", "-o", tmp_path / "t", "--t-end", "2 kg")
+    assert status == 2
+    _one_line(err, "--t-end: '2 kg' is a mass, expected a time")
+    assert not (tmp_path / "t").exists()
