@@ -342,6 +342,29 @@ def _paper_arguments(args):
 
 
 def _cmd_paper(args) -> int:
+    import signal
+    import threading
+
+    def stop(signum, frame):
+        raise KeyboardInterrupt(f"{signal.Signals(signum).name} received")
+
+    old = None
+    if threading.current_thread() is threading.main_thread():
+        old = signal.signal(signal.SIGTERM, stop)     # SIGTERM as Ctrl-C, from the first import on
+    try:
+        return _paper(args)
+    except KeyboardInterrupt as e:
+        name = "SIGTERM" if str(e.args[0] if e.args else "").startswith("SIGTERM") else "SIGINT"
+        when = "after the last stage (the report is written)" if getattr(args, "finished", False) else \
+            "while setting up, before any stage ran"
+        print(f"pdnet: {args.output}: stopped by {name} {when}", file=sys.stderr)
+        return 143 if name == "SIGTERM" else 130
+    finally:
+        if old is not None:
+            signal.signal(signal.SIGTERM, old)
+
+
+def _paper(args) -> int:
     from .paper.pipeline import Pipeline, PipelineError, PipelineStopped
     md, lj, types = _paper_arguments(args)
     if args.threads:
@@ -354,6 +377,7 @@ def _cmd_paper(args) -> int:
                         seed=args.seed, fibres=args.fibres, model=args.model, log=lambda s: print(s, flush=True),
                         overwrite=args.overwrite)
         pipe.run(from_stage=args.from_stage)
+        args.finished = True
     except PipelineError as e:
         raise UserError(str(e)) from None
     except PipelineStopped as e:

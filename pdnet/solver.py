@@ -805,10 +805,12 @@ class Simulation:
             e.path = next((ob.path for ob in observers if getattr(ob, "path", None)), None)
             raise
         finally:
-            stop_signal.restore()
             self.wall_time += _time.perf_counter() - t0
-            for ob in observers:
-                ob.close(self, status, message, self.wall_time)
+            try:
+                for ob in observers:        # a signal while the files close is held until they are
+                    ob.close(self, status, message, self.wall_time)
+            finally:
+                stop_signal.restore()
         if status == "complete" and stop_signal.received:
             stop_signal.pass_on()
         series = next((ob.result() for ob in observers if isinstance(ob, TimeSeries)),

@@ -308,3 +308,10 @@ def test_paper_table_t_end_must_be_a_time(tmp_path, capsys):
     assert status == 2
     _one_line(err, "--t-end: '2 kg' is a mass, expected a time")
     assert not (tmp_path / "t").exists()
+
+
+def test_paper_cli_stopped_while_setting_up(tmp_path, capsys, monkeypatch, rep):
+    monkeypatch.setattr(Pipeline, "__init__", lambda self, *a, **k: _kill(signal.SIGTERM))
+    status, err = _main(capsys, "paper", "-o", tmp_path / "rep")
+    assert status == 143
+    _one_line(err, "stopped by SIGTERM while setting up, before any stage ran")

@@ -142,13 +142,13 @@ def test_report_folder_of_other_inputs_is_kept_unless_overwrite(tmp_path):
     Pipeline(rep, log=lambda s: None).run(until="parameters")
     first = (rep / "stages" / "parameters.json").read_text()
     assert Pipeline(rep, log=lambda s: None).run(until="parameters")["parameters"]["reused"]
-    # other inputs: refused before any work, the earlier stage kept
+    # other inputs (the other mat model's parameters): refused before any work, the earlier stage kept
     with pytest.raises(PipelineError, match=r"other inputs .*'parameters'.*give --overwrite"):
-        Pipeline(rep, md_types=[1], log=lambda s: None).run(until="parameters")
+        Pipeline(rep, model="paper", log=lambda s: None).run(until="parameters")
     assert (rep / "stages" / "parameters.json").read_text() == first
     # --from asks for the recomputation; --overwrite allows it
     assert not Pipeline(rep, log=lambda s: None).run(from_stage="parameters", until="parameters")["parameters"]["reused"]
-    assert not Pipeline(rep, md_types=[1], overwrite=True, log=lambda s: None).run(until="parameters")["parameters"]["reused"]
+    assert not Pipeline(rep, model="paper", overwrite=True, log=lambda s: None).run(until="parameters")["parameters"]["reused"]
 
 
 def test_report_folder_that_is_not_a_report_or_is_busy(tmp_path):
