@@ -28,7 +28,7 @@ applied by the Woodbury identity: one solve with the old factor per changed bond
 system, then a refactorisation after ``refactor_every`` changes. Floppy parts (a piece cut free
 from both grips, a dangling end held by one bond, mechanisms of a truss) never make the solve
 fail: every free degree of freedom carries a spring to ground of ``regularisation`` times the mean
-diagonal stiffness (default 1e-10; its effect on the forces is of that order, see
+diagonal stiffness (default 1e-12; what it changes is measured in
 ``docs/fracture.md``).
 
 Energy, per event, all in J and exact for the linear segments: the work of the grips
@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import math
 import time as _time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -50,6 +51,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import splu
 from threadpoolctl import threadpool_limits
 
+from ..errors import PDNetWarning
 from ..material import Families, PMB
 
 __all__ = ["BondNetwork", "FractureRun", "fracture"]
@@ -410,7 +412,7 @@ class _System:
 
 def fracture(body, material=None, bonds=None, *, grips=("bottom", "top"), axis: int = 1, area: float | None = None,
              max_strain: float = math.inf, stop_fraction: float = 0.01, window: float = 1e-6,
-             max_events: int = 1_000_000, refactor_every: int | None = None, regularisation: float = 1e-10,
+             max_events: int = 1_000_000, refactor_every: int | None = None, regularisation: float = 1e-12,
              teeth_per_segment: int = 1, volume_correction: bool | None = None, grip: str = "clamped",
              protect: float = 0.0, progress=None) -> FractureRun:
     """Pull ``body`` apart between its clamped ``grips`` and follow its fracture event by event.
@@ -494,6 +496,10 @@ def fracture(body, material=None, bonds=None, *, grips=("bottom", "top"), axis: 
         system = _System(net, body.n, lo_pts, hi_pts, axis, regularisation, refactor_every, clamped=grip == "clamped")
         run = _Events(system, net, body, lo_pts, hi_pts, axis, gauge, area, window, stop_fraction, progress)
         stopped = run.linear(max_strain * gauge, max_events)
+    if run.ground_share > 1e-3:
+        warnings.warn(f"fracture: the springs to ground held {100 * run.ground_share:.2g} % of the stored energy "
+                      f"(regularisation {regularisation:g}): the curve leans on them; give a smaller regularisation",
+                      PDNetWarning, stacklevel=2)
     c = run.curve
     sep_a = np.asarray(c["separation"])
     force_a = np.asarray(c["force"])
@@ -507,7 +513,8 @@ def fracture(body, material=None, bonds=None, *, grips=("bottom", "top"), axis: 
                        network=net, gauge=gauge, area=area, wall_time=_time.perf_counter() - t_start,
                        factorisations=system.factorisations, solves=system.solves, stopped=stopped,
                        extra={"factor_time": system.factor_time, "solve_time": system.solve_time,
-                              "events": run.event, "ground_stiffness": system.ground})
+                              "events": run.event, "ground_stiffness": system.ground,
+                              "ground_energy_share": run.ground_share})
 
 
 class _Events:
@@ -535,8 +542,17 @@ class _Events:
         self.n_changed = self.n_broken = 0
         self.peak = 0.0
         self.event = 0
+        self.last_ground = 0.0          # the springs to ground's energy per unit separation^2 of the last state
+        self.max_ground = self.max_U = 0.0
+
+    @property
+    def ground_share(self) -> float:
+        """The springs to ground's largest energy over the largest stored energy of the run."""
+        return self.max_ground / self.max_U if self.max_U > 0.0 else 0.0
 
     def record(self, lam, f, U):
+        self.max_ground = max(self.max_ground, self.last_ground * lam * lam)
+        self.max_U = max(self.max_U, U)
         for k, v in zip(self.KEYS, (lam, f, self.n_changed, self.n_broken, self.W, U, self.Eb, self.Er)):
             self.curve[k].append(v)
 
@@ -594,7 +610,9 @@ class _Events:
             s = system.B @ u
             f = float(self.react @ (net.k * system.sec * s * net.r0))
             uf = u[system.free]
-            return s, f, 0.5 * float(np.sum(self.kr * system.sec * s * s)) + 0.5 * system.ground * float(uf @ uf)
+            e_bonds = 0.5 * float(np.sum(self.kr * system.sec * s * s))
+            self.last_ground = 0.5 * system.ground * float(uf @ uf)
+            return s, f, e_bonds + self.last_ground
 
         def critical(s):
             """(P,) the separation at which each bond reaches its limit (inf: never)."""
