@@ -9,8 +9,11 @@ to failure by the implicit event-driven solver (pdnet.protocols.fracture_mat). F
 seed: the intact mat (sigma_0, E) and a centre crack 2a = 0.4 D (a/W = 0.4, the paper's); at the
 notch-sensitivity size also a/W = 0.1 ... 0.5.
 
-    .venv/bin/python benchmarks/size_effect.py                 # sizes 50-400 um, 3 seeds: about 15 min
-    .venv/bin/python benchmarks/size_effect.py --quick         # 50-200 um, 2 seeds
+    .venv/bin/python benchmarks/size_effect.py --aligned-sizes 3   # the study of docs/fracture.md
+    .venv/bin/python benchmarks/size_effect.py --quick             # 50-200 um, 2 seeds
+
+Each row is kept in benchmarks/data/size_effect_rows.jsonl as it is made; a rerun reuses the rows
+of the same inputs (--fresh runs them all again).
 
 Writes benchmarks/data/size_effect.json and docs/figures/notch_sensitivity.png,
 docs/figures/size_effect.png; prints the tables of docs/fracture.md.
@@ -63,12 +66,26 @@ def one(D, seed, a_over_W, arrangement, stop_fraction):
     return out
 
 
-def study(arrangement, sizes, seeds, ratios, notch_size, log):
+def study(arrangement, sizes, seeds, ratios, notch_size, log, cache):
+    """Every (size, seed, a/W) of one arrangement; rows already in ``cache`` (a JSON-lines file of
+    this script's earlier rows, same inputs) are read instead of run again."""
+    done = {}
+    if os.path.exists(cache):
+        with open(cache) as fh:
+            for line in fh:
+                r = json.loads(line)
+                done[(r["arrangement"], r["D"], r["seed"], r["a_over_W"])] = r
     rows = []
     for D in sizes:
         for seed in seeds:
             for r in ([0.0, 0.4] if D != notch_size else [0.0] + list(ratios)):
+                key = (arrangement, D, seed, r)
+                if key in done:
+                    rows.append(done[key])
+                    continue
                 row = one(D, seed, r, arrangement, stop_fraction=0.5)
+                with open(cache, "a") as fh:
+                    fh.write(json.dumps(row, default=float) + "\n")
                 rows.append(row)
                 log(f"  {arrangement} D {D * 1e6:.0f} um seed {seed} a/W {r:.1f}: sigma {row['peak_stress'] / 1e6:.3f} MPa, "
                     f"{row['points']} points, {row['events']} events, {row['wall_time']:.1f} s")
@@ -179,6 +196,8 @@ def main(argv=None):
     p.add_argument("--quick", action="store_true")
     p.add_argument("--figures", default=os.path.join(os.path.dirname(HERE), "docs", "figures"))
     p.add_argument("--out", default=os.path.join(HERE, "data", "size_effect.json"))
+    p.add_argument("--aligned-sizes", type=int, default=4, help="how many of the sizes the aligned mats take")
+    p.add_argument("--fresh", action="store_true", help="run every row again (default: reuse the rows file)")
     a = p.parse_args(argv)
     sizes = [50e-6, 100e-6, 200e-6] if a.quick else [50e-6, 100e-6, 200e-6, 400e-6]
     seeds = [1, 2] if a.quick else [1, 2, 3]
@@ -187,9 +206,14 @@ def main(argv=None):
     t0 = time.perf_counter()
     load0 = os.getloadavg()[0]
     results = {}
+    cache = os.path.splitext(a.out)[0] + "_rows.jsonl"
+    if a.fresh and os.path.exists(cache):
+        os.remove(cache)
     for name in ARRANGEMENTS:
-        rows = study(name, sizes, seeds, ratios, notch_size, print)
-        results[name] = {"rows": rows, "analysis": analyse(rows, sizes, ratios, notch_size), "notch_size": notch_size}
+        rows = study(name, sizes if name == "random2d" else sizes[:a.aligned_sizes], seeds, ratios, notch_size,
+                     print, cache)
+        used = sorted({r["D"] for r in rows})
+        results[name] = {"rows": rows, "analysis": analyse(rows, used, ratios, notch_size), "notch_size": notch_size}
     wall = time.perf_counter() - t0
     meta = {"wall_time": wall, "load_before": load0, "load_after": os.getloadavg()[0], "sizes": sizes, "seeds": seeds,
             "fibre": {"E": FIBRE.E, "strength": FIBRE.strength, "G0": FIBRE.G0}, "diameter": DIAMETER, "phi": PHI}
