@@ -138,8 +138,9 @@ class BondNetwork:
         c = np.asarray(ctab, dtype=float)[code]
         k = c * nu * vol[i] * vol[j] / r0
         # the teeth of each family's law (a PMB point cloud: one tooth; its limit is the variable s0)
-        # a PMB point cloud: one tooth, broken at s00 (with alpha > 0 the variable s0 of the solver decides)
-        pmb_tooth = (np.array([s00 if alpha == 0.0 else math.inf]), np.array([1.0]))
+        # a PMB point cloud: one tooth, broken at s00 (with alpha > 0 the solver's variable s0 decides
+        # where this limit is finite)
+        pmb_tooth = (np.array([s00]), np.array([1.0]))
         teeth = [None] + [law.teeth(teeth_per_segment) if law is not None else pmb_tooth for law in laws[1:]]
         width = max(t[0].size for t in teeth[1:]) + 1
         lim_tab = np.full((len(teeth), width), math.inf)
@@ -567,7 +568,8 @@ class _Events:
             np.minimum.at(m, net.i[live], s[live])
             np.minimum.at(m, net.j[live], s[live])
             m = np.where(np.isfinite(m), m, 0.0)
-            lim = np.where(live, net.s00 - net.alpha * np.maximum(m[net.i], m[net.j]), np.inf)
+            lim = np.where(live & np.isfinite(system.lim), net.s00 - net.alpha * np.maximum(m[net.i], m[net.j]),
+                           np.inf)
         return lim
 
     def change(self, hit, s_hit):

@@ -195,3 +195,18 @@ def test_protected_tabs_never_break():
     assert tabbed.separation[1] == pytest.approx(0.01 * (n - 1) * h, rel=1e-9)
     with pytest.raises(ValueError, match="protect"):
         fracture(body, mat, bonds, protect=-1.0)
+
+
+def test_variable_critical_stretch_of_a_pmb_bar():
+    # a PMB line of points (nearest neighbours only: horizon 1.5 h) in tension: every bond at the
+    # stretch s = lam / L, each point's least stretch is s too, so s0 = s00 - alpha s and the bar
+    # breaks at s = s00 / (1 + alpha)
+    from pdnet.material import PMB
+    h, n = 1e-6, 9
+    pts = np.zeros((n, 3))
+    pts[:, 1] = np.arange(n) * h
+    body = Body(pts, np.full(n, V), groups={"bottom": np.array([0]), "top": np.array([n - 1])})
+    pmb = PMB(C, 1.5 * h, 0.01, alpha=0.25, density=1000.0)
+    r = fracture(body, pmb, area=1e-12)
+    assert r.separation[1] == pytest.approx(0.01 / 1.25 * (n - 1) * h, rel=1e-9)
+    assert r.force[1] == pytest.approx(C * V * V / h * h * 0.01 / 1.25, rel=1e-8)
