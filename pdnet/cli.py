@@ -91,7 +91,8 @@ def _parser() -> argparse.ArgumentParser:
     x = sub.add_parser("export", help="write the scene as a LAMMPS data file and deck (docs/lammps.md)")
     x.add_argument("scene", help="scene TOML file (or a shipped scene name)")
     x.add_argument("-o", "--output", required=True, help="folder for data.peri and in.pdnet")
-    x.add_argument("--force", action="store_true", help="overwrite data.peri and in.pdnet in the folder")
+    x.add_argument("--overwrite", action="store_true", help="replace data.peri and in.pdnet in the folder")
+    x.add_argument("--force", dest="overwrite", action="store_true", help=argparse.SUPPRESS)   # the old name
     return p
 
 
@@ -111,11 +112,36 @@ def _cmd_resume(args) -> int:
     except BlowUpError as e:
         return _fail(f"{e} (run file kept: {e.path})")
     except KeyboardInterrupt:
-        return _fail(f"interrupted; {args.resume} is marked interrupted: continue it with --resume", 130)
+        return _fail(f"interrupted; {_interrupted_file(args.resume)}", 130)
     if not args.quiet:
+        moved = f" (complete: renamed to {res.path})" if res.path and res.path != args.resume else ""
         print(f"resumed    {args.resume} to step {sim.step} (t = {sim.time:.4g} s), "
-              f"{sim.broken_bonds()} broken bonds, {res.wall_time:.2f} s")
+              f"{sim.broken_bonds()} broken bonds, {res.wall_time:.2f} s{moved}")
     return 0
+
+
+def _interrupted_file(path: str) -> str:
+    """What an interrupted run left in ``path``: how to continue it, or that it cannot be."""
+    from .io.hdf5 import last_checkpoint
+    try:
+        step = last_checkpoint(path)[0]["step"]
+    except UserError:
+        return f"{path} is marked interrupted; it has no checkpoint to continue from (run the scene again)"
+    return f"{path} is marked interrupted: continue it with pdnet run --resume {path} (from step {step})"
+
+
+def _run_interrupted(output: str, replacing: bool) -> str:
+    """The line for a Ctrl-C of ``pdnet run``: where the interrupted run is, and what is intact."""
+    from .io.hdf5 import part_path
+    part = part_path(output)
+    if replacing:
+        if os.path.exists(part):
+            return (f"interrupted; the new run is in {part} ({_interrupted_file(part).split(' ', 1)[1]}; "
+                    f"it replaces {output} when it completes); {output}, the earlier run, is intact")
+        return f"interrupted during set-up; nothing was written and {output}, the earlier run, is intact"
+    if os.path.exists(output):
+        return f"interrupted; {_interrupted_file(output)}"
+    return "interrupted during set-up; no run file was written"
 
 
 def _cmd_run(args) -> int:
@@ -128,10 +154,15 @@ def _cmd_run(args) -> int:
         return _fail("run needs a scene and -o RUN.h5 (or --resume RUN.h5)")
     if args.refine_dt is not None:
         return _fail("--refine-dt goes with --resume RUN.h5")
-    from .io.hdf5 import check_output_path
+    from .io.hdf5 import RunFileError, check_output_path
     scene_path = args.scene if os.path.exists(args.scene) else None
-    check_output_path(args.output, overwrite=args.overwrite, inputs=[scene_path] if scene_path else [])
-    scene = load_scene(args.scene)
+    check_output_path(args.output, overwrite=args.overwrite, inputs=[scene_path] if scene_path else [],
+                      flag="--overwrite")
+    replacing = os.path.exists(args.output)
+    try:
+        scene = load_scene(args.scene)
+    except KeyboardInterrupt:
+        return _fail(_run_interrupted(args.output, replacing), 130)
     if args.checkpoint_every is not None:
         scene.output["checkpoint_every"] = args.checkpoint_every
     if args.checkpoint_minutes is not None:
@@ -149,10 +180,12 @@ def _cmd_run(args) -> int:
         sim, res = scene.run(output=args.output, progress=None if not args.quiet else False,
                              overwrite=args.overwrite)
     except BlowUpError as e:
-        return _fail(f"{e} (run file kept: {e.path})")
+        kept = (f"; {args.output}, the earlier run, is intact" if e.path and e.path != args.output else "")
+        return _fail(f"{e} (run file kept: {e.path}{kept})")
     except KeyboardInterrupt:
-        return _fail(f"interrupted; {args.output} is marked interrupted (continue it with --resume "
-                     f"{args.output} if it has checkpoints)", 130)
+        return _fail(_run_interrupted(args.output, replacing), 130)
+    except RunFileError:
+        raise
     except UserError as e:
         raise UserError(f"{scene.source}: {e}") from None
     except (ValueError, KeyError) as e:
@@ -177,31 +210,69 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_info(args) -> int:
-    from .io.hdf5 import read_run
+    import math
+    import numpy as np
+    from .io.hdf5 import lock_is_held, read_run
     run = read_run(args.run)
     a = run["attrs"]
     st = run["static"]
     se = run["series"]
-    print(f"file        {args.run}  (schema {a.get('schema')} v{a.get('schema_version')}, status {a.get('status')})")
+    status = a.get("status")
+    if status == "running" and not lock_is_held(args.run):
+        status = ("running (no process holds its lock: its writer stopped without closing it, e.g. killed; "
+                  "pdnet run --resume continues it from its last checkpoint, if it has one)")
+    print(f"file        {args.run}  (schema {a.get('schema')} v{a.get('schema_version')}, "
+          f"{a.get('kind', 'dynamic')}, status {status})")
+    if a.get("replaces"):
+        print(f"replaces    {a['replaces']} once it completes (pdnet run --resume {args.run})")
     if a.get("message"):
         print(f"message     {a['message']}")
     print(f"pdnet       {a.get('provenance.version')} commit {a.get('provenance.git_commit')}, "
           f"threads {a.get('provenance.threads')}, compat {a.get('provenance.compat')}")
     print(f"points      {st['positions'].shape[0]}, bonds {st['bonds'].get('physical')}")
-    mat = st["material"]
-    print(f"material    c {mat['c']:.6g} N/m^6, horizon {mat['horizon']:.6g} m, s00 {mat['s00']:.6g}, "
-          f"alpha {mat['alpha']:.3g}, density {mat['density']:.6g} kg/m^3")
+    print(f"material    {_material_line(st['material'])}")
     print(f"groups      {', '.join(f'{k} ({v.size})' for k, v in st['groups'].items())}")
-    n = se["step"].shape[0]
-    if n:
+    n = se["step"].shape[0] if "step" in se else (next(iter(se.values())).shape[0] if se else 0)
+    if n and "time" in se:
+        dt = a.get("provenance.dt")
         print(f"series      {n} outputs, steps {se['step'][0]}..{se['step'][-1]}, "
-              f"t = {se['time'][0]:.4g}..{se['time'][-1]:.4g} s, dt {a.get('provenance.dt'):.4g} s")
+              f"t = {se['time'][0]:.4g}..{se['time'][-1]:.4g} s"
+              + (f", dt {dt:.4g} s" if isinstance(dt, (int, float)) else ""))
+    elif n:
+        units = run["units"]
+        print(f"series      {n} outputs: " + ", ".join(f"{k} [{units['series/' + k]}]" for k in se))
+    if n and {"broken_bonds", "max_damage", "kinetic_energy", "strain_energy"} <= set(se):
         print(f"final       broken bonds {se['broken_bonds'][-1]}, max damage {se['max_damage'][-1]:.3f}, "
               f"KE {se['kinetic_energy'][-1]:.4g} J, strain energy {se['strain_energy'][-1]:.4g} J")
     nf = run["fields"].get("step", [])
-    print(f"snapshots   {len(nf)} ({', '.join(k for k in run['fields'] if k not in ('step', 'time'))})")
-    print(f"wall time   {a.get('wall_time', float('nan')):.3f} s")
+    axes = ("step", "time", "strain", "load")
+    print(f"snapshots   {len(nf)} ({', '.join(k for k in run['fields'] if k not in axes) or 'no fields'})")
+    for name, res in run["results"].items():
+        arrays = [k for k in res if k != "attrs"]
+        print(f"{name:11s} {', '.join(f'{k} ({np.size(res[k])})' for k in arrays)}")
+    wall = a.get("wall_time")
+    if isinstance(wall, (int, float)) and math.isfinite(wall):
+        print(f"wall time   {wall:.3f} s")
+    else:
+        print("wall time   not recorded (the writer did not close the file)")
     return 0
+
+
+def _material_line(mat: dict) -> str:
+    """The material of a run file in one line: PMB constants or a table of bond families."""
+    import numpy as np
+    if "family_c" in mat:
+        names = mat.get("families", "")
+        names = names.split(",") if isinstance(names, str) else list(names)
+        c = np.atleast_1d(mat["family_c"])
+        s0 = np.atleast_1d(mat["family_s0"])
+        fams = "; ".join(f"{nm} c {ci:.4g} N/m^6 s0 {si:.4g}" for nm, ci, si in zip(names, c, s0))
+        return (f"{len(c)} bond families ({fams}), density {mat['density']:.6g} kg/m^3, "
+                f"wave speed {mat['wave_speed']:.4g} m/s")
+    if "c" in mat:
+        return (f"PMB c {mat['c']:.6g} N/m^6, horizon {mat['horizon']:.6g} m, s00 {mat['s00']:.6g}, "
+                f"alpha {mat['alpha']:.3g}, density {mat['density']:.6g} kg/m^3")
+    return ", ".join(f"{k} {v}" for k, v in mat.items() if k != "units") or "not recorded"
 
 
 def _cmd_export(args) -> int:
@@ -223,9 +294,11 @@ def _cmd_export(args) -> int:
                                  initial_velocity=scene.initial_velocity, dt=sim.dt, steps=steps,
                                  setup_bonds=sim.setup_bonds, every=scene.output.get("every", 100),
                                  fields_every=scene.output.get("fields_every", 0), notes=notes,
-                                 source=scene.source, overwrite=args.force)
-    except (DeckError, OSError) as e:
+                                 source=scene.source, overwrite=args.overwrite)
+    except DeckError as e:
         return _fail(f"{scene.source}: {e}")
+    except OSError as e:
+        return _fail(f"{e.filename or args.output}: {e.strerror or e}")
     print(f"wrote      {info['data']} ({sim.body.n} atoms, {info['types']} types), {info['deck']}")
     print(f"bonds      {sim.bonds.n_directed // 2} ({info['removed']} removed by pre-cracks, "
           f"{len(info['excluded'])} excluded type pairs); dt {sim.dt:.6g} s, {steps} steps")

@@ -185,7 +185,8 @@ class TimeSeries(Observer):
 
     @property
     def path(self):
-        return self.writer.path if self.writer is not None else None
+        """Where the run file is: its path, or ``RUN.h5.part`` for a replacement that did not complete."""
+        return self.writer.location if self.writer is not None else None
 
     def observe(self, sim, run):
         obs = run.observables()

@@ -743,6 +743,8 @@ class Simulation:
         if int(steps) != steps or steps < 0:
             raise ValueError(f"steps must be a non-negative integer, got {steps!r}")
         steps = int(steps)
+        if self.step + steps >= 2**62:          # the step counters are 64-bit integers
+            raise ValueError(f"steps = {steps} is more than the 2**62 steps a run can count")
         if observers is None:
             observers = self._keyword_observers(steps, output, 100 if every is None else every, fields_every,
                                                 fields, progress, checkpoint_every, checkpoint_minutes,

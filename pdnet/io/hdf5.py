@@ -1,33 +1,52 @@
-"""HDF5 run files: static data once, append-only time series and field snapshots.
+"""HDF5 run files: the one writer of every run (point clouds or bond families, dynamic or
+quasi-static), its XDMF sidecar and the readers.
 
-Layout (schema ``pdnet-run`` version 1; every dataset has a ``units`` attribute)::
+Layout (schema ``pdnet-run`` version 1; every dataset has a ``units`` attribute and a Fletcher-32
+checksum)::
 
-    /                     attrs: schema, schema_version, status ("running", "complete", "interrupted",
-                                 "failed"),
-                                 message, wall_time, provenance (version, git_commit, threads, seed, ...)
+    /                     attrs: schema, schema_version, kind ("dynamic", "quasi-static", ...),
+                                 status ("running", "complete", "interrupted", "failed"),
+                                 message, wall_time, provenance.* (version, git_commit, threads, seed, ...),
+                                 replaces (only in RUN.h5.part, see below)
     /static/positions     (N, 3) m       reference positions
     /static/volumes       (N,)   m^3
+    /static/vertices      (N, 1)         0..N-1, the point cells of the XDMF sidecar
     /static/groups/<g>    (k,)   point indices
-    /static/material      attrs: c [N/m^6], horizon [m], s00, alpha, density [kg/m^3]
+    /static/material      attrs: model "pmb": c [N/m^6], horizon [m], s00, alpha, density [kg/m^3];
+                                 model "families": families (names), family_c [N/m^6], family_s0,
+                                 density [kg/m^3], wave_speed [m/s]
     /static/bonds         attrs: directed, physical
-    /series/<name>        (n_out, ...)   step, time, reaction (n_out, n_groups, 3), energies, ...
-    /fields/step, time    (n_snap,)
+    /series/<name>        (n_out, ...)   a dynamic run: step, time, reaction (n_out, n_groups, 3),
+                                         energies, broken_bonds, max_damage; any other run: the
+                                         curves its writer declared (load step, strain, force, ...)
+    /fields/step, time    (n_snap,)      (a quasi-static run: step and its load parameter)
     /fields/<name>        (n_snap, N, 3) or (n_snap, N)   displacement, velocity, damage, force
+    /xdmf/<name>/<k>      (N, 3) or (N,) virtual: snapshot k of /fields/<name>, written when the
+                                         file is closed (what meshio reads through the sidecar)
+    /<result>/...         groups a protocol or the paper adds (``/curve``, ``/tensile``)
 
-Written in SWMR mode and flushed after every append, so a run that is
-interrupted leaves a readable file with every output written so far. An XDMF
-sidecar (``RUN.xdmf`` beside ``RUN.h5``, see :func:`sidecar_path`) lets ParaView open
-the snapshots. Every dataset carries a Fletcher-32 checksum (HDF5's filter): a corrupted
-checkpoint is refused on resume instead of continued.
+:class:`RunFile` writes it, appending as a run goes (:class:`RunWriter` is the one of a
+:class:`pdnet.Simulation`'s step loop); a quasi-static run or a finished result is written with
+the same calls (:meth:`RunFile.append_series`, :meth:`RunFile.append_snapshot`,
+:meth:`RunFile.write_group`). Written in SWMR mode and flushed after every append, so a run that
+is interrupted leaves a readable file with every output written so far. The XDMF sidecar
+(``RUN.xdmf`` beside ``RUN.h5``, see :func:`sidecar_path`) lets ParaView and meshio open the
+snapshots.
 
-Files are never lost: an existing path is refused unless ``overwrite`` is given, and then
-the new run is written beside it (``RUN.h5.part``) and renamed over it when the run ends;
-a lock (``RUN.h5.lock``, held with ``flock`` while the run writes) refuses a second writer.
-Opening a file checks its size against the end-of-file address of its superblock first, so
-a truncated file fails at once instead of hanging.
+Files are never lost: an existing run file or sidecar is refused unless ``overwrite`` is given,
+and then the new run is written beside it (``RUN.h5.part``) and renamed over it only when the run
+is complete: a run that stops (a signal, an error, a blow-up) stays in ``RUN.h5.part`` (its
+attribute ``replaces`` names ``RUN.h5``), the old file is intact, and
+:func:`pdnet.protocols.resume` of ``RUN.h5.part`` renames it over ``RUN.h5`` when it completes. A
+lock (``RUN.h5.lock``, held with ``flock`` while the run writes) refuses a second writer. A write
+that fails (a full disk, a file size limit) removes the file the writer created and its lock and
+raises :class:`RunFileError` (one line). Opening a file checks its size against the end-of-file
+address of its superblock first, so a truncated file fails at once instead of hanging; resuming
+reads every dataset first, so a file that fails a checksum is refused.
 """
 from __future__ import annotations
 
+import errno
 import fcntl
 import io
 import os
@@ -50,6 +69,14 @@ _LIBVER = ("v110", "v110")
 _SERIES_UNITS = {"step": "1", "time": "s", "reaction": "N", "kinetic_energy": "J",
                  "strain_energy": "J", "broken_bonds": "1", "max_damage": "1"}
 _FIELD_UNITS = {"displacement": "m", "velocity": "m/s", "damage": "1", "force": "N/m^3"}
+_SCALAR_FIELDS = {"damage"}
+_MATERIAL_UNITS = {"pmb": "c: N/m^6, horizon: m, s00: 1, alpha: 1, density: kg/m^3",
+                   "families": "family_c: N/m^6, family_s0: 1, density: kg/m^3, wave_speed: m/s"}
+
+
+class RunFileError(UserError):
+    """A run file could not be written (a full disk, a file size limit, an I/O error): the message
+    names the file and says what was kept."""
 
 
 def _fixed(value):
@@ -72,16 +99,45 @@ def _text(value):
     return value
 
 
-def check_output_path(path: str, overwrite: bool = False, inputs=()) -> None:
+def _checked(group, name, data, unit=None, dtype=None):
+    """A dataset with a Fletcher-32 checksum (chunked, as the filter needs; an empty one too)."""
+    a = np.asarray(data, dtype=dtype)
+    if a.ndim == 0:
+        a = a.reshape(1)
+    chunks = tuple(max(1, d) for d in a.shape)
+    maxshape = tuple(d if d > 0 else None for d in a.shape)
+    ds = group.create_dataset(name, data=a, chunks=chunks, maxshape=maxshape, fletcher32=True)
+    if unit is not None:
+        ds.attrs["units"] = _fixed(unit)
+    return ds
+
+
+def part_path(path: str) -> str:
+    """Where a run that replaces ``path`` is written until it is complete: ``RUN.h5.part``."""
+    return path + ".part"
+
+
+def _same(a: str, b: str) -> bool:
+    return os.path.exists(a) and os.path.exists(b) and os.path.samefile(a, b)
+
+
+def check_output_path(path: str, overwrite: bool = False, inputs=(), flag: str = "overwrite=True") -> None:
     """Refuse an output path that would lose a file or cannot be written, before any work.
 
-    ``inputs``: paths read by the same command; writing over one of them is refused always.
+    ``inputs``: paths read by the same command; writing over one of them (the run file or its
+    XDMF sidecar) is refused always. ``flag``: how the message names the option that allows
+    replacing (``overwrite=True`` in Python, ``--overwrite`` on the command line).
     """
+    path = os.fspath(path)
     if not path:
         raise UserError("empty output path")
+    side = sidecar_path(path)
     for src in inputs:
-        if src and os.path.exists(src) and os.path.exists(path) and os.path.samefile(src, path):
+        if src and _same(os.fspath(src), path):
             raise UserError(f"{path}: is an input of this command; choose another output path")
+        if src and _same(os.fspath(src), side):
+            raise UserError(f"{side}: the XDMF sidecar of {os.path.basename(path)} would replace this input of "
+                            "the command; choose another output path")
     if os.path.isdir(path):
         raise UserError(f"{path}: is a folder; give a file name for the run file")
     d = os.path.dirname(os.path.abspath(path))
@@ -90,23 +146,49 @@ def check_output_path(path: str, overwrite: bool = False, inputs=()) -> None:
     if not os.access(d, os.W_OK | os.X_OK):
         raise UserError(f"{path}: the folder {d} is not writable")
     if os.path.exists(path) and not overwrite:
-        raise UserError(f"{path}: exists (give --overwrite to replace it)")
-    side = sidecar_path(path)
-    if os.path.exists(side) and os.path.exists(path) and os.path.samefile(side, path):
+        raise UserError(f"{path}: exists (give {flag} to replace it)")
+    if _same(side, path):
         raise UserError(f"{path}: its XDMF sidecar would be the file itself")
+    if os.path.isdir(side):
+        raise UserError(f"{side}: the XDMF sidecar of {os.path.basename(path)} is a folder; choose another "
+                        "output path")
+    if os.path.exists(side) and not overwrite:
+        raise UserError(f"{side}: exists and would be replaced by the XDMF sidecar of {os.path.basename(path)} "
+                        f"(give {flag} to replace it, or choose another output path)")
+    part = part_path(path)
+    if os.path.exists(path) and _resumable(part):
+        raise UserError(f"{part}: holds a run that was to replace {os.path.basename(path)} and did not "
+                        f"complete (continue it with pdnet run --resume {part}, or delete it)")
+
+
+def _resumable(path: str) -> bool:
+    """True when ``path`` is a run file with a complete checkpoint (a run that can be continued)."""
+    if not os.path.isfile(path):
+        return False
+    try:
+        last_checkpoint(path)
+    except (UserError, OSError):
+        return False
+    return True
 
 
 def _acquire_lock(path: str):
     """Hold ``path + ".lock"`` with flock (released when the process ends, even by SIGKILL)."""
     lock = path + ".lock"
-    fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as e:
+        raise RunFileError(f"cannot create the lock {lock} ({e.strerror})", path) from None
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError:
         os.close(fd)
         raise UserError(f"{path}: another process is writing this run file (lock {lock} is held)") from None
-    os.ftruncate(fd, 0)
-    os.write(fd, f"{os.getpid()}\n".encode())
+    try:
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+    except OSError:
+        pass                    # the flock is what counts; the pid is for people
     return fd
 
 
@@ -118,6 +200,46 @@ def _release_lock(fd, path: str) -> None:
     except OSError:
         pass
     os.close(fd)
+
+
+def lock_is_held(path) -> bool:
+    """True when a process holds the lock of run file ``path`` (its writer is running)."""
+    lock = os.fspath(path) + ".lock"
+    try:
+        fd = os.open(lock, os.O_RDONLY)
+    except OSError:
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except OSError:
+        return True
+    finally:
+        os.close(fd)
+    return False
+
+
+def _is_write_failure(exc: BaseException) -> bool:
+    """A failed write: no space left, a file size limit, a quota or an I/O error (as the OS or
+    HDF5 reports it)."""
+    if isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EFBIG, errno.EDQUOT, errno.EIO):
+        return True
+    text = str(exc)
+    return isinstance(exc, (OSError, RuntimeError, ValueError)) and any(
+        w in text for w in ("No space left", "File too large", "Disk quota", "errno = 28", "errno = 27",
+                            "file write failed", "Can't synchronously write", "unable to flush",
+                            "can't write data", "write failed"))
+
+
+def _reason(exc: BaseException) -> str:
+    text = str(exc)
+    for w, why in (("No space left", "no space left on the device"), ("errno = 28", "no space left on the device"),
+                   ("File too large", "the file size limit was reached"),
+                   ("errno = 27", "the file size limit was reached"), ("Disk quota", "the disk quota is exceeded")):
+        if w in text:
+            return why
+    if isinstance(exc, OSError) and exc.strerror:
+        return exc.strerror
+    return f"write failed: {text.splitlines()[0] if text else type(exc).__name__}"
 
 
 _M32 = 0xFFFFFFFF
@@ -261,146 +383,403 @@ def _copy_run_file(path: str, tmp: str, libver) -> None:
         for k, v in src.attrs.items():
             dst.attrs[k] = v
         for name in src:
-            src.copy(src[name], dst, name=name)
+            if name != "xdmf":               # the sidecar's views are rebuilt when the file closes
+                src.copy(src[name], dst, name=name)
 
 
-class RunWriter:
-    """Append-only writer of one run file (see the module docstring for the layout)."""
+def dynamic_series(n_groups: int) -> dict:
+    """The series of a dynamic run with ``n_groups`` driven groups: name -> (unit, shape of one
+    row, dtype)."""
+    return {name: (unit, (n_groups, 3) if name == "reaction" else (),
+                   np.int64 if name in ("step", "broken_bonds") else np.float64)
+            for name, unit in _SERIES_UNITS.items()}
+
+
+def _series_spec(series) -> dict:
+    out = {}
+    for name, spec in series.items():
+        if isinstance(spec, str):
+            spec = (spec,)
+        unit, shape, dtype = (tuple(spec) + ((), np.float64))[:3]
+        out[name] = (unit, tuple(shape), dtype)
+    return out
+
+
+def _field_spec(fields) -> dict:
+    """name -> (unit, components): the known fields by name, any other as ``{name: (unit, ncomp)}``."""
+    if isinstance(fields, dict):
+        return {k: (v[0], int(v[1])) for k, v in fields.items()}
+    out = {}
+    for name in fields:
+        if name not in _FIELD_UNITS:
+            raise ValueError(f"unknown field {name!r}; known: {', '.join(_FIELD_UNITS)} (or give "
+                             "fields={name: (unit, components)})")
+        out[name] = (_FIELD_UNITS[name], 1 if name in _SCALAR_FIELDS else 3)
+    return out
+
+
+class RunFile:
+    """Append-only writer of one run file (the module docstring gives the layout).
+
+    Parameters (SI)
+    ----------
+    path : the run file; an existing one (or its sidecar) is refused unless ``overwrite``, and
+        then replaced only when the run is complete (written beside it until then).
+    positions (N, 3), volumes (N,), groups {name: indices} : the body.
+    material : a :class:`pdnet.PMB` or :class:`pdnet.material.Families` (or its ``to_dict()``).
+    bonds : (directed, physical) bond counts.
+    driven : names of the driven groups (the rows of the ``reaction`` series).
+    provenance : version, commit, threads, seed, dt, ... (``provenance.*`` attributes).
+    kind : "dynamic" (a step loop) or "quasi-static" (a sequence of equilibrium states), or another word.
+    series : the curves: {name: unit} or {name: (unit, shape of one row, dtype)}; default: the
+        dynamic series (:func:`dynamic_series`).
+    fields : the per-snapshot fields: names of :data:`_FIELD_UNITS` or {name: (unit, components)}.
+    snapshot_axes : {name: unit} of the values that locate a snapshot; default step and time [s]
+        (a quasi-static run: e.g. {"step": "1", "strain": "1"}).
+    checkpoint : a state dict (:meth:`pdnet.Simulation.get_state`): two checkpoint slots of its shape.
+    run_options, scene_text, scene_base : what :func:`pdnet.protocols.resume` needs.
+    inputs : files the command reads (never replaced, nor by the sidecar).
+
+    A failed write removes the file this writer created and its lock and raises
+    :class:`RunFileError`. As a context manager, the file is closed ``complete`` when the block
+    ends normally, ``interrupted`` on Ctrl-C and ``failed`` on any other exception.
+    """
+
+    def __init__(self, path, *, positions, volumes, groups, material, bonds=(0, 0), driven=(),
+                 provenance=None, kind="dynamic", series=None, fields=(), snapshot_axes=None,
+                 checkpoint=None, run_options=None, scene_text=None, scene_base=".", overwrite=False,
+                 inputs=(), flag="overwrite=True", attrs=None):
+        self.path = os.fspath(path)
+        self.n = n = int(np.shape(positions)[0])
+        self.fields = _field_spec(fields)
+        self.series = _series_spec(series if series is not None else dynamic_series(len(driven)))
+        self.snapshot_axes = dict(snapshot_axes or {"step": "1", "time": "s"})
+        self.kind = kind
+        self.f = None
+        self._dead = False
+        self._owned = True                  # the file is this writer's: removed if a write fails
+        self._locks = []
+        self._wrote_sidecar = False
+        self._pending = {}
+        self._libver = _LIBVER
+        self._snapshots = 0
+        self._write_path = None
+        check_output_path(self.path, overwrite=overwrite, inputs=inputs, flag=flag)
+        self._locks.append((_acquire_lock(self.path), self.path))
+        try:
+            if os.path.exists(self.path) and not overwrite:      # created while we waited for the lock
+                raise UserError(f"{self.path}: exists (give {flag} to replace it)")
+            # an existing file is replaced only when the new run is complete (written beside, renamed)
+            self._write_path = part_path(self.path) if os.path.exists(self.path) else self.path
+            self.f = f = h5py.File(self._write_path, "w", libver=_LIBVER)
+            for k, v in (run_options or {}).items():
+                f.attrs[f"run.{k}"] = _fixed(v)
+            if scene_text is not None:
+                f.attrs["scene_toml"] = _fixed(scene_text)
+                f.attrs["scene_base"] = _fixed(os.path.abspath(scene_base))
+            f.attrs["schema"] = _fixed(SCHEMA)
+            f.attrs["schema_version"] = _fixed(SCHEMA_VERSION)
+            f.attrs["kind"] = _fixed(kind)
+            f.attrs["status"] = _fixed("running")
+            f.attrs["message"] = _fixed("")
+            if self._write_path != self.path:
+                f.attrs["replaces"] = _fixed(os.path.basename(self.path))
+            for k, v in (provenance or {}).items():
+                f.attrs[f"provenance.{k}"] = _fixed(v)
+            for k, v in (attrs or {}).items():
+                f.attrs[k] = _fixed(v)
+            self._write_static(positions, volumes, groups, material, bonds, driven)
+            se = f.create_group("series")
+            for name, (unit, shape, dtype) in self.series.items():
+                # a body without driven groups has a (n_out, 0, 3) reaction: HDF5 chunks need
+                # positive sizes, so that dimension is chunked by 1 and left unlimited
+                ds = se.create_dataset(name, shape=(0,) + shape, maxshape=(None,) + tuple(d if d > 0 else None
+                                                                                           for d in shape),
+                                       dtype=dtype, chunks=(256,) + tuple(max(1, d) for d in shape),
+                                       fletcher32=True)
+                ds.attrs["units"] = _fixed(unit)
+            fl = f.create_group("fields")
+            for name, unit in self.snapshot_axes.items():
+                ds = fl.create_dataset(name, shape=(0,), maxshape=(None,), chunks=(64,), fletcher32=True,
+                                       dtype=np.int64 if name == "step" else np.float64)
+                ds.attrs["units"] = _fixed(unit)
+            for name, (unit, nc) in self.fields.items():
+                shape = (n,) if nc == 1 else (n, nc)
+                ds = fl.create_dataset(name, shape=(0,) + shape, maxshape=(None,) + shape, dtype=np.float64,
+                                       chunks=(1,) + shape, fletcher32=True)
+                ds.attrs["units"] = _fixed(unit)
+            if checkpoint is not None:
+                # two slots written alternately: one always holds the last complete checkpoint
+                cp = f.create_group("checkpoint")
+                for slot in ("A", "B"):
+                    g = cp.create_group(slot)
+                    meta = _checked(g, "meta", np.array([0, -1], dtype=np.int64))
+                    meta.attrs["meaning"] = _fixed("[complete (0/1), step]")
+                    for name, arr in checkpoint.items():
+                        if name != "step":
+                            _checked(g, name, arr)
+                cp.attrs["units"] = _fixed("kernel units (LAMMPS micro: pg, um, us)")
+            f.swmr_mode = True
+            f.flush()
+        except BaseException as e:
+            err = self._abort(e)
+            if err is not None:
+                raise err from None
+            raise
+
+    def _write_static(self, positions, volumes, groups, material, bonds, driven):
+        st = self.f.create_group("static")
+        _checked(st, "positions", np.asarray(positions, dtype=np.float64), "m")
+        _checked(st, "volumes", np.asarray(volumes, dtype=np.float64), "m^3")
+        v = _checked(st, "vertices", np.arange(self.n, dtype=np.int32 if self.n < 2**31 else np.int64)
+                     .reshape(-1, 1), "1")
+        v.attrs["meaning"] = _fixed("the point cells of the XDMF sidecar (one vertex per point)")
+        g = st.create_group("groups")
+        for name, idx in groups.items():
+            _checked(g, name, np.asarray(idx, dtype=np.int64), "1")
+        m = st.create_group("material")
+        mat = material if isinstance(material, dict) else material.to_dict()
+        model = "families" if "family_c" in mat else "pmb"
+        m.attrs["model"] = _fixed(model)
+        for k, val in mat.items():
+            m.attrs[k] = _fixed(val)
+        m.attrs["units"] = _fixed(_MATERIAL_UNITS[model])
+        b = st.create_group("bonds")
+        b.attrs["directed"] = _fixed(int(bonds[0]))
+        b.attrs["physical"] = _fixed(int(bonds[1]))
+        st.attrs["driven_groups"] = np.array([s.encode() for s in driven], dtype="S")
+
+    # ---------------------------------------------------------------- failure
+    @property
+    def location(self) -> str:
+        """Where the file is now: ``path``, or ``RUN.h5.part`` while (or because) it has not replaced it."""
+        return self._write_path or self.path
+
+    def _abort(self, exc):
+        """A write failed (or set-up stopped): close, remove what this writer created, release the
+        locks. Returns the :class:`RunFileError` to raise for a failed write, else None."""
+        self._dead = True
+        if self.f is not None:
+            try:
+                self.f.close()
+            except Exception:
+                pass
+        removed = []
+        if self._owned and self._write_path:
+            for p in (self._write_path,) + ((sidecar_path(self.path),) if self._wrote_sidecar else ()):
+                try:
+                    os.unlink(p)
+                    removed.append(p)
+                except OSError:
+                    pass
+        self._release()
+        if not _is_write_failure(exc):
+            return None
+        if self._owned:
+            kept = " (the earlier run file is intact)" if self._write_path != self.path else ""
+            what = f"the incomplete run file was removed{kept}"
+        else:
+            what = "the file keeps what was written before (continue it with --resume once there is space)"
+        return RunFileError(f"cannot write the run file: {_reason(exc)}; {what}", self.path)
+
+    def _release(self):
+        for fd, p in reversed(self._locks):
+            _release_lock(fd, p)
+        self._locks = []
+
+    def _guard(self, fn, *args):
+        if self._dead:
+            raise RunFileError("the run file was closed after a failed write", self.path)
+        try:
+            return fn(*args)
+        except Exception as e:
+            if not _is_write_failure(e):
+                raise
+            raise self._abort(e) from None
+
+    # ---------------------------------------------------------------- appending
+    @staticmethod
+    def _extend(ds, values):
+        values = np.asarray(values)
+        i = ds.shape[0]
+        ds.resize(i + values.shape[0], axis=0)
+        ds[i:] = values
+
+    def append_series(self, row: dict):
+        """One row of every series (a value per declared name)."""
+        self.extend_series({k: np.asarray(row[k])[None] for k in self.series})
+
+    def extend_series(self, block: dict):
+        """Several rows at once: ``{name: (k, ...) array}`` for every declared name."""
+        def do():
+            se = self.f["series"]
+            for name in self.series:
+                self._extend(se[name], block[name])
+            self.f.flush()
+        self._guard(do)
+
+    def append_snapshot(self, axes: dict, values: dict):
+        """One snapshot: ``axes`` the values of :attr:`snapshot_axes` (step, time [s], ...),
+        ``values`` an array per field ((N,) or (N, 3), SI)."""
+        def do():
+            fl = self.f["fields"]
+            for name in self.snapshot_axes:
+                self._extend(fl[name], [axes[name]])
+            for name in self.fields:
+                self._extend(fl[name], np.asarray(values[name], dtype=np.float64)[None])
+            self.f.flush()
+            self._snapshots += 1
+            if self._write_path == self.path:
+                # a replacement (RUN.h5.part) gets its sidecar when it is renamed over RUN.h5: until
+                # then the sidecar keeps describing the old run file, which is still there
+                self._write_sidecar(per_snapshot=False)
+        self._guard(do)
+
+    def _snapshot_times(self):
+        fl = self.f["fields"]
+        names = list(self.snapshot_axes)
+        key = "time" if "time" in names else names[-1]
+        return fl[key][:]
+
+    def _write_sidecar(self, per_snapshot):
+        write_xdmf(self.path, self.n, self._snapshots, self.fields, self._snapshot_times(),
+                   per_snapshot=per_snapshot)
+        self._wrote_sidecar = True
+
+    def write_group(self, name: str, datasets: dict, attrs: dict | None = None):
+        """A result group (``/curve``, ``/tensile``): ``{dataset: (array, unit)}`` and attributes,
+        written when the file is closed."""
+        if name in ("static", "series", "fields", "checkpoint", "xdmf"):
+            raise ValueError(f"write_group: {name!r} is a part of the run file's layout")
+        self._pending[name] = (dict(datasets), dict(attrs or {}))
+
+    def write_state(self, state: dict, step: int):
+        """Write a full state into the older checkpoint slot; mark it complete last."""
+        def do():
+            cp = self.f["checkpoint"]
+            steps = {k: cp[k]["meta"][:] for k in ("A", "B")}
+            slot = "A" if steps["A"][1] <= steps["B"][1] else "B"
+            g = cp[slot]
+            g["meta"][...] = np.array([0, -1], dtype=np.int64)
+            self.f.flush()
+            for name, arr in state.items():
+                if name != "step":
+                    g[name][...] = arr
+            self.f.flush()
+            g["meta"][...] = np.array([1, step], dtype=np.int64)
+            self.f.flush()
+        self._guard(do)
+
+    def mark_failed(self, message: str):
+        self._mark("failed", message)
+
+    def mark_interrupted(self, message: str):
+        self._mark("interrupted", message)
+
+    def _mark(self, status, message):
+        if self._dead or self.f is None or not self.f.id.valid:
+            return
+
+        def do():
+            self.f.attrs["status"] = _fixed(status)
+            self.f.attrs["message"] = _fixed(message)
+            self.f.flush()
+        self._guard(do)
+
+    # ---------------------------------------------------------------- closing
+    def close(self, wall_time: float = 0.0, complete: bool = True, message: str | None = None):
+        """Close the file; a run still ``running`` becomes ``complete`` only when ``complete``
+        (the requested end was reached), else ``interrupted``. A complete replacement is renamed
+        over the old file; an incomplete one stays in ``RUN.h5.part`` beside the intact old file.
+        Writes the result groups, the sidecar's per-snapshot views and the sidecar; releases the lock."""
+        if self._dead or self.f is None or not self.f.id.valid:
+            return
+        self._guard(self._close, wall_time, complete, message)
+
+    def _close(self, wall_time, complete, new_message):
+        status = _text(self.f.attrs["status"])
+        message = _text(self.f.attrs.get("message", ""))
+        if new_message is not None:
+            message = new_message
+        if status == "running":
+            status = "complete" if complete else "interrupted"
+            if not complete and not message:
+                message = "stopped before the requested end"
+        times = self._snapshot_times() if self._snapshots else None
+        self.f.close()
+        # the views of the sidecar and the result groups are new objects, which a SWMR writer may
+        # not create: added in a plain session, the status last
+        with h5py.File(self._write_path, "r+", libver=self._libver) as f:
+            for name, (datasets, attrs) in self._pending.items():
+                if name in f:
+                    del f[name]
+                g = f.create_group(name)
+                for k, (arr, unit) in datasets.items():
+                    _checked(g, k, arr, unit)
+                for k, v in attrs.items():
+                    g.attrs[k] = _fixed(v)
+            if "xdmf" in f:
+                del f["xdmf"]
+            if self._snapshots:
+                _snapshot_views(f, self.fields, self._snapshots, self.n)
+            f.attrs["status"] = _fixed(status)
+            f.attrs["message"] = _fixed(message)
+            f.attrs["wall_time"] = _fixed(float(wall_time))
+            if status == "complete" and "replaces" in f.attrs:
+                del f.attrs["replaces"]
+        if self._write_path != self.path and status == "complete":
+            os.replace(self._write_path, self.path)
+            self._write_path = self.path
+        if self._write_path == self.path and self._snapshots:
+            write_xdmf(self.path, self.n, self._snapshots, self.fields, times, per_snapshot=True)
+        self._release()
+        self._dead = True
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, etype, exc, tb):
+        if etype is None:
+            self.close(complete=True)
+        elif issubclass(etype, KeyboardInterrupt):
+            self.mark_interrupted(str(exc) or "interrupted")
+            self.close(complete=False)
+        elif not self._dead:
+            self.mark_failed(f"{etype.__name__}: {exc}")
+            self.close(complete=False)
+        return False
+
+
+class RunWriter(RunFile):
+    """The run file of a :class:`pdnet.Simulation` (what ``Simulation.run(output=...)`` opens):
+    the body, material, bonds and provenance taken from ``sim``; snapshots of its fields."""
 
     def __init__(self, path, sim, fields=(), checkpoints=False, run_options=None, scene_text=None,
-                 overwrite=False):
-        self.path = os.fspath(path)
-        self.fields = tuple(fields)
-        n = sim.body.n
-        self.n = n
-        check_output_path(self.path, overwrite=overwrite)
-        self._lock = _acquire_lock(self.path)
-        if os.path.exists(self.path) and not overwrite:      # created while we waited for the lock
-            _release_lock(self._lock, self.path)
-            raise UserError(f"{self.path}: exists (give --overwrite to replace it)")
-        # an existing file is replaced only when the new run ends (written beside, renamed)
-        self._write_path = self.path + ".part" if os.path.exists(self.path) else self.path
-        try:
-            f = h5py.File(self._write_path, "w", libver=_LIBVER)
-        except BaseException:
-            _release_lock(self._lock, self.path)
-            raise
-        self.f = f
-        for k, v in (run_options or {}).items():
-            f.attrs[f"run.{k}"] = _fixed(v)
-        if scene_text is not None:
-            f.attrs["scene_toml"] = _fixed(scene_text)
-            f.attrs["scene_base"] = _fixed(os.path.abspath(getattr(sim, "scene_base", ".")))
-        f.attrs["schema"] = _fixed(SCHEMA)
-        f.attrs["schema_version"] = _fixed(SCHEMA_VERSION)
-        f.attrs["status"] = _fixed("running")
-        f.attrs["message"] = _fixed("")
-        for k, v in sim.provenance().items():
-            f.attrs[f"provenance.{k}"] = _fixed(v)
-        st = f.create_group("static")
-        d = st.create_dataset("positions", data=sim.body.positions, fletcher32=True)
-        d.attrs["units"] = _fixed("m")
-        d = st.create_dataset("volumes", data=sim.body.volumes, fletcher32=True)
-        d.attrs["units"] = _fixed("m^3")
-        g = st.create_group("groups")
-        for name, idx in sim.body.groups.items():
-            g.create_dataset(name, data=idx)
-        m = st.create_group("material")
-        for k, v in sim.material.to_dict().items():
-            m.attrs[k] = _fixed(v)
-        m.attrs["units"] = _fixed("c: N/m^6, horizon: m, s00: 1, alpha: 1, density: kg/m^3")
-        b = st.create_group("bonds")
-        b.attrs["directed"] = _fixed(sim.bonds.n_directed)
-        b.attrs["physical"] = _fixed(sim.bonds.n_directed // 2)
-        st.attrs["driven_groups"] = np.array(sim.driven, dtype="S")
-        se = f.create_group("series")
-        ng = len(sim.driven)
-        shapes = {"reaction": (ng, 3)}
-        dtypes = {"step": np.int64, "broken_bonds": np.int64}
-        for name, unit in _SERIES_UNITS.items():
-            shape = shapes.get(name, ())
-            # a body without driven groups has a (n_out, 0, 3) reaction: HDF5 chunks need
-            # positive sizes, so that dimension is chunked by 1 and left unlimited
-            chunks = (256,) + tuple(max(1, d) for d in shape)
-            maxshape = (None,) + tuple(d if d > 0 else None for d in shape)
-            ds = se.create_dataset(name, shape=(0,) + shape, maxshape=maxshape,
-                                   dtype=dtypes.get(name, np.float64), chunks=chunks, fletcher32=True)
-            ds.attrs["units"] = _fixed(unit)
-        fl = f.create_group("fields")
-        for name in ("step", "time"):
-            ds = fl.create_dataset(name, shape=(0,), maxshape=(None,),
-                                   dtype=np.int64 if name == "step" else np.float64, chunks=(64,), fletcher32=True)
-            ds.attrs["units"] = _fixed("1" if name == "step" else "s")
-        for name in self.fields:
-            shape = (n,) if name == "damage" else (n, 3)
-            ds = fl.create_dataset(name, shape=(0,) + shape, maxshape=(None,) + shape,
-                                   dtype=np.float64, chunks=(1,) + shape, fletcher32=True)
-            ds.attrs["units"] = _fixed(_FIELD_UNITS[name])
-        if checkpoints:
-            # two slots written alternately: one always holds the last complete checkpoint
-            cp = f.create_group("checkpoint")
-            for slot in ("A", "B"):
-                g = cp.create_group(slot)
-                meta = g.create_dataset("meta", data=np.array([0, -1], dtype=np.int64), fletcher32=True)
-                meta.attrs["meaning"] = _fixed("[complete (0/1), step]")
-                for name, arr in sim.get_state().items():
-                    if name != "step":
-                        g.create_dataset(name, data=arr, fletcher32=True)
-            cp.attrs["units"] = _fixed("kernel units (LAMMPS micro: pg, um, us)")
-        f.swmr_mode = True
-        f.flush()
-        self._snapshots = 0
-
-    @staticmethod
-    def _append(ds, value):
-        i = ds.shape[0]
-        ds.resize(i + 1, axis=0)
-        ds[i] = value
-
-    def append_series(self, obs: dict):
-        se = self.f["series"]
-        for name in _SERIES_UNITS:
-            self._append(se[name], obs[name])
-        self.f.flush()
+                 overwrite=False, inputs=(), flag="overwrite=True"):
+        super().__init__(path, positions=sim.body.positions, volumes=sim.body.volumes, groups=sim.body.groups,
+                         material=sim.material, bonds=(sim.bonds.n_directed, sim.bonds.n_directed // 2),
+                         driven=sim.driven, provenance=sim.provenance(), fields=fields,
+                         checkpoint=sim.get_state() if checkpoints else None, run_options=run_options,
+                         scene_text=scene_text, scene_base=getattr(sim, "scene_base", "."), overwrite=overwrite,
+                         inputs=inputs, flag=flag)
 
     def append_fields(self, sim, damage=None):
-        fl = self.f["fields"]
-        self._append(fl["step"], sim.step)
-        self._append(fl["time"], sim.time)
+        """A snapshot of the fields of ``sim`` at its current step (``damage``: if computed already)."""
+        values = {}
         for name in self.fields:
             if name == "displacement":
-                val = sim.displacements
+                values[name] = sim.displacements
             elif name == "velocity":
-                val = sim.velocities
+                values[name] = sim.velocities
             elif name == "force":
-                val = sim.forces
+                values[name] = sim.forces
             else:
-                val = sim.damage() if damage is None else damage
-            self._append(fl[name], val)
-        self.f.flush()
-        self._snapshots += 1
-        if self._write_path == self.path:
-            # a replacement (RUN.h5.part) gets its sidecar when it is renamed over RUN.h5: until
-            # then the sidecar keeps describing the old run file, which is still there
-            self._write_sidecar()
-
-    def _write_sidecar(self):
-        write_xdmf(self.path, self.n, self._snapshots, self.fields, self.f["fields"]["time"][:])
+                values[name] = sim.damage() if damage is None else damage
+        self.append_snapshot({"step": sim.step, "time": sim.time}, values)
 
     def write_checkpoint(self, sim):
-        """Write the full state into the older checkpoint slot; mark it complete last."""
-        cp = self.f["checkpoint"]
-        steps = {k: cp[k]["meta"][:] for k in ("A", "B")}
-        slot = "A" if steps["A"][1] <= steps["B"][1] else "B"
-        g = cp[slot]
-        g["meta"][...] = np.array([0, -1], dtype=np.int64)
-        self.f.flush()
-        for name, arr in sim.get_state().items():
-            if name != "step":
-                g[name][...] = arr
-        self.f.flush()
-        g["meta"][...] = np.array([1, sim.step], dtype=np.int64)
-        self.f.flush()
+        """The full state of ``sim`` into the older checkpoint slot."""
+        self.write_state(sim.get_state(), sim.step)
 
     @classmethod
     def reopen(cls, path, sim, fields=()):
@@ -408,144 +787,184 @@ class RunWriter:
 
         A writer killed by a signal leaves the file flagged as open for writing,
         and HDF5 then refuses to open it for writing again. So its content is
-        copied, through a SWMR reader, into a new file that atomically replaces
-        the old one; nothing in it is lost.
+        copied, through a plain reader, into a new file beside it that atomically replaces
+        the old one; nothing in it is lost. A ``RUN.h5.part`` (a replacement that did not
+        complete) is renamed over the file it replaces when it completes.
         """
         path = os.fspath(path)
-        lock = _acquire_lock(path)
+        self = cls.__new__(cls)
+        self.f = None
+        self._dead = False
+        self._owned = False
+        self._locks = []
+        self._wrote_sidecar = False
+        self._pending = {}
+        self._write_path = path
+        self._locks.append((_acquire_lock(path), path))
         try:
+            with open_run_file(path) as f0:
+                replaces = _text(f0.attrs.get("replaces", "")) or None
+                axes = {k: _text(f0["fields"][k].attrs.get("units", "1")) for k in ("step", "time")
+                        if k in f0.get("fields", {})}
+            self.path = os.path.join(os.path.dirname(path), replaces) if replaces else path
+            if self.path != path:
+                self._locks.append((_acquire_lock(self.path), self.path))
             tmp = path + ".resume"
             libver = _LIBVER
             try:
-                _copy_run_file(path, tmp, libver)
-            except RuntimeError as e:
-                if "out of bounds" not in str(e):
-                    raise
-                # written in HDF5's newest format (by pdnet builds before _LIBVER): kept in it
-                libver = (_LIBVER[0], "latest")
-                _copy_run_file(path, tmp, libver)
+                try:
+                    _copy_run_file(path, tmp, libver)
+                except RuntimeError as e:
+                    if "out of bounds" not in str(e):
+                        raise
+                    # written in HDF5's newest format (by pdnet builds before _LIBVER): kept in it
+                    libver = (_LIBVER[0], "latest")
+                    _copy_run_file(path, tmp, libver)
+            except BaseException as e:
+                if os.path.exists(tmp):
+                    os.unlink(tmp)
+                if _is_write_failure(e):
+                    raise RunFileError(f"cannot copy the run file to resume it: {_reason(e)}; the file is "
+                                       "unchanged", path) from None
+                raise
             os.replace(tmp, path)
-            f = h5py.File(path, "r+", libver=libver)
+            self.f = h5py.File(path, "r+", libver=libver)
         except BaseException:
-            _release_lock(lock, path)
+            self._release()
             raise
-        self = cls.__new__(cls)
-        self.path = path
-        self._write_path = path
-        self._lock = lock
-        self.fields = tuple(fields)
+        self._libver = libver
+        self.kind = _text(self.f.attrs.get("kind", "dynamic"))
+        self.fields = _field_spec(tuple(fields))
+        self.series = _series_spec({k: (_text(v.attrs.get("units", "1")), v.shape[1:], v.dtype)
+                                    for k, v in self.f["series"].items()})
+        self.snapshot_axes = axes or {"step": "1", "time": "s"}
         self.n = sim.body.n
-        self.f = f
         self._snapshots = int(self.f["fields"]["step"].shape[0])
         return self
 
     def truncate_after(self, step: int):
         """Drop the outputs after ``step`` (they were written after the last checkpoint)."""
-        se = self.f["series"]
-        keep = int(np.searchsorted(se["step"][:], step, side="right"))
-        for name in se:
-            se[name].resize(keep, axis=0)
-        fl = self.f["fields"]
-        keepf = int(np.searchsorted(fl["step"][:], step, side="right"))
-        for name in fl:
-            fl[name].resize(keepf, axis=0)
-        self._snapshots = keepf
-        self.f.attrs["status"] = _fixed("running")
-        self.f.attrs["message"] = _fixed("")
-        self.f.swmr_mode = True
-        self.f.flush()
+        def do():
+            se = self.f["series"]
+            keep = int(np.searchsorted(se["step"][:], step, side="right"))
+            for name in se:
+                se[name].resize(keep, axis=0)
+            fl = self.f["fields"]
+            keepf = int(np.searchsorted(fl["step"][:], step, side="right"))
+            for name in fl:
+                fl[name].resize(keepf, axis=0)
+            self._snapshots = keepf
+            self.f.attrs["status"] = _fixed("running")
+            self.f.attrs["message"] = _fixed("")
+            self.f.swmr_mode = True
+            self.f.flush()
+        self._guard(do)
 
     def record_dt_change(self, run_opts: dict, dt_changes: list, dt: float):
         """Record a continuation at a finer time step: the new step intervals ``run_opts``
         (``run.<name>`` attributes), every change so far (``dt_changes``) and the new ``dt`` [s]."""
-        for name, v in run_opts.items():
-            self.f.attrs[f"run.{name}"] = v
-        self.f.attrs["dt_changes"] = _fixed(list(dt_changes))
-        self.f.attrs["provenance.dt"] = dt
-        self.f.flush()
+        def do():
+            for name, v in run_opts.items():
+                self.f.attrs[f"run.{name}"] = v
+            self.f.attrs["dt_changes"] = _fixed(list(dt_changes))
+            self.f.attrs["provenance.dt"] = dt
+            self.f.flush()
+        self._guard(do)
 
-    def mark_failed(self, message: str):
-        self.f.attrs["status"] = _fixed("failed")
-        self.f.attrs["message"] = _fixed(message)
-        self.f.flush()
 
-    def mark_interrupted(self, message: str):
-        self.f.attrs["status"] = _fixed("interrupted")
-        self.f.attrs["message"] = _fixed(message)
-        self.f.flush()
-
-    def close(self, wall_time: float = 0.0, complete: bool = True):
-        """Close the file; a run still ``running`` becomes ``complete`` only when ``complete``
-        (the requested end was reached), else ``interrupted``. Renames a replacement over the
-        old file and releases the lock."""
-        if self.f.id.valid:
-            if _text(self.f.attrs["status"]) == "running":
-                self.f.attrs["status"] = _fixed("complete" if complete else "interrupted")
-                if not complete and not self.f.attrs.get("message"):
-                    self.f.attrs["message"] = _fixed("stopped before the requested end")
-            self.f.attrs["wall_time"] = _fixed(wall_time)
-            replaced = self._write_path != self.path
-            if replaced:
-                times = self.f["fields"]["time"][:]
-            self.f.close()
-            if replaced:
-                os.replace(self._write_path, self.path)
-                self._write_path = self.path
-                if self._snapshots:
-                    write_xdmf(self.path, self.n, self._snapshots, self.fields, times)
-            _release_lock(self._lock, self.path)
+def _snapshot_views(f, fields: dict, nsnap: int, n: int) -> None:
+    """``/xdmf/<field>/<k>``: snapshot k of ``/fields/<field>`` as a dataset of its own (a virtual
+    one: no copy), the form meshio's XDMF reader needs (it reads whole datasets, no hyperslabs)."""
+    for name, (_, nc) in fields.items():
+        src = f["fields"][name]
+        shape = (n,) if nc == 1 else (n, nc)
+        for k in range(nsnap):
+            lay = h5py.VirtualLayout(shape=shape, dtype=src.dtype)
+            lay[...] = h5py.VirtualSource(".", f"fields/{name}", shape=src.shape)[k]
+            f.create_virtual_dataset(f"xdmf/{name}/{k}", lay)
 
 
 def sidecar_path(h5path: str) -> str:
     """The XDMF sidecar of a run file: ``RUN.h5`` -> ``RUN.xdmf``; any other name gets ``.xdmf``
     appended (``run.xdmf`` -> ``run.xdmf.xdmf``), so the sidecar is never the run file itself."""
+    h5path = os.fspath(h5path)
     root, ext = os.path.splitext(h5path)
     return root + ".xdmf" if ext.lower() in (".h5", ".hdf5", ".hdf") else h5path + ".xdmf"
 
 
-def write_xdmf(h5path: str, n: int, nsnap: int, fields, times) -> str:
-    """Write the XDMF sidecar of a run file: a temporal collection of point clouds."""
+def write_xdmf(h5path: str, n: int, nsnap: int, fields, times, per_snapshot: bool = True) -> str:
+    """Write the XDMF sidecar of a run file: a temporal collection of point clouds, one vertex cell
+    per point, the fields as point data.
+
+    ``per_snapshot``: each snapshot's fields from ``/xdmf/<field>/<k>`` (a closed file; VTK,
+    ParaView and meshio read it), else as hyperslabs of ``/fields/<field>`` (a file being written:
+    VTK and ParaView read it). Written beside and renamed, so a reader never sees half a sidecar.
+    """
+    fields = _field_spec(fields)
     base = os.path.basename(h5path)
+    vt = "4" if n < 2**31 else "8"
     lines = ['<?xml version="1.0" ?>', '<Xdmf Version="3.0">', "<Domain>",
              '<Grid Name="run" GridType="Collection" CollectionType="Temporal">']
     for s in range(nsnap):
         lines.append(f'<Grid Name="snap{s}" GridType="Uniform">')
         lines.append(f'<Time Value="{times[s]:.9g}"/>')
-        lines.append(f'<Topology TopologyType="Polyvertex" NumberOfElements="{n}"/>')
+        lines.append(f'<Topology TopologyType="Polyvertex" NumberOfElements="{n}" NodesPerElement="1">'
+                     f'<DataItem Dimensions="{n} 1" Format="HDF" NumberType="Int" Precision="{vt}">'
+                     f"{base}:/static/vertices</DataItem></Topology>")
         lines.append('<Geometry GeometryType="XYZ">')
         lines.append(f'<DataItem Dimensions="{n} 3" Format="HDF" NumberType="Float" Precision="8">'
                      f"{base}:/static/positions</DataItem></Geometry>")
-        for name in fields:
-            shape = f"{n}" if name == "damage" else f"{n} 3"
-            atype = "Scalar" if name == "damage" else "Vector"
-            ncomp = "1" if name == "damage" else "3"
+        for name, (_, nc) in fields.items():
+            shape = f"{n}" if nc == 1 else f"{n} {nc}"
+            atype = "Scalar" if nc == 1 else "Vector"
             lines.append(f'<Attribute Name="{name}" AttributeType="{atype}" Center="Node">')
+            if per_snapshot:
+                lines.append(f'<DataItem Dimensions="{shape}" Format="HDF" NumberType="Float" Precision="8">'
+                             f"{base}:/xdmf/{name}/{s}</DataItem></Attribute>")
+                continue
             lines.append(f'<DataItem ItemType="HyperSlab" Dimensions="{shape}">')
-            lines.append(f'<DataItem Dimensions="3 {"2" if name == "damage" else "3"}" Format="XML">'
-                         + (f"{s} 0 1 1 1 {n}" if name == "damage" else f"{s} 0 0 1 1 1 1 {n} {ncomp}")
+            lines.append(f'<DataItem Dimensions="3 {"2" if nc == 1 else "3"}" Format="XML">'
+                         + (f"{s} 0 1 1 1 {n}" if nc == 1 else f"{s} 0 0 1 1 1 1 {n} {nc}")
                          + "</DataItem>")
-            full = f"{nsnap} {n}" if name == "damage" else f"{nsnap} {n} 3"
+            full = f"{nsnap} {n}" if nc == 1 else f"{nsnap} {n} {nc}"
             lines.append(f'<DataItem Dimensions="{full}" Format="HDF" NumberType="Float" Precision="8">'
                          f"{base}:/fields/{name}</DataItem></DataItem></Attribute>")
         lines.append("</Grid>")
     lines += ["</Grid>", "</Domain>", "</Xdmf>"]
     path = sidecar_path(h5path)
-    with open(path, "w") as fh:
-        fh.write("\n".join(lines) + "\n")
+    tmp = path + ".tmp"
+    try:
+        with open(tmp, "w") as fh:
+            fh.write("\n".join(lines) + "\n")
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
     return path
+
+
+def _check_schema(f, path: str) -> None:
+    schema = _text(f.attrs.get("schema"))
+    if schema != SCHEMA:
+        raise UserError(f"not a pdnet run file (schema attribute {schema!r})", path)
 
 
 def last_checkpoint(path) -> tuple[dict, dict]:
     """The last complete checkpoint of a run file: (state dict, run attributes)."""
     path = os.fspath(path)
     with open_run_file(path) as f:
+        _check_schema(f, path)
         if "checkpoint" not in f:
             raise UserError("has no checkpoints (run with checkpoint_every / --checkpoint-every)", path)
         best = None
-        for slot in ("A", "B"):
-            complete, step = f["checkpoint"][slot]["meta"][:]
-            if complete and (best is None or step > best[1]):
-                best = (slot, int(step))
+        try:
+            for slot in ("A", "B"):
+                complete, step = f["checkpoint"][slot]["meta"][:2]
+                if complete and (best is None or step > best[1]):
+                    best = (slot, int(step))
+        except (KeyError, ValueError, OSError) as e:
+            raise UserError(f"not a complete pdnet run file (its checkpoint slots are unreadable: {e})", path) from None
         if best is None:
             raise UserError("no complete checkpoint yet", path)
         g = f["checkpoint"][best[0]]
@@ -560,8 +979,44 @@ def last_checkpoint(path) -> tuple[dict, dict]:
     return state, attrs
 
 
+def verify_run_file(path) -> list[str]:
+    """Read every stored dataset of a run file, chunk by chunk, so that each chunk's checksum is
+    tested; a :class:`UserError` names the first dataset that fails. Returns the datasets that
+    carry no checksum (files of older builds), which cannot be verified."""
+    path = os.fspath(path)
+    unchecked, bad = [], []
+
+    def visit(name, obj):
+        if bad or not isinstance(obj, h5py.Dataset) or obj.is_virtual or name.startswith("xdmf/"):
+            return
+        if not obj.fletcher32:
+            unchecked.append(name)
+        try:
+            if obj.size == 0:
+                return
+            if obj.chunks is None:
+                obj[()]
+            else:
+                for sl in obj.iter_chunks():
+                    obj[sl]
+        except (OSError, RuntimeError, KeyError, ValueError) as e:
+            bad.append((name, str(e).splitlines()[0] if str(e) else type(e).__name__))
+
+    with open_run_file(path) as f:
+        _check_schema(f, path)
+        try:
+            f.visititems(visit)
+        except (OSError, RuntimeError, KeyError) as e:
+            raise UserError(f"corrupted run file (its structure is unreadable: {e})", path) from None
+    if bad:
+        raise UserError(f"corrupted run file: dataset /{bad[0][0]} fails its checksum or cannot be read "
+                        f"({bad[0][1]})", path)
+    return unchecked
+
+
 def read_run(path) -> dict:
-    """Read a run file into plain dicts: ``attrs``, ``static``, ``series``, ``fields`` (SI)."""
+    """Read a run file into plain dicts: ``attrs``, ``static``, ``series``, ``fields``, ``units``
+    and ``results`` (the result groups, e.g. ``/curve``, ``/tensile``: arrays and their ``attrs``), SI."""
     path = os.fspath(path)
     with open_run_file(path) as f:
         try:
@@ -575,9 +1030,11 @@ def read_run(path) -> dict:
             raise UserError(f"corrupted run file ({e})", path) from None
 
 
+_LAYOUT = ("static", "series", "fields", "checkpoint", "xdmf")
+
+
 def _read_open_run(f, path: str) -> dict:
-    if _text(f.attrs.get("schema")) != SCHEMA:
-        raise UserError(f"not a pdnet run file (schema attribute {_text(f.attrs.get('schema'))!r})", path)
+    _check_schema(f, path)
     out = {"attrs": {k: _text(v) for k, v in f.attrs.items()}}
     st = f["static"]
     out["static"] = {"positions": st["positions"][:], "volumes": st["volumes"][:],
@@ -589,4 +1046,13 @@ def _read_open_run(f, path: str) -> dict:
     out["fields"] = {k: v[:] for k, v in f["fields"].items()}
     out["units"] = {f"series/{k}": _text(v.attrs["units"]) for k, v in f["series"].items()}
     out["units"].update({f"fields/{k}": _text(v.attrs["units"]) for k, v in f["fields"].items()})
+    out["results"] = {}
+    for name, g in f.items():
+        if name in _LAYOUT or not isinstance(g, h5py.Group):
+            continue
+        res = {k: v[:] for k, v in g.items() if isinstance(v, h5py.Dataset)}
+        res["attrs"] = {k: _text(v) for k, v in g.attrs.items()}
+        out["results"][name] = res
+        out["units"].update({f"{name}/{k}": _text(v.attrs.get("units", "")) for k, v in g.items()
+                             if isinstance(v, h5py.Dataset)})
     return out

@@ -191,7 +191,7 @@ def run_case(orientation: str, fibre, run: str, *, label: str, geometry: Geometr
         rec = SimpleNamespace(wall_time=res.wall_time, setup_time=build_time, dt=res.dt, dt_bound=float("nan"),
                               n_directed=2 * res.n_bonds, n_bonds=res.n_bonds, series=res.series,
                               snapshot_times=res.snapshot_times, snapshots=res.snapshots, curve=res.curve,
-                              stopped=res.stopped)
+                              stopped=res.stopped, displacements=res.displacements)
         write_tensile_run(path, mat.body, mat.material, rec, row, seed=seed)
         row["run_file"] = os.path.basename(path)
     e_txt = "-" if row["E"] is None else f"{row['E'] / 1e6:.0f}"

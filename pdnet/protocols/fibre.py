@@ -7,12 +7,13 @@ import numpy as np
 
 from ..scenes.basic import add_strips, fibre, linear_profile
 from ..solver import Simulation, Velocity
-from .pull import ForceDrop, pull
+from .pull import ForceDrop, check_output, close_output, open_output, pull
 
 __all__ = ["fibre_test"]
 
 
-def fibre_test(material, *, length, spacing, strip, speed, dt=None, every=10, t_end=None) -> dict:
+def fibre_test(material, *, length, spacing, strip, speed, dt=None, every=10, t_end=None, output=None,
+               overwrite: bool = False) -> dict:
     """Pull a single PD fibre (a line of points, SI: length, spacing, strip [m], speed [m/s]) to failure.
 
     The paper's fibre is ``pdnet.paper.data.FIBRE``. The fibre runs along x; its
@@ -23,8 +24,11 @@ def fibre_test(material, *, length, spacing, strip, speed, dt=None, every=10, t_
 
     Returns ``peak_force`` [N], ``strength`` = peak force / dx^2 [Pa],
     ``strain_at_peak`` (grip separation / gauge length), ``elongation`` [m] and
-    ``force`` [N] curves, ``steps``, ``dt`` [s], ``wall_time`` [s].
+    ``force`` [N] curves, ``steps``, ``dt`` [s], ``wall_time`` [s], ``path`` (the run file).
+    ``output``: a run file, as ``Simulation.run(output=...)`` (series, a snapshot of displacement and
+    damage after each chunk, the force-elongation curve in ``/curve``).
     """
+    check_output(output, overwrite)
     body = fibre(length, spacing)
     add_strips(body, 0, strip)
     v0 = linear_profile(body, 0, speed, strip)
@@ -40,11 +44,20 @@ def fibre_test(material, *, length, spacing, strip, speed, dt=None, every=10, t_
     total = int(round(t_end / dt))
     chunk = max(every, (total // 20) // every * every)
     t0 = time.perf_counter()
-    series, _ = pull(sim, end_step=total, chunk=chunk, every=every, stop=ForceDrop(group=1, axis=0, fraction=0.02))
+    writer = open_output(output, sim, overwrite, "fibre_test")
+    try:
+        series, _ = pull(sim, end_step=total, chunk=chunk, every=every, writer=writer,
+                         stop=ForceDrop(group=1, axis=0, fraction=0.02),
+                         on_chunk=None if writer is None else lambda sim, s, n: writer.append_fields(sim))
+    except BaseException as e:
+        close_output(writer, sim, None, "", e)
+        raise
     f = series["reaction"][:, 1, 0].copy()
     elong = 2 * speed * series["time"]
     k = int(np.argmax(f))
+    path = close_output(writer, sim, {"elongation": (elong, "m"), "force": (f, "N"), "strain": (elong / gauge, "1")},
+                        "fibre test")
     return {"peak_force": float(f[k]), "strength": float(f[k]) / spacing**2,
             "strain_at_peak": float(elong[k] / gauge), "elongation": elong, "force": f,
             "strain": elong / gauge, "steps": sim.step, "dt": dt, "wall_time": time.perf_counter() - t0,
-            "horizon": material.horizon, "c": material.c, "s00": material.s00}
+            "horizon": material.horizon, "c": material.c, "s00": material.s00, "path": path}

@@ -19,7 +19,7 @@ from ..analysis.mechanics import StressStrain, stress_strain
 from ..scenes.basic import linear_profile
 from ..solver import Simulation, Velocity
 from ..units import KERNEL_UNITS as KU
-from .pull import StressDrop, pull
+from .pull import StressDrop, check_output, close_output, open_output, pull
 
 KU_LENGTH = KU.length          # [m] per kernel length unit
 
@@ -35,7 +35,8 @@ class MatTest:
     also holds the integration error of the ringing halves); ``extra["broken_bond_energy"]``: the energy
     the broken bonds held at their critical stretch [J]; dt [s]; steps; wall_time [s]
     n_points, n_bonds (physical); stopped : "failure" or "max_strain"; snapshots : (k, N) float32
-    damage at ``snapshot_times`` [s]
+    damage at ``snapshot_times`` [s]; displacements : (k, N, 3) float32 [m] at the same times;
+    path : the run file (``output``), or None
     """
 
     curve: StressStrain
@@ -51,6 +52,8 @@ class MatTest:
     snapshot_times: np.ndarray
     snapshots: np.ndarray
     extra: dict = field(default_factory=dict)
+    displacements: np.ndarray | None = None
+    path: str | None = None
 
     def first_break_energy(self, window: float) -> float:
         """The energy of the bonds broken within ``window`` [s] of the first break [J].
@@ -76,12 +79,15 @@ class MatTest:
 
 def pull_mat(mat, *, strain_rate: float, max_strain: float, area: float | None = None,
              every: int = 20, snapshots: int = 8, dt: float | None = None, safety: float = 0.8,
-             stop_fraction: float = 0.02, progress=None) -> MatTest:
+             stop_fraction: float = 0.02, progress=None, output=None, overwrite: bool = False) -> MatTest:
     """Pull ``mat`` (a :class:`pdnet.scenes.mats.FibreMat` with grips) at ``strain_rate`` [1/s].
 
     Stops at complete failure (bonds have broken and, after the peak, the mean stress of the last
-    ``5 * every`` steps is below ``stop_fraction`` of the peak) or at ``max_strain``.
+    ``5 * every`` steps is below ``stop_fraction`` of the peak) or at ``max_strain``. ``output``: a
+    run file, as ``Simulation.run(output=...)`` (series, snapshots of displacement and damage, and
+    the curve in ``/curve``); ``overwrite`` replaces an existing one when the run is complete.
     """
+    check_output(output, overwrite)
     body = mat.body
     if "bottom" not in body.groups or "top" not in body.groups:
         raise ValueError("pull_mat: the mat has no grips (build it with grip_width=...)")
@@ -106,6 +112,8 @@ def pull_mat(mat, *, strain_rate: float, max_strain: float, area: float | None =
     chunk = 5 * every
     snap_every = max(chunk, int(n_steps / max(snapshots, 1)))
     snaps, stimes = [sim.damage().astype(np.float32)], [0.0]
+    disps = [sim.displacements.astype(np.float32)]
+    writer = open_output(output, sim, overwrite, "pull_mat")
     breaks = [(0.0, 0, 0.0)]                 # (time [s], broken bonds, their energy [J]) per chunk
     # failed: past the peak, the stress near zero, and bonds broken (the ringing of an intact mat
     # can dip the stress to zero early on)
@@ -114,18 +122,32 @@ def pull_mat(mat, *, strain_rate: float, max_strain: float, area: float | None =
     def on_chunk(sim, series, n_new):
         if sim.step % snap_every < chunk:
             snaps.append(sim.damage().astype(np.float32))
+            disps.append(sim.displacements.astype(np.float32))
             stimes.append(sim.time)
+            if writer is not None:
+                writer.append_fields(sim)
         nb = int(series["broken_bonds"][-1])
         breaks.append((sim.time, nb, sim.broken_bond_energy() if nb != breaks[-1][1] else breaks[-1][2]))
         if progress:
             progress(sim, rule.curve(series))
 
-    series, failed = pull(sim, end_step=n_steps, chunk=chunk, every=every, stop=rule, on_chunk=on_chunk)
+    try:
+        series, failed = pull(sim, end_step=n_steps, chunk=chunk, every=every, stop=rule, on_chunk=on_chunk,
+                              writer=writer)
+    except BaseException as e:
+        close_output(writer, sim, None, "", e)
+        raise
     stopped = "failure" if failed else "max_strain"
     if stimes[-1] != sim.time:
         snaps.append(sim.damage().astype(np.float32))
+        disps.append(sim.displacements.astype(np.float32))
         stimes.append(sim.time)
+        if writer is not None:
+            writer.append_fields(sim)
     curve = stress_strain(series, area=area, gauge_length=gauge, speed=speed)
+    path = close_output(writer, sim, {"time": (curve.time, "s"), "strain": (curve.strain, "1"),
+                                      "stress": (curve.stress, "Pa"), "broken": (curve.broken_bonds, "1")},
+                        f"pull_mat, stopped at {stopped}")
     # work of the grips: integral of force . velocity (trapezoid over the outputs)
     r = series["reaction"]
     power = speed * (r[:, 1, 1] - r[:, 0, 1])
@@ -137,7 +159,8 @@ def pull_mat(mat, *, strain_rate: float, max_strain: float, area: float | None =
                    wall_time=sim.wall_time, n_points=body.n, n_bonds=sim.bonds.n_directed // 2, stopped=stopped,
                    snapshot_times=np.asarray(stimes), snapshots=np.asarray(snaps),
                    extra={"gauge": gauge, "area": area, "speed": speed,
-                          "broken_bond_energy": sim.broken_bond_energy(), "breaks": np.asarray(breaks)})
+                          "broken_bond_energy": sim.broken_bond_energy(), "breaks": np.asarray(breaks)},
+                   displacements=np.asarray(disps), path=path)
 
 
 

@@ -15,28 +15,65 @@ import numpy as np
 
 from ..analysis.mechanics import StressStrain, stress_strain
 
-__all__ = ["pull", "ForceDrop", "StressDrop"]
+__all__ = ["pull", "ForceDrop", "StressDrop", "check_output", "open_output", "close_output"]
 
 
-def pull(sim, *, end_step: int, chunk: int, every: int, stop, on_chunk=None) -> tuple[dict, bool]:
+def pull(sim, *, end_step: int, chunk: int, every: int, stop, on_chunk=None, writer=None) -> tuple[dict, bool]:
     """Run ``sim`` in chunks of ``chunk`` steps up to step ``end_step``, the series every ``every`` steps.
 
     After each chunk ``on_chunk(sim, series, n_new)`` (snapshots, progress) runs, then
     ``stop(sim, series, n_new)``; a true answer ends the run. ``series`` is the run's series joined
     over the chunks so far (each chunk's first output, the previous chunk's last, counted once);
-    ``n_new`` the outputs the last chunk added. Returns (series, True if ``stop`` ended the run).
+    ``n_new`` the outputs the last chunk added. ``writer``: a :class:`pdnet.io.hdf5.RunWriter` of
+    ``sim`` that gets each chunk's new rows (see :func:`open_output`). Returns (series, True if
+    ``stop`` ended the run).
     """
     series = None
     while sim.step < end_step:
         res = sim.run(steps=min(chunk, end_step - sim.step), every=every, progress=False)
         part = {k: v[1:] if series is not None else v for k, v in res.series.items()}
         series = part if series is None else {k: np.concatenate([series[k], part[k]]) for k in series}
+        if writer is not None:
+            writer.extend_series(part)
         n_new = res.series["time"].shape[0] - 1
         if on_chunk is not None:
             on_chunk(sim, series, n_new)
         if stop(sim, series, n_new):
             return series, True
     return series, False
+
+
+def check_output(output, overwrite: bool) -> None:
+    """Refuse a protocol's ``output`` path before any work (as ``Simulation.run`` does)."""
+    if output is not None:
+        from ..io.hdf5 import check_output_path
+        check_output_path(output, overwrite=overwrite)
+
+
+def open_output(output, sim, overwrite: bool, protocol: str):
+    """The run file of a protocol's run (None without ``output``): the series of every chunk and
+    the snapshots (displacement and damage) the protocol takes, written as the run goes."""
+    if output is None:
+        return None
+    from ..io.hdf5 import RunWriter
+    w = RunWriter(output, sim, fields=("displacement", "damage"), overwrite=overwrite,
+                  run_options={"protocol": protocol})
+    w.append_fields(sim)
+    return w
+
+
+def close_output(writer, sim, curve: dict | None, message: str, exc: BaseException | None = None):
+    """Close a protocol's run file: ``complete`` with its ``/curve`` group (``{name: (array, unit)}``)
+    and ``message``; after ``exc``: ``interrupted`` (Ctrl-C) or ``failed``. Returns its path."""
+    if writer is None:
+        return None
+    if exc is not None:
+        writer.__exit__(type(exc), exc, None)
+        return writer.location
+    if curve:
+        writer.write_group("curve", curve)
+    writer.close(wall_time=sim.wall_time, complete=True, message=message)
+    return writer.location
 
 
 @dataclass

@@ -9,7 +9,7 @@ from __future__ import annotations
 import tomllib
 
 from ..errors import UserError
-from ..io.hdf5 import RunWriter, last_checkpoint
+from ..io.hdf5 import RunWriter, last_checkpoint, verify_run_file
 from ..scene import parse_scene
 
 __all__ = ["resume"]
@@ -30,6 +30,7 @@ def resume(path, sim=None, progress=None, refine: int | None = None):
     Returns (sim, RunResult of the resumed part).
     """
     state, attrs = last_checkpoint(path)
+    verify_run_file(path)          # every chunk against its checksum: a corrupted file is not continued
     status = attrs.get("status")
     if status == "complete":
         raise UserError("the run is already complete", path)
@@ -39,6 +40,11 @@ def resume(path, sim=None, progress=None, refine: int | None = None):
         raise UserError(f"the run failed ({attrs.get('message', '')}); continuing it would continue past the "
                         "failure. Continue it with a smaller dt (--refine-dt K: dt / K from the last "
                         "checkpoint) or run the scene again", path)
+    missing = [name for name in ("provenance.dt", "run.fields", "run.fields_every", "run.end_step", "run.every",
+                                 "run.checkpoint_every", "run.checkpoint_minutes") if name not in attrs]
+    if missing:
+        raise UserError(f"not a run file of Simulation.run / pdnet run (no attribute {missing[0]!r}); it cannot "
+                        "be resumed", path)
     k = refine or 1
     old_dt = float(attrs["provenance.dt"])
     if sim is None:

@@ -10,7 +10,7 @@ import numpy as np
 from ..analysis.mechanics import StressStrain, stress_strain
 from ..scenes.basic import add_strips, linear_profile
 from ..solver import Simulation, Velocity
-from .pull import StressDrop, pull
+from .pull import StressDrop, check_output, close_output, open_output, pull
 
 __all__ = ["TensileRun", "tensile_test"]
 
@@ -29,6 +29,8 @@ class TensileRun:
     dt : [s]; dt_bound : the Silling-Askari bound [s]; steps : steps run
     wall_time : stepping wall time [s]; setup_time : neighbour list + setup [s]
     stopped : why the run ended ("failure" or "t_end")
+    displacements : (k, N, 3) float32 displacement at ``snapshot_times`` [m]
+    path : the run file (``output``), or None
     """
 
     curve: StressStrain
@@ -45,12 +47,14 @@ class TensileRun:
     setup_time: float
     stopped: str
     extra: dict = field(default_factory=dict)
+    displacements: np.ndarray | None = None
+    path: str | None = None
 
 
 def tensile_test(body, material, *, speed: float = 1.0, strip: float = 50e-6, area: float | None = None,
                  t_end: float, dt: float | None = None, safety: float = 0.8, every: int = 20, snapshot_every: int = 10,
                  stop_fraction: float = 0.02, stop_after_peak: float = 0.05, volume_correction=None,
-                 progress=None) -> TensileRun:
+                 progress=None, output=None, overwrite: bool = False) -> TensileRun:
     """Pull the strips ``bottom`` / ``top`` apart at ``speed`` each, until complete failure or ``t_end``.
 
     Adds the strips (``width = strip`` along y) if the body lacks them, starts from the paper's
@@ -69,9 +73,13 @@ def tensile_test(body, material, *, speed: float = 1.0, strip: float = 50e-6, ar
     t_end : the longest simulated time [s]
     dt : time step [s] (None: ``safety`` x the Silling-Askari stable bound)
     safety : fraction of the bound when dt is None (default 0.8, the engine's)
+    output : a run file (as ``Simulation.run(output=...)``): the series, the snapshots
+        (displacement and damage) and the curve (``/curve``), written as the run goes;
+        ``overwrite`` replaces an existing one when the run is complete
     """
     if not (math.isfinite(t_end) and t_end > 0):
         raise ValueError(f"t_end must be > 0 s, got {t_end!r}")
+    check_output(output, overwrite)
     if "bottom" not in body.groups or "top" not in body.groups:
         add_strips(body, 1, strip)
     x = body.positions
@@ -89,20 +97,32 @@ def tensile_test(body, material, *, speed: float = 1.0, strip: float = 50e-6, ar
     setup = _time.perf_counter() - t0
     n_steps = int(round(t_end / sim.dt))
     snaps, stimes = [sim.damage().astype(np.float32)], [sim.time]
+    disps = [sim.displacements.astype(np.float32)]
     rule = StressDrop(area, gauge, speed, fraction=stop_fraction, hold=stop_after_peak)
+    writer = open_output(output, sim, overwrite, "tensile_test")
 
     def on_chunk(sim, series, n_new):
         snaps.append(sim.damage().astype(np.float32))
+        disps.append(sim.displacements.astype(np.float32))
         stimes.append(sim.time)
+        if writer is not None:
+            writer.append_fields(sim)
         if progress:
             progress(sim, rule.curve(series))
 
-    series, failed = pull(sim, end_step=n_steps, chunk=every * snapshot_every, every=every, stop=rule,
-                          on_chunk=on_chunk)
+    try:
+        series, failed = pull(sim, end_step=n_steps, chunk=every * snapshot_every, every=every, stop=rule,
+                              on_chunk=on_chunk, writer=writer)
+    except BaseException as e:
+        close_output(writer, sim, None, "", e)
+        raise
     stopped = "failure" if failed else "t_end"
     curve = stress_strain(series, area=area, gauge_length=gauge, speed=speed)
+    path = close_output(writer, sim, {"time": (curve.time, "s"), "strain": (curve.strain, "1"),
+                                      "stress": (curve.stress, "Pa"), "broken": (curve.broken_bonds, "1")},
+                        f"tensile test, stopped at {stopped}")
     return TensileRun(curve=curve, series=series, snapshot_times=np.asarray(stimes),
                       snapshots=np.asarray(snaps), positions=body.positions.copy(),
                       n_bonds=sim.bonds.n_directed // 2, n_directed=sim.bonds.n_directed, dt=sim.dt,
                       dt_bound=sim.dt_bound, steps=sim.step, wall_time=sim.wall_time, setup_time=setup,
-                      stopped=stopped)
+                      stopped=stopped, displacements=np.asarray(disps), path=path)
