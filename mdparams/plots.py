@@ -21,6 +21,9 @@ def write_plots(analysis, directory: str | Path) -> list[Path]:
     from matplotlib.figure import Figure
 
     out = Path(directory)
+    if out.exists() and not out.is_dir():
+        from .errors import MDParamsError
+        raise MDParamsError("exists and is not a folder (the plots go into a folder: give another one)", out)
     out.mkdir(parents=True, exist_ok=True)
     u = analysis.units
     f_st, u_st = u.report("stress")

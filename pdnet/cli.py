@@ -403,6 +403,19 @@ def main(argv=None) -> int:
     return run_cli("pdnet", lambda: _main(argv), debug=debug)
 
 
+def console() -> None:
+    """The ``pdnet`` command: :func:`main`, then exit with its status. When HDF5 could not close a
+    file after a failed write (a disk that filled between the writer's check and HDF5's write), its
+    state is broken and its exit handler would crash: the process then leaves with ``os._exit``."""
+    status = main()
+    h5 = sys.modules.get("pdnet.io.hdf5")
+    if h5 is not None and h5.UNCLOSED:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    sys.exit(status)
+
+
 def _main(argv) -> int:
     p = _parser()
     args = p.parse_args(argv)
@@ -425,4 +438,4 @@ def _main(argv) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    console()

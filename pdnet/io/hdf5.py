@@ -46,11 +46,14 @@ reads every dataset first, so a file that fails a checksum is refused.
 """
 from __future__ import annotations
 
+import contextlib
 import errno
 import fcntl
 import io
 import os
 import struct
+import sys
+import time
 
 import h5py
 import numpy as np
@@ -227,10 +230,78 @@ def _is_write_failure(exc: BaseException) -> bool:
     return isinstance(exc, (OSError, RuntimeError, ValueError)) and any(
         w in text for w in ("No space left", "File too large", "Disk quota", "errno = 28", "errno = 27",
                             "file write failed", "Can't synchronously write", "unable to flush",
-                            "can't write data", "write failed"))
+                            "can't write data", "write failed", "unable to extend file", "truncate"))
+
+
+class _NoRoom(OSError):
+    """The next write would not fit (found before writing, so the file stays consistent)."""
+
+
+# what a write needs beyond its data: HDF5's metadata (chunk index, object headers) and the flush at close
+_ROOM_MARGIN = 64 * 1024
+
+
+def _check_room(path: str, nbytes: int) -> None:
+    """Raise :class:`_NoRoom` when ``nbytes`` more (and a margin) do not fit in the file ``path``:
+    the file size limit (``ulimit -f``) or the free space of its file system."""
+    import resource
+    need = int(nbytes) + _ROOM_MARGIN
+    try:
+        size = os.path.getsize(path) if os.path.exists(path) else 0
+        soft = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+        st = os.statvfs(os.path.dirname(os.path.abspath(path)))
+    except OSError:
+        return
+    if soft != resource.RLIM_INFINITY and size + need > soft:
+        raise _NoRoom(errno.EFBIG, f"File too large: the file size limit ({soft / 1024:.0f} kB) would be exceeded")
+    free = st.f_bavail * st.f_frsize
+    if free < need:
+        raise _NoRoom(errno.ENOSPC, f"No space left on device: no space left on the device ({free / 1024:.0f} kB "
+                                    f"free, {need / 1024:.0f} kB needed)")
+
+
+def _discard_writes(f) -> None:
+    """Point the file descriptor of an HDF5 file whose writes failed at an anonymous file in
+    memory, so that HDF5 can close it (it flushes its metadata first, and a file it cannot close
+    makes it fail again at every later call and crash when Python exits). Only for a file about
+    to be removed."""
+    try:
+        fd = f.id.get_vfd_handle()
+        mem = os.memfd_create("pdnet-discarded")
+        try:
+            os.dup2(mem, fd)
+        finally:
+            os.close(mem)
+    except Exception:
+        pass
+
+
+#: files whose writes HDF5 itself failed (not refused by the room check first): HDF5's state for
+#: them is broken and its exit handler may crash, so the command line leaves with os._exit
+UNCLOSED: list = []
+
+
+def _quiet_h5py_deallocs() -> None:
+    """When a write fails, h5py reports every object it releases as an "Exception ignored"
+    traceback (HDF5 cannot flush them), before the writer says what happened in one line: keep
+    those reports off the terminal, pass anything else on."""
+    if getattr(sys.unraisablehook, "_pdnet", False):
+        return
+    previous = sys.unraisablehook
+
+    def hook(u):
+        text = str(u.exc_value)
+        if "decrement id ref count" in text and any(w in text for w in ("write failed", "unable to extend",
+                                                                         "unable to flush")):
+            return
+        previous(u)
+    hook._pdnet = True
+    sys.unraisablehook = hook
 
 
 def _reason(exc: BaseException) -> str:
+    if isinstance(exc, _NoRoom):
+        return exc.strerror.split(": ", 1)[-1]
     text = str(exc)
     for w, why in (("No space left", "no space left on the device"), ("errno = 28", "no space left on the device"),
                    ("File too large", "the file size limit was reached"),
@@ -464,6 +535,8 @@ class RunFile:
         self._libver = _LIBVER
         self._snapshots = 0
         self._write_path = None
+        self._t0 = time.perf_counter()
+        _quiet_h5py_deallocs()
         check_output_path(self.path, overwrite=overwrite, inputs=inputs, flag=flag)
         self._locks.append((_acquire_lock(self.path), self.path))
         try:
@@ -471,6 +544,8 @@ class RunFile:
                 raise UserError(f"{self.path}: exists (give {flag} to replace it)")
             # an existing file is replaced only when the new run is complete (written beside, renamed)
             self._write_path = part_path(self.path) if os.path.exists(self.path) else self.path
+            _check_room(self._write_path, 2 * np.asarray(positions).nbytes + 2 * np.asarray(volumes).nbytes
+                        + sum(np.asarray(a).nbytes for a in (checkpoint or {}).values()) * 2)
             self.f = f = h5py.File(self._write_path, "w", libver=_LIBVER)
             for k, v in (run_options or {}).items():
                 f.attrs[f"run.{k}"] = _fixed(v)
@@ -560,8 +635,13 @@ class RunFile:
         locks. Returns the :class:`RunFileError` to raise for a failed write, else None."""
         self._dead = True
         if self.f is not None:
+            if _is_write_failure(exc) and not isinstance(exc, _NoRoom):
+                # HDF5's own write failed: its state for this file is broken from now on
+                UNCLOSED.append(self._write_path)
+                _discard_writes(self.f)
             try:
-                self.f.close()
+                with contextlib.redirect_stderr(io.StringIO()):
+                    self.f.close()
             except Exception:
                 pass
         removed = []
@@ -588,14 +668,22 @@ class RunFile:
         self._locks = []
 
     def _guard(self, fn, *args):
+        """``fn(*args)``; a failed write aborts the file (:meth:`_abort`) and raises one line. What
+        h5py prints meanwhile (a traceback for every object it releases without flushing it) is
+        kept off the terminal when the write failed, and passed on otherwise."""
         if self._dead:
             raise RunFileError("the run file was closed after a failed write", self.path)
+        noise = io.StringIO()
         try:
-            return fn(*args)
+            with contextlib.redirect_stderr(noise):
+                return fn(*args)
         except Exception as e:
             if not _is_write_failure(e):
                 raise
             raise self._abort(e) from None
+        finally:
+            if noise.getvalue() and not self._dead:
+                sys.stderr.write(noise.getvalue())
 
     # ---------------------------------------------------------------- appending
     @staticmethod
@@ -612,6 +700,7 @@ class RunFile:
     def extend_series(self, block: dict):
         """Several rows at once: ``{name: (k, ...) array}`` for every declared name."""
         def do():
+            _check_room(self._write_path, sum(np.asarray(block[k]).nbytes for k in self.series))
             se = self.f["series"]
             for name in self.series:
                 self._extend(se[name], block[name])
@@ -622,6 +711,7 @@ class RunFile:
         """One snapshot: ``axes`` the values of :attr:`snapshot_axes` (step, time [s], ...),
         ``values`` an array per field ((N,) or (N, 3), SI)."""
         def do():
+            _check_room(self._write_path, sum(np.asarray(v).size * 8 for v in values.values()))
             fl = self.f["fields"]
             for name in self.snapshot_axes:
                 self._extend(fl[name], [axes[name]])
@@ -656,6 +746,7 @@ class RunFile:
     def write_state(self, state: dict, step: int):
         """Write a full state into the older checkpoint slot; mark it complete last."""
         def do():
+            _check_room(self._write_path, 0)            # the slots exist: a checkpoint overwrites them
             cp = self.f["checkpoint"]
             steps = {k: cp[k]["meta"][:] for k in ("A", "B")}
             slot = "A" if steps["A"][1] <= steps["B"][1] else "B"
@@ -687,11 +778,12 @@ class RunFile:
         self._guard(do)
 
     # ---------------------------------------------------------------- closing
-    def close(self, wall_time: float = 0.0, complete: bool = True, message: str | None = None):
+    def close(self, wall_time: float | None = None, complete: bool = True, message: str | None = None):
         """Close the file; a run still ``running`` becomes ``complete`` only when ``complete``
         (the requested end was reached), else ``interrupted``. A complete replacement is renamed
         over the old file; an incomplete one stays in ``RUN.h5.part`` beside the intact old file.
-        Writes the result groups, the sidecar's per-snapshot views and the sidecar; releases the lock."""
+        Writes the result groups, the sidecar's per-snapshot views and the sidecar; releases the lock.
+        ``wall_time`` [s]: None records the time since the writer opened the file."""
         if self._dead or self.f is None or not self.f.id.valid:
             return
         self._guard(self._close, wall_time, complete, message)
@@ -706,6 +798,8 @@ class RunFile:
             if not complete and not message:
                 message = "stopped before the requested end"
         times = self._snapshot_times() if self._snapshots else None
+        _check_room(self._write_path, sum(np.asarray(a).nbytes for d, _ in self._pending.values()
+                                          for a, _ in d.values()) + 1024 * self._snapshots)
         self.f.close()
         # the views of the sidecar and the result groups are new objects, which a SWMR writer may
         # not create: added in a plain session, the status last
@@ -724,7 +818,7 @@ class RunFile:
                 _snapshot_views(f, self.fields, self._snapshots, self.n)
             f.attrs["status"] = _fixed(status)
             f.attrs["message"] = _fixed(message)
-            f.attrs["wall_time"] = _fixed(float(wall_time))
+            f.attrs["wall_time"] = _fixed(float(time.perf_counter() - self._t0 if wall_time is None else wall_time))
             if status == "complete" and "replaces" in f.attrs:
                 del f.attrs["replaces"]
         if self._write_path != self.path and status == "complete":
@@ -800,6 +894,7 @@ class RunWriter(RunFile):
         self._wrote_sidecar = False
         self._pending = {}
         self._write_path = path
+        self._t0 = time.perf_counter()
         self._locks.append((_acquire_lock(path), path))
         try:
             with open_run_file(path) as f0:
@@ -907,7 +1002,7 @@ def write_xdmf(h5path: str, n: int, nsnap: int, fields, times, per_snapshot: boo
              '<Grid Name="run" GridType="Collection" CollectionType="Temporal">']
     for s in range(nsnap):
         lines.append(f'<Grid Name="snap{s}" GridType="Uniform">')
-        lines.append(f'<Time Value="{times[s]:.9g}"/>')
+        lines.append(f'<Time Value="{float(times[s])!r}"/>')
         lines.append(f'<Topology TopologyType="Polyvertex" NumberOfElements="{n}" NodesPerElement="1">'
                      f'<DataItem Dimensions="{n} 1" Format="HDF" NumberType="Int" Precision="{vt}">'
                      f"{base}:/static/vertices</DataItem></Topology>")
@@ -987,6 +1082,8 @@ def verify_run_file(path) -> list[str]:
     unchecked, bad = [], []
 
     def visit(name, obj):
+        if obj is None and not bad:
+            bad.append((name, "the object cannot be opened"))
         if bad or not isinstance(obj, h5py.Dataset) or obj.is_virtual or name.startswith("xdmf/"):
             return
         if not obj.fletcher32:
@@ -1033,21 +1130,31 @@ def read_run(path) -> dict:
 _LAYOUT = ("static", "series", "fields", "checkpoint", "xdmf")
 
 
+def _items(group, path: str):
+    """The members of ``group``; one that cannot be opened (a corrupted link) is a corrupted file."""
+    out = []
+    for k, v in group.items():
+        if v is None:
+            raise UserError(f"corrupted run file ({group.name}/{k} cannot be opened)", path)
+        out.append((k, v))
+    return out
+
+
 def _read_open_run(f, path: str) -> dict:
     _check_schema(f, path)
     out = {"attrs": {k: _text(v) for k, v in f.attrs.items()}}
     st = f["static"]
     out["static"] = {"positions": st["positions"][:], "volumes": st["volumes"][:],
-                     "groups": {k: v[:] for k, v in st["groups"].items()},
+                     "groups": {k: v[:] for k, v in _items(st["groups"], path)},
                      "material": {k: _text(v) for k, v in st["material"].attrs.items()},
                      "bonds": dict(st["bonds"].attrs),
                      "driven_groups": [s.decode() for s in st.attrs["driven_groups"]]}
-    out["series"] = {k: v[:] for k, v in f["series"].items()}
-    out["fields"] = {k: v[:] for k, v in f["fields"].items()}
+    out["series"] = {k: v[:] for k, v in _items(f["series"], path)}
+    out["fields"] = {k: v[:] for k, v in _items(f["fields"], path)}
     out["units"] = {f"series/{k}": _text(v.attrs["units"]) for k, v in f["series"].items()}
     out["units"].update({f"fields/{k}": _text(v.attrs["units"]) for k, v in f["fields"].items()})
     out["results"] = {}
-    for name, g in f.items():
+    for name, g in _items(f, path):
         if name in _LAYOUT or not isinstance(g, h5py.Group):
             continue
         res = {k: v[:] for k, v in g.items() if isinstance(v, h5py.Dataset)}

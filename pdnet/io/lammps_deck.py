@@ -184,10 +184,12 @@ def write_lammps_deck(folder, body: Body, material, *, drivers, initial_velocity
     """
     folder = os.fspath(folder)
     deck_path, data_path = os.path.join(folder, DECK_FILE), os.path.join(folder, DATA_FILE)
+    if os.path.exists(folder) and not os.path.isdir(folder):
+        raise DeckError(f"{folder}: exists and is not a folder (give a folder for {DATA_FILE} and {DECK_FILE})")
     if not overwrite:
         for p in (deck_path, data_path):
             if os.path.exists(p):
-                raise DeckError(f"{p} exists and is kept (pdnet export --force, or overwrite=True, replaces it)")
+                raise DeckError(f"{p} exists and is kept (pdnet export --overwrite, or overwrite=True, replaces it)")
     if int(steps) != steps or steps < 0:
         raise DeckError(f"steps must be a non-negative integer, got {steps!r}")
     n = body.n
