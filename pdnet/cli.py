@@ -266,7 +266,13 @@ def _material_line(mat: dict) -> str:
         names = names.split(",") if isinstance(names, str) else list(names)
         c = np.atleast_1d(mat["family_c"])
         s0 = np.atleast_1d(mat["family_s0"])
-        fams = "; ".join(f"{nm} c {ci:.4g} N/m^6 s0 {si:.4g}" for nm, ci, si in zip(names, c, s0))
+        if len(c) <= 4:
+            fams = "; ".join(f"{nm} c {ci:.4g} N/m^6 s0 {si:.4g}" for nm, ci, si in zip(names, c, s0))
+        else:                       # a mat's table (a family per strength level): its ranges
+            fin = s0[np.isfinite(s0)]
+            fams = (f"{', '.join(names[:3])}, ...; c {c.min():.4g}..{c.max():.4g} N/m^6, s0 "
+                    + (f"{fin.min():.4g}..{fin.max():.4g}" if fin.size else "-")
+                    + (f", {np.count_nonzero(~np.isfinite(s0))} unbreakable" if fin.size < s0.size else ""))
         return (f"{len(c)} bond families ({fams}), density {mat['density']:.6g} kg/m^3, "
                 f"wave speed {mat['wave_speed']:.4g} m/s")
     if "c" in mat:

@@ -161,7 +161,7 @@ def test_run_file_is_self_describing(tmp_path):
     assert run["fields"]["displacement"].shape == (3, sim.body.n, 3)
     np.testing.assert_allclose(run["fields"]["displacement"][-1], sim.displacements)
     xdmf = (tmp_path / "r.xdmf").read_text()
-    assert xdmf.count("<Grid Name=\"snap") == 3 and "r.h5:/fields/damage" in xdmf
+    assert xdmf.count("<Grid Name=\"snap") == 3 and "r.h5:/xdmf/damage/2" in xdmf   # snapshot 2 of /fields/damage
 
 
 def test_time_step_above_bound_warns_and_blow_up_is_reported(tmp_path):
