@@ -387,3 +387,13 @@ def test_export_replaces_with_overwrite_and_refuses_a_file_as_folder(tmp_path, c
     assert status == 2
     line = _one_line(err, str(taken), "not a folder")
     assert "Errno" not in line and taken.read_text() == "mine"
+
+
+def test_mdparams_plots_into_a_file_is_one_line(tmp_path):
+    from mdparams.errors import MDParamsError
+    from mdparams.plots import write_plots
+    taken = tmp_path / "plots"
+    taken.write_text("mine")
+    with pytest.raises(MDParamsError, match="plots: exists and is not a folder"):
+        write_plots(None, taken)
+    assert taken.read_text() == "mine"
