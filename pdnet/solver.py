@@ -724,8 +724,10 @@ class Simulation:
             series step), so that :func:`pdnet.protocols.resume` can continue it
             bit for bit. ``scene_text`` (the scene TOML) is stored for ``pdnet run --resume``.
         progress : a progress bar (None: when stderr is a terminal and the run is long).
-        overwrite : replace an existing ``output`` (atomically, when the run ends); without it
-            an existing file is refused.
+        overwrite : replace an existing ``output`` (or its XDMF sidecar); without it an existing
+            file is refused. The new run is written to ``output + ".part"`` and renamed over the
+            old file only when it is complete; a run that stops stays there (resumable with
+            :func:`pdnet.protocols.resume`, which renames it when it completes).
 
         Raises :class:`BlowUpError` on non-finite or runaway values, after closing
         the file with what was written (status ``failed``). SIGINT and SIGTERM stop the run

@@ -953,6 +953,8 @@ class RunWriter(RunFile):
             self.f.attrs["message"] = _fixed("")
             self.f.swmr_mode = True
             self.f.flush()
+            if self._snapshots and self._write_path == self.path:
+                self._write_sidecar(per_snapshot=False)     # the views are rebuilt when the file closes
         self._guard(do)
 
     def record_dt_change(self, run_opts: dict, dt_changes: list, dt: float):

@@ -244,3 +244,19 @@ def test_every_stored_dataset_has_a_checksum(tmp_path):
         stored = {k: v for k, v in ds.items() if not v[0]}
         assert stored and all(ck for _, ck in stored.values()), [k for k, v in stored.items() if not v[1]]
         assert all(k.startswith("xdmf/") for k, v in ds.items() if v[0])
+
+
+def test_fibre_test_writes_its_run_file(tmp_path, capsys):
+    """The paper's single PD fibre (section 3.2) through fibre_test(output=...): the force curve in
+    /curve is the one returned, the snapshots show the break."""
+    from pdnet.paper.data import FIBRE as PAPER_FIBRE
+    from pdnet.protocols import fibre_test
+    mat = pdnet.PMB(0.6819e27, 15e-6, 0.00148, density=1250.0)
+    out = tmp_path / "f.h5"
+    r = fibre_test(mat, **PAPER_FIBRE, output=str(out))
+    run = pdnet.read_run(out)
+    assert r["path"] == str(out) and run["attrs"]["status"] == "complete"
+    np.testing.assert_array_equal(run["results"]["curve"]["force"], r["force"])
+    assert run["fields"]["damage"][-1].max() > 0 and run["series"]["step"][-1] == r["steps"]
+    _check_readers(out, run)
+    assert "PMB c 6.819e+26 N/m^6" in _info(capsys, out)
