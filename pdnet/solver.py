@@ -734,8 +734,10 @@ class Simulation:
             series step), so that :func:`pdnet.protocols.resume` can continue it
             bit for bit. ``scene_text`` (the scene TOML) is stored for ``pdnet run --resume``.
         progress : a progress bar (None: when stderr is a terminal and the run is long).
-        overwrite : replace an existing ``output`` (atomically, when the run ends); without it
-            an existing file is refused.
+        overwrite : replace an existing ``output`` (or its XDMF sidecar); without it an existing
+            file is refused. The new run is written to ``output + ".part"`` and renamed over the
+            old file only when it is complete; a run that stops stays there (resumable with
+            :func:`pdnet.protocols.resume`, which renames it when it completes).
 
         Raises :class:`BlowUpError` on non-finite or runaway values, after closing
         the file with what was written (status ``failed``). SIGINT and SIGTERM stop the run
@@ -753,6 +755,8 @@ class Simulation:
         if int(steps) != steps or steps < 0:
             raise ValueError(f"steps must be a non-negative integer, got {steps!r}")
         steps = int(steps)
+        if self.step + steps >= 2**62:          # the step counters are 64-bit integers
+            raise ValueError(f"steps = {steps} is more than the 2**62 steps a run can count")
         if observers is None:
             observers = self._keyword_observers(steps, output, 100 if every is None else every, fields_every,
                                                 fields, progress, checkpoint_every, checkpoint_minutes,
