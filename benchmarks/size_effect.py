@@ -7,10 +7,13 @@ gauge, not at the clamps), for two arrangements: random2d (isotropic in-plane fi
 lie) and aligned with a 10 deg normal spread about the load (aligned electrospun mats); each pulled
 to failure by the implicit event-driven solver (pdnet.protocols.fracture_mat). For each size D and
 seed: the intact mat (sigma_0, E) and a centre crack 2a = 0.4 D (a/W = 0.4, the paper's); at the
-notch-sensitivity size also a/W = 0.1 ... 0.5.
+notch-sensitivity size also a/W = 0.1 ... 0.5. Sizes 25-200 um x 3 seeds; --one adds an
+intact and an a/W = 0.4 mat of one size and seed to the rows file (the 400 um mats: 86 000 points,
+minutes each), which the tables then include.
 
-    .venv/bin/python benchmarks/size_effect.py --aligned-sizes 3   # the study of docs/fracture.md
+    .venv/bin/python benchmarks/size_effect.py                     # the study of docs/fracture.md
     .venv/bin/python benchmarks/size_effect.py --quick             # 50-200 um, 2 seeds
+    .venv/bin/python benchmarks/size_effect.py --one 400 1         # one more size and seed (both arrangements' rows file)
 
 Each row is kept in benchmarks/data/size_effect_rows.jsonl as it is made; a rerun reuses the rows
 of the same inputs (--fresh runs them all again).
@@ -75,7 +78,7 @@ def study(arrangement, sizes, seeds, ratios, notch_size, log, cache):
             for line in fh:
                 r = json.loads(line)
                 done[(r["arrangement"], r["D"], r["seed"], r["a_over_W"])] = r
-    rows = []
+    rows = [r for k, r in done.items() if k[0] == arrangement and k[1] not in sizes and k[3] in (0.0, 0.4)]
     for D in sizes:
         for seed in seeds:
             for r in ([0.0, 0.4] if D != notch_size else [0.0] + list(ratios)):
@@ -160,7 +163,7 @@ def figures(results, outdir):
             "k:", label=f"LEFM, K through {name0}'s a/W = 0.1")
     ax.set_xlabel("a/W (centre crack 2a in a mat of width 2W)")
     ax.set_ylabel("notched strength / unnotched strength")
-    ax.set_title("Notch sensitivity of fibre mats (quasi-static)")
+    ax.set_title("Notch sensitivity of fibre mats (quasi-static; mean +- 1 sd of 3 seeds)", fontsize=10)
     ax.set_ylim(0, 1.1)
     ax.legend(fontsize=7)
     fig.tight_layout()
@@ -182,9 +185,17 @@ def figures(results, outdir):
         ax.plot(D * 1e6, 0.6 * s0 / 1e6, ls="--", color=l[0].get_color(), alpha=0.6, label=f"{name}: 0.6 sigma_0 (net section)")
     ax.set_xscale("log")
     ax.set_yscale("log")
+    from matplotlib.ticker import FixedLocator, NullLocator, ScalarFormatter
+    sizes = sorted({v["D"] * 1e6 for res in results.values() for v in res["analysis"]["sizes"].values()})
+    ax.xaxis.set_major_locator(FixedLocator(sizes))
+    ax.xaxis.set_minor_locator(NullLocator())
+    ax.xaxis.set_major_formatter(ScalarFormatter())
+    ax.yaxis.set_major_locator(FixedLocator([0.5, 1, 2, 3, 5, 8, 12]))
+    ax.yaxis.set_minor_locator(NullLocator())
+    ax.yaxis.set_major_formatter(ScalarFormatter())
     ax.set_xlabel("mat width D = 2W [um]")
     ax.set_ylabel("notched strength sigma_N [MPa]")
-    ax.set_title("Size effect of notched fibre mats (a/W = 0.4)")
+    ax.set_title("Size effect of notched fibre mats (a/W = 0.4; mean +- 1 sd of the seeds)", fontsize=10)
     ax.legend(fontsize=6)
     fig.tight_layout()
     fig.savefig(os.path.join(outdir, "size_effect.png"), dpi=130)
@@ -198,8 +209,24 @@ def main(argv=None):
     p.add_argument("--out", default=os.path.join(HERE, "data", "size_effect.json"))
     p.add_argument("--aligned-sizes", type=int, default=4, help="how many of the sizes the aligned mats take")
     p.add_argument("--fresh", action="store_true", help="run every row again (default: reuse the rows file)")
+    p.add_argument("--figures-only", action="store_true", help="redraw the figures from the data file")
+    p.add_argument("--one", nargs=2, type=float, metavar=("D_UM", "SEED"),
+                   help="run the intact and a/W = 0.4 random2d mats of one size and seed into the rows file, then stop")
     a = p.parse_args(argv)
-    sizes = [50e-6, 100e-6, 200e-6] if a.quick else [50e-6, 100e-6, 200e-6, 400e-6]
+    if a.figures_only:
+        with open(a.out) as fh:
+            figures(json.load(fh)["results"], a.figures)
+        return
+    if a.one:
+        cache = os.path.splitext(a.out)[0] + "_rows.jsonl"
+        for r in (0.0, 0.4):
+            row = one(a.one[0] * 1e-6, int(a.one[1]), r, "random2d", stop_fraction=0.5)
+            with open(cache, "a") as fh:
+                fh.write(json.dumps(row, default=float) + "\n")
+            print(f"D {a.one[0]:.0f} um seed {int(a.one[1])} a/W {r}: sigma {row['peak_stress'] / 1e6:.3f} MPa, "
+                  f"{row['points']} points, {row['events']} events, {row['wall_time']:.1f} s, initiation {row['initiation']}")
+        return
+    sizes = [50e-6, 100e-6, 200e-6] if a.quick else [25e-6, 50e-6, 100e-6, 200e-6]
     seeds = [1, 2] if a.quick else [1, 2, 3]
     ratios = [0.1, 0.2, 0.3, 0.4, 0.5]
     notch_size = 100e-6
