@@ -49,7 +49,7 @@ def mat(D, seed=1, a_over_W=0.0):
 def _adr(D, limit, q):
     m, _ = mat(D, 1, 0.4)
     t0 = time.perf_counter()
-    r = break_quasi_static(m, max_strain=3 * FIBRE.failure_strain, steps=30, tol=1e-6)
+    break_quasi_static(m, max_strain=3 * FIBRE.failure_strain, steps=30, tol=1e-6)
     q.put(time.perf_counter() - t0)
 
 
