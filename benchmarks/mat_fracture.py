@@ -69,8 +69,8 @@ def main(argv=None):
     t0 = time.perf_counter()
     dyn = pull_mat(m, strain_rate=rate, max_strain=3 * FIBRE.failure_strain, every=20)
     Y = time.perf_counter() - t0
-    q = mp.get_context("fork").Queue()
-    proc = mp.get_context("fork").Process(target=_adr, args=(D, a.adr_limit, q))
+    q = mp.get_context("spawn").Queue()
+    proc = mp.get_context("spawn").Process(target=_adr, args=(D, a.adr_limit, q))
     t0 = time.perf_counter()
     proc.start()
     proc.join(a.adr_limit)
