@@ -12,6 +12,8 @@
 Every mode prints a table (and appends its rows to benchmarks/data/fibre_mats.json, keyed by mode);
 the fibre is the shipped pristine MD fibre at the README's LJ scales (benchmarks/fibre_model.py).
 Mats: 2W = 2L = ``--size`` um (default 100), t = 5 um, d = 2 um, phi = 0.2, random2d unless said.
+E_affine is the affine modulus of uniaxial strain (``lateral="clamped"``: the grips hold x and z);
+``E_affine_free`` that of uniaxial stress, beside it.
 """
 from __future__ import annotations
 
@@ -43,7 +45,9 @@ def run(f, size, *, arrangement="random2d", transits=20, seed=1, **kw):
     r = pull_mat(m, strain_rate=rate, max_strain=3 * f.failure_strain, every=20)
     pk, epk = r.peak
     E = young_modulus(r.curve, strain_window=(0.05 * f.failure_strain, 0.5 * epk)).E
-    Eaff = m.affine_modulus()
+    # pull_mat's grips hold x and z: the affine reference is that of uniaxial strain (clamped)
+    Eaff = m.affine_modulus(lateral="clamped")
+    Eaff_free = m.affine_modulus(lateral="free")
     c = r.curve
     work = float(np.trapezoid(c.stress, c.strain)) if hasattr(np, "trapezoid") else float(np.trapz(c.stress, c.strain))
     area = size[0] * size[2]
@@ -54,7 +58,8 @@ def run(f, size, *, arrangement="random2d", transits=20, seed=1, **kw):
     at_grips = float((dmg & near).sum() / max(dmg.sum(), 1))
     return {"damage_share_at_grips": at_grips, "arrangement": arrangement, "phi": m.info.phi, "n_fibres": m.info.n_fibres, "points": r.n_points,
             "bonds": r.n_bonds, "steps": r.steps, "dt": r.dt, "build_s": build, "wall_s": r.wall_time,
-            "E": E, "E_affine": Eaff, "E_over_affine": E / Eaff, "strength": pk, "strain_at_peak": epk,
+            "E": E, "E_affine": Eaff, "E_over_affine": E / Eaff,
+            "E_affine_free": Eaff_free, "E_over_affine_free": E / Eaff_free, "strength": pk, "strain_at_peak": epk,
             "work_of_fracture": work, "broken_bond_energy_per_area": r.extra["broken_bond_energy"] / area,
             "crossings_per_fibre": m.info.crossings_per_fibre, "mean_free_segment": m.info.mean_free_segment,
             "G_break_over_G0": m.info.G_break_over_G0, "stopped": r.stopped, "spacing": m.info.spacing,

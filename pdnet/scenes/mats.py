@@ -338,31 +338,54 @@ class FibreMat:
     info: MatInfo
     fibre_of_point: np.ndarray
 
-    def affine_modulus(self, axis: int = 1, plane_stress: bool = True) -> float:
-        """E along ``axis`` of the affine (Cox) network of these fibres: phi_fibres E_f / S_aaaa [Pa].
+    def affine_modulus(self, axis: int = 1, *, lateral: str = "clamped", plane_stress: bool = True) -> float:
+        """E along ``axis`` of the affine (Cox) network of these fibres [Pa] (see :func:`affine_modulus`).
+
+        ``lateral="clamped"`` (the default): uniaxial strain, ``phi_fibres E_f <n_axis^4>``, the
+        reference of :func:`pdnet.protocols.pull_mat`, whose grips hold x and z;
+        ``lateral="free"``: uniaxial stress (the mat free to contract across the load).
 
         ``phi_fibres`` is the fibres' own volume fraction ``A sum(l) / V``: where two fibres of one
         layer cross, both keep their whole section through the crossing, so the shared volume,
         counted once in ``phi``, carries load twice.
-
-        The affine stiffness ``C_ijkl = phi E_f <n_i n_j n_k n_l>`` (fibre directions weighted by
-        length) is inverted under uniaxial stress (every other stress zero): ``phi E_f / 3`` for
-        isotropic in-plane fibres, ``phi E_f / 6`` for isotropic 3D fibres, ``phi E_f`` along
-        aligned ones. With ``plane_stress`` and (nearly) in-plane fibres the through-thickness
-        components, which such fibres cannot carry, are left out.
         """
         return affine_modulus(self.info.directions, self.info.lengths, self.info.phi_fibres * self.lattice.fibre.E,
-                              axis, plane_stress)
+                              axis, lateral=lateral, plane_stress=plane_stress)
 
 
 _VOIGT = ((0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1))
+#: the lateral conditions of :func:`affine_modulus`: what the test holds across the load
+LATERAL = ("clamped", "free")
 
 
-def affine_modulus(directions, lengths, phi_E, axis: int = 1, plane_stress: bool = True) -> float:
-    """The affine (Cox) Young's modulus along ``axis`` of fibres with these directions (see FibreMat)."""
+def affine_modulus(directions, lengths, phi_E, axis: int = 1, *, lateral: str = "clamped",
+                   plane_stress: bool = True) -> float:
+    """The affine (Cox) Young's modulus along ``axis`` of fibres with these directions [units of ``phi_E``].
+
+    The affine stiffness is ``C_ijkl = phi E_f <n_i n_j n_k n_l>`` (fibre directions ``n`` weighted
+    by ``lengths``). What the modulus is depends on what the test holds across the load:
+
+    - ``lateral="clamped"`` (uniaxial strain: every other strain zero, as between grips that hold
+      the mat's width and thickness, :func:`pdnet.protocols.pull_mat`): ``C_aaaa = phi E_f <cos^4 theta>``,
+      theta the angle to the load. Closed forms: ``phi E_f`` for aligned fibres, ``3/8 phi E_f`` for
+      isotropic in-plane fibres, ``phi E_f / 5`` for isotropic 3D fibres, and
+      ``phi E_f (3 + 4 exp(-2 s^2) + exp(-8 s^2)) / 8`` for in-plane fibres with a normal angular
+      spread s [rad] about the load.
+    - ``lateral="free"`` (uniaxial stress: every other stress zero): ``1 / S_aaaa`` of the
+      inverted stiffness: ``phi E_f`` for aligned fibres, ``phi E_f / 3`` for isotropic in-plane
+      fibres, ``phi E_f / 6`` for isotropic 3D fibres. With ``plane_stress`` and (nearly) in-plane
+      fibres the through-thickness components, which such fibres cannot carry, are left out.
+
+    The clamped modulus is the larger (it bounds the free one), and the affine network bounds the
+    real one under the same conditions.
+    """
+    if lateral not in LATERAL:
+        raise ValueError(f"lateral must be one of {LATERAL} (uniaxial strain, uniaxial stress), got {lateral!r}")
     n = np.asarray(directions, dtype=float)
     w = np.asarray(lengths, dtype=float)
     w = w / w.sum()
+    if lateral == "clamped":
+        return float(phi_E * np.sum(w * n[:, axis] ** 4))
     C = np.zeros((6, 6))
     for a, (i, j) in enumerate(_VOIGT):
         for b, (k, l) in enumerate(_VOIGT):
@@ -426,20 +449,26 @@ def _fibre_stream(arrangement, box, d, gen, spread):
 
 
 def _aligned_grid(box, d, phi):
-    """Straight fibres along y on a grid of the layers (no two overlap): (starts, ends)."""
+    """Straight fibres along y on a grid of the layers (no two touch): (starts, ends).
+
+    ``round(phi 2W t / A)`` fibres, spread over the layers as evenly as whole fibres go, on a pitch
+    ``p = 2W / (most per layer)``; neighbouring layers are staggered by half a pitch (at
+    ``(k + 1/4) p`` and ``(k + 3/4) p``, so every fibre lies inside the width), a single layer
+    sits at ``(k + 1/2) p``.
+    """
     layers = _layers(box[2], d)
     A = math.pi * d * d / 4
     nf = max(1, int(round(phi * box[0] * box[2] / A)))
-    per = int(math.ceil(nf / layers.size))
+    nl = layers.size
+    counts = [nf // nl + (1 if li < nf % nl else 0) for li in range(nl)]
+    per = max(counts)
     if box[0] / per < d:
         raise ValueError(f"aligned mat: {nf} fibres of d = {d:.3g} m do not fit side by side in "
-                         f"{layers.size} layer(s) of width {box[0]:.3g} m (phi {phi} too high)")
+                         f"{nl} layer(s) of width {box[0]:.3g} m (phi {phi} too high)")
     starts, ends = [], []
-    for li, z in enumerate(layers):
-        m = per if li < layers.size - 1 else nf - per * (layers.size - 1)
-        xs = (np.arange(m) + 0.5 + 0.5 * (li % 2)) * box[0] / per
-        xs = xs[xs < box[0]]
-        for x in xs:
+    for li, (z, m) in enumerate(zip(layers, counts)):
+        shift = 0.5 if nl == 1 else 0.25 + 0.5 * (li % 2)
+        for x in (np.arange(m) + shift) * box[0] / per:
             starts.append([x, 0.0, z])
             ends.append([x, box[1], z])
     return np.array(starts), np.array(ends)

@@ -2,7 +2,7 @@
 
 References: E_f A and E_f pi d^4/64 of a circular fibre (closed forms), sigma_f (the fibre's input
 strength), phi E_f and phi sigma_f of fibres in parallel (rule of mixtures), the affine (Cox)
-modulus phi E_f / 3 of isotropic in-plane fibres.
+modulus of isotropic in-plane fibres (3/8 phi E_f clamped, 1/3 free), the aligned grid's fibre count.
 """
 from __future__ import annotations
 
@@ -101,13 +101,55 @@ def test_aligned_mat_is_fibres_in_parallel():
 
 
 def test_affine_modulus_closed_forms():
-    """Cox: phi E_f / 3 for isotropic in-plane fibres, phi E_f / 6 for isotropic 3D fibres."""
+    """Cox, both lateral conditions, against closed forms of <n n n n>.
+
+    Uniaxial strain (clamped): C_yyyy = phi E_f <cos^4 theta>; isotropic in-plane fibres average
+    cos^4 over theta uniform in [0, pi): 3/8; isotropic 3D fibres <n_y^4> = 1/5; in-plane fibres
+    with a normal spread s about y: cos^4 = (3 + 4 cos 2t + cos 4t) / 8 and <cos k t> = exp(-k^2 s^2 / 2)
+    give (3 + 4 exp(-2 s^2) + exp(-8 s^2)) / 8. Uniaxial stress (free): the in-plane compliance of
+    C_xxxx = C_yyyy = 3/8, C_xxyy = C_xyxy = 1/8 gives S_yyyy = 3 (E = phi E_f / 3); 3D: 1/6.
+    Aligned fibres: both phi E_f.
+    """
     th = np.linspace(0, np.pi, 3601)[:-1]
     n2 = np.column_stack([np.cos(th), np.sin(th), np.zeros_like(th)])
-    assert affine_modulus(n2, np.ones(th.size), 1.0) == pytest.approx(1 / 3, rel=1e-6)
+    w = np.ones(th.size)
+    assert affine_modulus(n2, w, 1.0, lateral="free") == pytest.approx(1 / 3, rel=1e-6)
+    assert affine_modulus(n2, w, 1.0, lateral="clamped") == pytest.approx(3 / 8, rel=1e-6)
+    assert affine_modulus(n2, w, 1.0) == affine_modulus(n2, w, 1.0, lateral="clamped")     # the default
     g = np.random.default_rng(0).standard_normal((400_000, 3))
     n3 = g / np.linalg.norm(g, axis=1)[:, None]
-    assert affine_modulus(n3, np.ones(len(n3)), 1.0, plane_stress=False) == pytest.approx(1 / 6, rel=0.01)
+    assert affine_modulus(n3, np.ones(len(n3)), 1.0, lateral="free", plane_stress=False) == pytest.approx(1 / 6, rel=0.01)
+    assert affine_modulus(n3, np.ones(len(n3)), 1.0, lateral="clamped") == pytest.approx(1 / 5, rel=0.01)
+    y = np.tile([0.0, 1.0, 0.0], (5, 1))
+    for lateral in ("clamped", "free"):
+        assert affine_modulus(y, np.ones(5), 7.0, lateral=lateral) == pytest.approx(7.0, rel=1e-9)
+    for spread in (10.0, 20.0, 30.0):
+        s = math.radians(spread)
+        t = np.linspace(-8 * s, 8 * s, 20001)                  # angle to y, weighted by its normal density
+        n = np.column_stack([np.sin(t), np.cos(t), np.zeros_like(t)])
+        ref = (3 + 4 * math.exp(-2 * s * s) + math.exp(-8 * s * s)) / 8
+        assert affine_modulus(n, np.exp(-0.5 * (t / s) ** 2), 1.0) == pytest.approx(ref, rel=1e-6)
+        assert affine_modulus(n, np.exp(-0.5 * (t / s) ** 2), 1.0, lateral="free") < ref
+    with pytest.raises(ValueError, match="lateral"):
+        affine_modulus(n2, w, 1.0, lateral="stress")
+
+
+@pytest.mark.parametrize("size", [(100e-6, 20e-6, 5e-6), (60e-6, 20e-6, 5e-6), (90e-6, 20e-6, 7.5e-6),
+                                  (30e-6, 20e-6, 10e-6), (40e-6, 20e-6, 2.5e-6)])
+def test_aligned_grid_places_the_fibres_it_claims(size):
+    """round(phi 2W t / A) fibres, all inside the width, none touching: an even count per layer used to
+    drop the second layer's last fibre (it landed on x = 2W), and fewer fibres than layers x per-layer
+    placed too many."""
+    d = 2.5e-6
+    m = fibre_mat(size, FIBRE, diameter=d, arrangement="aligned", phi=0.2, grip_width=4e-6, phi_samples=2000)
+    A = math.pi * d * d / 4
+    nf = round(0.2 * size[0] * size[2] / A)
+    assert m.info.n_fibres == nf
+    assert m.info.phi == pytest.approx(nf * A / (size[0] * size[2]), rel=1e-9)
+    assert abs(m.info.phi - 0.2) <= 0.5 * A / (size[0] * size[2]) + 1e-12
+    x = m.body.positions[:, 0]
+    assert x.min() > 0 and x.max() < size[0]
+    assert m.info.crossings_per_fibre == 0
 
 
 @pytest.mark.parametrize("arrangement", ["random2d", "random3d"])
