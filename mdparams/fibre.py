@@ -55,6 +55,10 @@ def axis_index(axis: str | int) -> int:
     raise MDParamsError(f"axis must be x, y or z, not {axis!r}")
 
 
+#: the keyword that names the fibre axis, and the flag of ``mdparams analyze`` for it
+_AXIS_FLAG = {"axis=": "--axis"}
+
+
 def fibre_axis(log: LammpsLog | None, given: str | None = None) -> str:
     """The fibre axis: the box length changed by ``fix deform`` in the log, else ``given``.
 
@@ -80,8 +84,10 @@ def fibre_axis(log: LammpsLog | None, given: str | None = None) -> str:
         return found.pop()
     where = log.path if log is not None else None
     if not found:
-        raise MDParamsError("no 'fix deform' of a box length in the log: give the fibre axis (--axis)", where)
-    raise MDParamsError(f"fix deform changes several box lengths ({', '.join(sorted(found))}): give --axis", where)
+        raise MDParamsError("no 'fix deform' of a box length in the log: give the fibre axis (axis=)", where,
+                            flags=_AXIS_FLAG)
+    raise MDParamsError(f"fix deform changes several box lengths ({', '.join(sorted(found))}): give axis=", where,
+                        flags=_AXIS_FLAG)
 
 
 def _fractional(positions: np.ndarray, box: Box) -> np.ndarray:

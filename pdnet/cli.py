@@ -14,7 +14,8 @@ commands:
   run --resume RUN.h5        continue an interrupted run from its last checkpoint
   info RUN.h5                summarise a run file
   export SCENE.toml -o DIR   the scene as a LAMMPS data file and deck (pair peri/pmb, runs with MPI)
-  paper [-o REPORT] [--model fibres|paper] [--quick|--full] [--md-pristine DIR --md-doped DIR --lj-scales S E M]
+  paper [-o REPORT] [--model fibres|paper] [--quick|--full] [--arrangement random3d|random2d] [--spread DEG]
+        [--md-pristine DIR --md-doped DIR --lj-scales S E M]
                              the paper's chain: MD fibre -> fibre-resolved (or point-cloud) mats -> report
   paper-table [-o DIR] [--fibres M] [--runs intact,mode1,mixed] ...
                              the four Table 2 cases with the paper's PMB constants, beside its values
@@ -28,6 +29,19 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str):  # noqa: D401 - argparse API
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+    def format_help(self) -> str:
+        """The help opens with what the command does (its description), then the usage and options."""
+        formatter = self._get_formatter()
+        formatter.add_text(self.description)
+        formatter.add_usage(self.usage, self._actions, self._mutually_exclusive_groups)
+        for group in self._action_groups:
+            formatter.start_section(group.title)
+            formatter.add_text(group.description)
+            formatter.add_arguments(group._group_actions)
+            formatter.end_section()
+        formatter.add_text(self.epilog)
+        return formatter.format_help()
 
 
 def _integer(minimum: int):
@@ -53,6 +67,32 @@ def _positive(text: str) -> float:
     if not (math.isfinite(x) and x > 0):
         raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
     return x
+
+
+def _angle(text: str) -> float:
+    """argparse type: an angle in [0, 90] deg."""
+    import math
+    try:
+        x = float(text)
+    except ValueError:
+        x = float("nan")
+    if not (math.isfinite(x) and 0 <= x <= 90):
+        raise argparse.ArgumentTypeError(f"expected an angle in [0, 90] deg, got {text!r}")
+    return x
+
+
+_PAPER_DESC = """Reproduce the paper's chain in one command: the nanofibre's properties (Table 1, or mdparams'
+analysis of your LAMMPS runs) -> aligned and random mats, pristine and Ag-doped, each pulled
+intact, with a mode-I crack and with an inclined crack -> a report (summary.md / summary.html,
+results.json, figures, run files) with E, strength, K_IC, K_IIC and the crack angle beside the
+paper's Table 2. Stages are files in REPORT/stages/: a second run reuses what did not change.
+
+examples:
+  pdnet paper -o report/                          # quick mats, the paper's Table 1 fibres
+  pdnet paper -o report/ --arrangement random2d   # random mats of fibres lying in layers
+  pdnet paper -o report/ --full                   # the paper's 500 x 500 x 5 um mats (hours)
+  NUMBA_NUM_THREADS=1 pdnet paper -o report/      # on a small machine that other jobs share
+"""
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -90,7 +130,8 @@ def _parser() -> argparse.ArgumentParser:
     pt = sub.add_parser("paper-table", add_help=False,
                         help="Table 2: E, strength, K_IC, K_IIC, theta_0 of the four network cases")
     pt.add_argument("args", nargs=argparse.REMAINDER, help="options of pdnet.paper.table (see --help)")
-    pp = sub.add_parser("paper", help="the paper's pipeline: fibre parameters -> mats -> Table 2 -> report")
+    pp = sub.add_parser("paper", help="the paper's pipeline: fibre parameters -> mats -> Table 2 -> report",
+                        description=_PAPER_DESC, formatter_class=argparse.RawDescriptionHelpFormatter)
     pp.add_argument("-o", "--output", default="paper_report", help="report folder (default paper_report)")
     pp.add_argument("--model", choices=("fibres", "paper"), default="fibres",
                     help="fibres: fibre-resolved mats of the fibre's E, strength and G0 (default); paper: the "
@@ -108,6 +149,12 @@ def _parser() -> argparse.ArgumentParser:
     pp.add_argument("--lj-scales", nargs=3, metavar=("SIGMA", "EPSILON", "MASS"),
                     help="the LJ units (LJ runs only), SI numbers or with units, e.g. '0.5 nm' '4e-21 J' '1.66e-25 kg' "
                          "(as mdparams analyze --lj-scales)")
+    pp.add_argument("--arrangement", choices=("random3d", "random2d"), default="random3d",
+                    help="--model fibres: the paper's random mats as random3d (its face-pair rule, default) or "
+                         "random2d (isotropic fibres lying in layers, as electrospun mats are)")
+    pp.add_argument("--spread", type=_angle, default=0.0, metavar="DEG",
+                    help="--model fibres: the aligned fibres' normal angular spread about the load [deg] "
+                         "(default 0: a grid of parallel fibres; > 0: random positions)")
     pp.add_argument("--fibres", type=_integer(1), default=None,
                     help="--model paper: fibres per face pair (overrides --quick/--full)")
     pp.add_argument("--seed", type=_integer(0), default=1, help="random network seed (default 1)")
@@ -179,7 +226,7 @@ def _cmd_run(args) -> int:
     t0 = time.perf_counter()
     try:
         sim, res = scene.run(output=args.output, progress=None if not args.quiet else False,
-                             overwrite=args.overwrite)
+                             overwrite=args.overwrite, arrangement=args.arrangement, spread=args.spread)
     except BlowUpError as e:
         return _fail(f"{e} (run file kept: {e.path})")
     except KeyboardInterrupt:
@@ -328,6 +375,9 @@ def _paper_arguments(args):
             raise UserError(f"--md-types: LAMMPS atom types are integers >= 1, got {args.md_types!r}")
     if args.seed < 0:
         raise UserError(f"--seed must be an integer >= 0, got {args.seed}")
+    if args.model != "fibres" and (args.arrangement != "random3d" or args.spread != 0):
+        raise UserError("--arrangement and --spread belong to --model fibres (the paper's point-cloud networks "
+                        "have their own fibres)")
     if args.fibres is not None:
         if args.model != "paper":
             raise UserError("--fibres (fibres per face pair) belongs to --model paper; the fibre-resolved "
@@ -375,11 +425,11 @@ def _paper(args) -> int:
     try:
         pipe = Pipeline(args.output, mode="full" if args.full else "quick", md=md, lj_scales=lj, md_types=types,
                         seed=args.seed, fibres=args.fibres, model=args.model, log=lambda s: print(s, flush=True),
-                        overwrite=args.overwrite)
+                        overwrite=args.overwrite, arrangement=args.arrangement, spread=args.spread)
         pipe.run(from_stage=args.from_stage)
         args.finished = True
     except PipelineError as e:
-        raise UserError(str(e)) from None
+        raise UserError(e.cli_message) from None       # the message with the flags of pdnet paper
     except PipelineStopped as e:
         print(f"pdnet: {args.output}: {e}", file=sys.stderr)
         return e.status

@@ -299,6 +299,11 @@ def _plot(res: EnsembleResult, vary_keys: list):
     fig.savefig(os.path.join(res.out_dir, "distributions.png"), dpi=120)
 
 
+#: the keywords of :func:`ensemble` its messages name, and the flags of ``pdnet ensemble`` for them
+_FLAGS = {"scheduler=": "--scheduler ", "n_workers": "--workers", "numba_threads": "--numba-threads",
+          "timeout must": "--timeout must", "max_tasks=N": "--max-tasks N"}
+
+
 def _check_scheduler(address: str, timeout: float) -> None:
     """Refuse a scheduler address that does not answer as a Dask scheduler within ``timeout`` s.
 
@@ -313,7 +318,7 @@ def _check_scheduler(address: str, timeout: float) -> None:
     try:
         port = int(port)
     except ValueError:
-        raise UserError(f"--scheduler {address!r}: expected host:port or tcp://host:port") from None
+        raise UserError(f"scheduler={address!r}: expected host:port or tcp://host:port", flags=_FLAGS) from None
     t0 = time.monotonic()
     closed = False
     try:
@@ -328,21 +333,24 @@ def _check_scheduler(address: str, timeout: float) -> None:
                     break
                 head += chunk
     except socket.timeout:
-        raise UserError(f"--scheduler {address}: no answer within {timeout:g} s (not a Dask scheduler?)") from None
+        raise UserError(f"scheduler={address!r}: no answer within {timeout:g} s (not a Dask scheduler?)",
+                        flags=_FLAGS) from None
     except ConnectionResetError:
         closed = True
         head = b""
     except OSError as e:
-        raise UserError(f"--scheduler {address}: cannot connect ({e.strerror or e})") from None
+        raise UserError(f"scheduler={address!r}: cannot connect ({e.strerror or e})", flags=_FLAGS) from None
     if len(head) < 8 and closed:
-        raise UserError(f"--scheduler {address}: closed the connection after {time.monotonic() - t0:.2g} s "
-                        f"{'without a word' if not head else f'after {len(head)} bytes'} (not a Dask scheduler?)")
+        raise UserError(f"scheduler={address!r}: closed the connection after {time.monotonic() - t0:.2g} s "
+                        f"{'without a word' if not head else f'after {len(head)} bytes'} (not a Dask scheduler?)",
+                        flags=_FLAGS)
     if len(head) < 8:
-        raise UserError(f"--scheduler {address}: did not answer as a Dask scheduler within {timeout:g} s")
+        raise UserError(f"scheduler={address!r}: did not answer as a Dask scheduler within {timeout:g} s",
+                        flags=_FLAGS)
     (nbytes,) = struct.unpack("<Q", head)
     if nbytes > 1 << 26:
-        raise UserError(f"--scheduler {address}: does not answer as a Dask scheduler (its first message "
-                        f"announces {nbytes} bytes)")
+        raise UserError(f"scheduler={address!r}: does not answer as a Dask scheduler (its first message "
+                        f"announces {nbytes} bytes)", flags=_FLAGS)
 
 
 def ensemble(scene, seeds, vary=None, out_dir="ensemble", scheduler=None, n_workers=None,
@@ -362,11 +370,11 @@ def ensemble(scene, seeds, vary=None, out_dir="ensemble", scheduler=None, n_work
     max_tasks : more tasks than this are refused (a typo in a seed range).
     timeout : seconds for ``scheduler`` to answer as a Dask scheduler and for the client to connect.
     """
-    for name, v in (("workers", n_workers), ("numba_threads", numba_threads)):
+    for name, v in (("n_workers", n_workers), ("numba_threads", numba_threads)):
         if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
-            raise UserError(f"--{name.replace('_', '-')} must be a positive integer, got {v!r}")
+            raise UserError(f"{name} must be a positive integer, got {v!r}", flags=_FLAGS)
     if not (isinstance(timeout, (int, float)) and math.isfinite(timeout) and timeout > 0):
-        raise UserError(f"--timeout must be > 0 seconds, got {timeout!r}")
+        raise UserError(f"timeout must be > 0 seconds, got {timeout!r}", flags=_FLAGS)
     from .scene import builtin_scene_path, parse_scene
     path = os.fspath(scene)
     if not os.path.exists(path) and builtin_scene_path(path):
@@ -389,7 +397,7 @@ def ensemble(scene, seeds, vary=None, out_dir="ensemble", scheduler=None, n_work
         raise UserError(str(e)) from None
     if len(seeds) * len(combos) > max_tasks:
         raise UserError(f"{len(seeds)} seeds x {len(combos)} parameter combinations = {len(seeds) * len(combos)} "
-                        f"tasks, more than {max_tasks} (give --max-tasks to allow more)")
+                        f"tasks, more than {max_tasks} (give max_tasks=N to allow more)", flags=_FLAGS)
     # every varied scene is checked before a cluster starts: the tasks of an invalid combination
     # fail with its error, without running; when no combination is valid nothing starts at all
     invalid = {}

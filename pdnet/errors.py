@@ -27,16 +27,30 @@ class UserError(ValueError):
         The file concerned; the message is prefixed with it.
     line : int, optional
         1-based line number in ``path``.
+    flags : dict, optional
+        The message names Python keywords (``"overwrite=True"``); on the command line each is
+        shown as its flag (``{"overwrite=True": "--overwrite"}``): :attr:`cli_message`, which
+        :func:`run_cli` prints. Python errors name the Python keyword, the CLI names its flag.
     """
 
-    def __init__(self, message: str, path: str | PathLike | None = None, line: int | None = None):
+    def __init__(self, message: str, path: str | PathLike | None = None, line: int | None = None, *,
+                 flags: dict | None = None):
         self.path = None if path is None else str(path)
         self.line = line
         self.reason = message
+        self.flags = dict(flags or {})
         where = ""
         if self.path is not None:
             where = self.path + (f", line {line}" if line is not None else "") + ": "
         super().__init__(where + message)
+
+    @property
+    def cli_message(self) -> str:
+        """The message as the command line words it: each keyword of ``flags`` replaced by its flag."""
+        text = str(self)
+        for keyword, flag in self.flags.items():
+            text = text.replace(keyword, flag)
+        return text
 
 
 class PDNetWarning(UserWarning):
@@ -77,7 +91,7 @@ def run_cli(prog: str, command, debug: bool = False) -> int:
     except UserError as exc:
         if debug:
             raise
-        for line in str(exc).splitlines() or [""]:      # several problems (a scene): a line each
+        for line in exc.cli_message.splitlines() or [""]:      # several problems (a scene): a line each
             print(f"{prog}: error: {line}", file=sys.stderr)
         return 2
     except BrokenPipeError:              # output piped into `head`: stop quietly

@@ -152,12 +152,31 @@ class _Run:
         return self._obs
 
 
+def _unpack_mat(mat, material, boundary, bonds):
+    """(body, material, boundary, bonds) of ``Simulation(mat, boundary)``: the mat's own body,
+    material and bonds; a material or bonds given beside the mat are refused (they would replace
+    the mat's without a word)."""
+    if bonds is not None:
+        raise TypeError("Simulation(mat, ...): the mat carries its bonds; give bonds= only with a Body")
+    if isinstance(material, (PMB, Families)):
+        raise TypeError("Simulation(mat, boundary, ...): the mat carries its material; give the material only "
+                        "with a Body (Simulation(mat.body, material, boundary, bonds=mat.bonds))")
+    if material is not None:
+        if tuple(boundary):
+            raise TypeError("Simulation(mat, boundary, ...): the boundary is given twice (second argument and "
+                            "boundary=)")
+        boundary = material
+    return mat.body, mat.material, boundary, mat.bonds
+
+
 class Simulation:
     """A PMB body with boundary conditions, advanced by velocity Verlet.
 
     Parameters
     ----------
-    body : Body
+    body : Body, or a mat that carries its body, material and bonds (a
+        :class:`pdnet.scenes.FibreMat`): ``Simulation(mat, boundary, ...)`` takes it whole, the
+        second argument then being the boundary (``material`` and ``bonds`` are the mat's)
     material : PMB, or Families (each bond's constants from its family's row: give ``bonds`` with
         each bond's code, e.g. a fibre mat's; native mode, float64, no contact or volume factor)
     boundary : sequence of Velocity / BodyForce
@@ -240,14 +259,18 @@ class Simulation:
     the force sums' round-off only.
     """
 
-    def __init__(self, body: Body, material: PMB, boundary=(), *, initial_velocity=None,
+    def __init__(self, body: Body, material: PMB | Families | None = None, boundary=(), *, initial_velocity=None,
                  dt: float | None = None, safety: float = 0.8, compat: str = "native",
                  contact: bool | None = None, volume_correction: bool | None = None,
                  setup_bonds: bool | None = None, seed: int | None = None, bonds: Bonds | None = None,
                  precision: str = "float64", compact: bool = False, fast_alpha0: bool = False,
                  reorder: str | None = "morton", bond_list: str = "full", length_table: bool | None = None):
+        if not isinstance(body, Body) and all(hasattr(body, k) for k in ("body", "material", "bonds")):
+            body, material, boundary, bonds = _unpack_mat(body, material, boundary, bonds)
         if not isinstance(body, Body):
-            raise TypeError(f"body must be a pdnet.Body, got {type(body).__name__}")
+            raise TypeError(f"body must be a pdnet.Body or a mat (pdnet.scenes.FibreMat), got {type(body).__name__}")
+        if material is None:
+            raise TypeError("material is required with a Body (a PMB or Families; a mat carries its own)")
         if not isinstance(material, (PMB, Families)):
             raise TypeError(f"material must be a pdnet.PMB or pdnet.Families, got {type(material).__name__}")
         families = isinstance(material, Families)

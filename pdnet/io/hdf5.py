@@ -90,10 +90,14 @@ def check_output_path(path: str, overwrite: bool = False, inputs=()) -> None:
     if not os.access(d, os.W_OK | os.X_OK):
         raise UserError(f"{path}: the folder {d} is not writable")
     if os.path.exists(path) and not overwrite:
-        raise UserError(f"{path}: exists (give --overwrite to replace it)")
+        raise UserError(f"{path}: exists (give overwrite=True to replace it)", flags=OVERWRITE)
     side = sidecar_path(path)
     if os.path.exists(side) and os.path.exists(path) and os.path.samefile(side, path):
         raise UserError(f"{path}: its XDMF sidecar would be the file itself")
+
+
+#: the keyword that replaces an existing file, and its flag on the command line
+OVERWRITE = {"overwrite=True": "--overwrite"}
 
 
 def _acquire_lock(path: str):
@@ -277,7 +281,7 @@ class RunWriter:
         self._lock = _acquire_lock(self.path)
         if os.path.exists(self.path) and not overwrite:      # created while we waited for the lock
             _release_lock(self._lock, self.path)
-            raise UserError(f"{self.path}: exists (give --overwrite to replace it)")
+            raise UserError(f"{self.path}: exists (give overwrite=True to replace it)", flags=OVERWRITE)
         # an existing file is replaced only when the new run ends (written beside, renamed)
         self._write_path = self.path + ".part" if os.path.exists(self.path) else self.path
         try:

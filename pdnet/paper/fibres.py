@@ -28,20 +28,24 @@ import numpy as np
 
 from .data import BETA, CRACK_LENGTH, DENSITY, FIBRE_STRENGTH, FIBRE_STRENGTH_SOURCE, SIZE, STRIP
 
-__all__ = ["MODES", "PHI", "ARRANGEMENT", "DAMAGE_THRESHOLD", "Geometry", "fibre_properties", "lattice_constants",
-           "build_mat", "run_case"]
+__all__ = ["MODES", "PHI", "ARRANGEMENT", "RANDOM_ARRANGEMENTS", "DAMAGE_THRESHOLD", "Geometry", "fibre_properties",
+           "lattice_constants", "arrangement_of", "build_mat", "run_case"]
 
 #: mat sizes: the in-plane scale of the paper's mat and the fibre diameter d_f [m]
 MODES = {"quick": {"scale": 0.2, "diameter": 2.5e-6}, "full": {"scale": 1.0, "diameter": 2e-6}}
 #: solid volume fraction (electrospun mats are 70-90 % porous)
 PHI = 0.2
-#: the paper's orientation -> the fibre_mat arrangement
+#: the paper's orientation -> the fibre_mat arrangement (the defaults; ``pdnet paper --arrangement``
+#: picks the random one, ``--spread`` spreads the aligned one)
 ARRANGEMENT = {"aligned": "aligned", "random": "random3d"}
+#: the arrangements ``pdnet paper --arrangement`` offers for the paper's "random" network
+RANDOM_ARRANGEMENTS = ("random3d", "random2d")
 #: a point belongs to the crack when it has lost this fraction of its bonds: a point next to a
 #: broken fibre section loses 3 of its 8 truss bonds (3 of 11 with a junction), so the point-cloud
 #: networks' 0.4 would never see a fibre break
 DAMAGE_THRESHOLD = 0.25
 #: rate: wave transits of the mat to twice the failure strain; the end of a run: x failure strain
+#: (the defaults of :func:`pdnet.protocols.pull_mat`, whose rule this is)
 TRANSITS, MAX_STRAIN = 20.0, 3.0
 
 
@@ -121,40 +125,57 @@ def breaks_per_fibre(mat, damage) -> float:
     return float(np.mean(counts)) if counts else 0.0
 
 
-def build_mat(orientation: str, run: str, fibre, *, geometry: Geometry, diameter: float, phi: float = PHI,
-              seed: int = 1):
-    """The FibreMat of one run ("intact", "mode1", "mixed") of one case (grips held unbreakable)."""
-    from ..scenes import centre_crack
-    from ..scenes.mats import fibre_mat
+def arrangement_of(orientation: str, random_arrangement: str = "random3d") -> str:
+    """The fibre_mat arrangement of the paper's orientation: "aligned", or ``random_arrangement``."""
     if orientation not in ARRANGEMENT:
         raise ValueError(f"orientation must be one of {sorted(ARRANGEMENT)}, got {orientation!r}")
+    if random_arrangement not in RANDOM_ARRANGEMENTS:
+        raise ValueError(f"random_arrangement must be one of {', '.join(RANDOM_ARRANGEMENTS)}, "
+                         f"got {random_arrangement!r}")
+    return "aligned" if orientation == "aligned" else random_arrangement
+
+
+def build_mat(orientation: str, run: str, fibre, *, geometry: Geometry, diameter: float, phi: float = PHI,
+              seed: int = 1, random_arrangement: str = "random3d", spread_deg: float = 0.0):
+    """The FibreMat of one run ("intact", "mode1", "mixed") of one case (grips held unbreakable).
+
+    ``random_arrangement``: the paper's "random" network as ``random3d`` (its face-pair rule, the
+    default) or ``random2d`` (fibres in layers, as electrospun mats are); ``spread_deg``: the
+    aligned fibres' normal angular spread about the load (0: a grid of parallel fibres)."""
+    from ..scenes import centre_crack
+    from ..scenes.mats import fibre_mat
+    arrangement = arrangement_of(orientation, random_arrangement)
     cracks = {"intact": [], "mode1": [centre_crack(geometry.size, geometry.crack_length, 90.0)],
               "mixed": [centre_crack(geometry.size, geometry.crack_length, BETA)]}
     if run not in cracks:
         raise ValueError(f"run must be 'intact', 'mode1' or 'mixed', got {run!r}")
-    return fibre_mat(geometry.size, fibre, diameter=diameter, arrangement=ARRANGEMENT[orientation], phi=phi,
+    return fibre_mat(geometry.size, fibre, diameter=diameter, arrangement=arrangement, phi=phi,
                      rng=seed, grip_width=geometry.strip, cracks=cracks[run], unbreakable_grips=True,
-                     junction_stiffness=1.0, junction_strength=1.0)
+                     junction_stiffness=1.0, junction_strength=1.0,
+                     spread_deg=spread_deg if orientation == "aligned" else 0.0)
 
 
 def run_case(orientation: str, fibre, run: str, *, label: str, geometry: Geometry, diameter: float,
-             phi: float = PHI, seed: int = 1, out=None, snapshots: int = 16, log=print) -> dict:
+             phi: float = PHI, seed: int = 1, out=None, snapshots: int = 16, log=print,
+             random_arrangement: str = "random3d", spread_deg: float = 0.0) -> dict:
     """Pull one mat to failure; returns its record (SI), written with the run file into ``out``."""
     from ..analysis.mechanics import young_modulus
-    from ..protocols import pull_mat
+    from ..protocols.mat_test import default_strain_rate, pull_mat
     from .runfile import write_tensile_run
     from .table import RUN_LABEL, crack_growth
     t0 = time.perf_counter()
-    mat = build_mat(orientation, run, fibre, geometry=geometry, diameter=diameter, phi=phi, seed=seed)
+    mat = build_mat(orientation, run, fibre, geometry=geometry, diameter=diameter, phi=phi, seed=seed,
+                    random_arrangement=random_arrangement, spread_deg=spread_deg)
     build_time = time.perf_counter() - t0
     eps_f = fibre.failure_strain
-    rate = 2.0 * eps_f / (TRANSITS * geometry.size[1] / fibre.wave_speed)
+    rate = default_strain_rate(mat, TRANSITS)
     t0 = time.perf_counter()
     res = pull_mat(mat, strain_rate=rate, max_strain=MAX_STRAIN * eps_f, every=20, snapshots=snapshots)
     wall = time.perf_counter() - t0
     peak, strain_pk = res.peak
     info = mat.info
-    row = {"model": "fibres", "orientation": orientation, "arrangement": ARRANGEMENT[orientation],
+    row = {"model": "fibres", "orientation": orientation, "arrangement": info.arrangement,
+           "spread_deg": spread_deg if orientation == "aligned" else None,
            "material": label, "run": run, "points": res.n_points, "bonds": res.n_bonds, "dt": res.dt,
            "steps": res.steps, "wall_time": wall, "build_time": build_time, "stopped": res.stopped,
            "strain_rate": rate, "max_strain": MAX_STRAIN * eps_f, "peak_stress": peak, "strain_at_peak": strain_pk,

@@ -42,6 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import bridge
+from ..errors import UserError
 from ..protocols import fibre_test
 from .data import DENSITY, FIBRE, FIBRES_PER_PAIR, HORIZON as PAPER_HORIZON, TABLE1
 from .report import _jsonable
@@ -57,8 +58,20 @@ RUNS = ("intact", "mode1", "mixed")
 MODES = {"quick": {"fibres": 10, "t_end": 2e-6}, "full": {"fibres": FIBRES_PER_PAIR, "t_end": 2e-6}}
 
 
-class PipelineError(ValueError):
-    """A pipeline input that cannot be used (the message says which)."""
+#: the Python keywords the pipeline's messages name, and the flags of ``pdnet paper`` for them
+FLAGS = {"overwrite=True": "--overwrite", "another out folder": "another -o", "from_stage": "--from",
+         "md['pristine']": "--md-pristine", "md['doped']": "--md-doped", "fibres=N": "--fibres N",
+         "model='paper'": "--model paper", "lj_scales=(sigma, epsilon, mass)": "--lj-scales SIGMA EPSILON MASS",
+         "model='fibres'": "--model fibres", "arrangement and spread": "--arrangement and --spread",
+         "arrangement must": "--arrangement must", "spread must": "--spread must"}
+
+
+class PipelineError(UserError):
+    """A pipeline input that cannot be used (the message says which, naming the keyword; on the
+    command line, the flag: :data:`FLAGS`)."""
+
+    def __init__(self, message: str):
+        super().__init__(message, flags=FLAGS)
 
 
 class PipelineStopped(KeyboardInterrupt):
@@ -133,15 +146,25 @@ class Pipeline:
     """The staged pipeline writing into ``out`` (see the module docstring)."""
 
     def __init__(self, out, *, mode="quick", md=None, lj_scales=None, md_types=None, seed=1, fibres=None,
-                 model="fibres", log=print, overwrite=False, mat_scale=None, diameter=None):
+                 model="fibres", log=print, overwrite=False, mat_scale=None, diameter=None,
+                 arrangement="random3d", spread=0.0):
         from . import fibres as fibre_model
         if mode not in MODES:
             raise PipelineError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
         if model not in MODEL_STAGES:
             raise PipelineError(f"model must be one of {', '.join(MODEL_STAGES)}, got {model!r}")
         if model == "fibres" and fibres is not None:
-            raise PipelineError("--fibres (fibres per face pair) belongs to --model paper; the fibre-resolved "
+            raise PipelineError("fibres=N (fibres per face pair) belongs to model='paper'; the fibre-resolved "
                                 "mats are set by their solid volume fraction and fibre diameter")
+        if arrangement not in fibre_model.RANDOM_ARRANGEMENTS:
+            raise PipelineError(f"arrangement must be one of {', '.join(fibre_model.RANDOM_ARRANGEMENTS)}, "
+                                f"got {arrangement!r}")
+        if isinstance(spread, bool) or not isinstance(spread, (int, float)) or not (math.isfinite(spread)
+                                                                                     and 0 <= spread <= 90):
+            raise PipelineError(f"spread must be an angle in [0, 90] deg, got {spread!r}")
+        if model != "fibres" and (arrangement != "random3d" or spread != 0):
+            raise PipelineError("arrangement and spread belong to model='fibres' (the paper's point-cloud "
+                                "networks have their own fibres)")
         # every argument is checked here, before any stage runs
         seed = _check_int("seed", seed, 0)
         if fibres is not None:
@@ -165,7 +188,7 @@ class Pipeline:
                 if not Path(d).is_dir():
                     raise PipelineError(f"md {m}: {d} is not a folder")
                 if not (Path(d) / "log.lammps").is_file() or not _md_dumps(Path(d)):
-                    raise PipelineError(f"--md-{m} {d}: needs log.lammps and a dump (*.lammpstrj, dump.*)")
+                    raise PipelineError(f"md['{m}'] {d}: needs log.lammps and a dump (*.lammpstrj, dump.*)")
         self.stages = MODEL_STAGES[model]
         fm = fibre_model.MODES[mode]
         self.mat_scale = _check_positive("mat_scale", mat_scale if mat_scale is not None else fm["scale"])
@@ -179,6 +202,8 @@ class Pipeline:
         self.fibres = fibres if fibres is not None else MODES[mode]["fibres"]
         self.t_end = MODES[mode]["t_end"]
         self.model = model
+        self.arrangement = arrangement       # the paper's "random" network as this fibre_mat arrangement
+        self.spread = float(spread)          # the aligned fibres' angular spread [deg]
         self.log = log
         self.overwrite = overwrite
         if self.out.exists() and not self.out.is_dir():
@@ -186,7 +211,7 @@ class Pipeline:
         if (self.out.is_dir() and not (self.out / "stages").is_dir() and any(self.out.iterdir())
                 and not overwrite):
             raise PipelineError(f"{self.out}: exists and is not a pdnet paper report (no stages/); give "
-                                "--overwrite to write the report into it, or choose another -o")
+                                "overwrite=True to write the report into it, or choose another out folder")
         (self.out / "stages").mkdir(parents=True, exist_ok=True)
         (self.out / "runs").mkdir(exist_ok=True)
         (self.out / "figures").mkdir(exist_ok=True)
@@ -220,6 +245,8 @@ class Pipeline:
         if stage == "networks" and self.model == "fibres":
             from .fibres import PHI
             base.update(seed=self.seed, scale=self.mat_scale, diameter=self.diameter, phi=PHI, model=self.model)
+            if self.arrangement != "random3d" or self.spread != 0:       # (the defaults keep older reports' hash)
+                base.update(arrangement=self.arrangement, spread=self.spread)
         elif stage == "networks":
             base.update(fibres=self.fibres, seed=self.seed, t_end=self.t_end, model=self.model)
         return base
@@ -232,7 +259,7 @@ class Pipeline:
         second pipeline on the same folder is refused while one runs (lock ``stages/lock``).
         Returns {stage: {"wall_time": s, "reused": bool}}.
         """
-        for name, val in (("--from", from_stage), ("until", until)):
+        for name, val in (("from_stage", from_stage), ("until", until)):
             if val is not None and val not in self.stages:
                 raise PipelineError(f"{name} must be one of {', '.join(self.stages)} (model {self.model!r}), "
                                     f"got {val!r}")
@@ -274,8 +301,8 @@ class Pipeline:
         done = [s for s in self.stages[self.stages.index(first):last + 1] if self._path(s).exists()]
         if done:
             raise PipelineError(f"{self.out}: holds a report made from other inputs (its stage {first!r} "
-                                f"would be recomputed, replacing {', '.join(done)}); give --overwrite to "
-                                "replace it, or choose another -o")
+                                f"would be recomputed, replacing {', '.join(done)}); give overwrite=True to "
+                                "replace it, or choose another out folder")
 
     def _run(self, from_stage, last):
         forced = False
@@ -331,13 +358,13 @@ class Pipeline:
             log = d / "log.lammps"
             dumps = _md_dumps(d)
             if not log.exists() or not dumps:
-                raise PipelineError(f"--md-{m} {d}: needs log.lammps and a dump (*.lammpstrj, dump.*)")
+                raise PipelineError(f"md['{m}'] {d}: needs log.lammps and a dump (*.lammpstrj, dump.*)")
             try:
                 a = mdparams.analyze_run(log, dumps[0], types=self.md_types, lj_scales=self.lj_scales)
             except mdparams.MDParamsError as e:
                 raise PipelineError(str(e)) from None
             if a.units.reduced:
-                raise PipelineError(f"--md-{m} {d}: the run is in LJ units; give --lj-scales SIGMA EPSILON MASS "
+                raise PipelineError(f"md['{m}'] {d}: the run is in LJ units; give lj_scales=(sigma, epsilon, mass) "
                                     "(the PD constants depend on them)")
             p = a.parameters
             from ..units import to_si
@@ -345,7 +372,7 @@ class Pipeline:
             for k in ("E", "K", "G0"):
                 q = getattr(p, k)
                 if q.value is None:
-                    raise PipelineError(f"--md-{m} {d}: {k} is not defined ({q}); {p.details.get('notes', '')}")
+                    raise PipelineError(f"md['{m}'] {d}: {k} is not defined ({q}); {p.details.get('notes', '')}")
                 dim = "energy per area" if k == "G0" else "pressure"
                 vals[k] = to_si(q.value, q.unit, dim)
                 vals[k + "_uncertainty"] = to_si(q.uncertainty, q.unit, dim) if q.uncertainty is not None else None
@@ -372,7 +399,7 @@ class Pipeline:
             if self.model == "fibres":
                 q = p.peak_stress
                 if q.value is None:
-                    raise PipelineError(f"--md-{m} {d}: the fibre's peak stress is not defined ({q}); the fibre "
+                    raise PipelineError(f"md['{m}'] {d}: the fibre's peak stress is not defined ({q}); the fibre "
                                         "model needs it as the fibre's strength")
                 out[m].update(sigma_f=to_si(q.value, q.unit, "pressure"),
                               sigma_f_uncertainty=to_si(q.uncertainty, q.unit, "pressure")
@@ -476,10 +503,11 @@ class Pipeline:
                 f = fibre_properties(params[m])
                 for r in RUNS:
                     rows.append(run_case(o, f, r, label=m, geometry=geo, diameter=self.diameter, phi=PHI,
-                                         seed=self.seed, out=str(self.out / "runs"), log=lambda s: self.log(s)))
+                                         seed=self.seed, out=str(self.out / "runs"), log=lambda s: self.log(s),
+                                         random_arrangement=self.arrangement, spread_deg=self.spread))
         return {"rows": rows, "seed": self.seed, "model": self.model, "scale": self.mat_scale,
                 "diameter": self.diameter, "phi": PHI, "size": list(geo.size), "crack_length": geo.crack_length,
-                "strip": geo.strip}
+                "strip": geo.strip, "random_arrangement": self.arrangement, "spread_deg": self.spread}
 
     # ---- 4. report ----------------------------------------------------------------------------
     def _stage_report(self):
@@ -505,6 +533,10 @@ class Pipeline:
             cmd += ["--fibres", str(self.fibres)]
         if self.seed != 1:
             cmd += ["--seed", str(self.seed)]
+        if self.arrangement != "random3d":
+            cmd += ["--arrangement", self.arrangement]
+        if self.spread != 0:
+            cmd += ["--spread", f"{self.spread:g}"]
         if self.md:
             cmd += ["--md-pristine", str(self.md["pristine"]), "--md-doped", str(self.md["doped"])]
         if self.md_types:

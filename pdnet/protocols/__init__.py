@@ -8,10 +8,10 @@ continues a run file from its last checkpoint.
 """
 from .fibre import fibre_test
 from .mat_fracture import MatFracture, fracture_mat
-from .mat_test import FibreBreak, MatTest, break_quasi_static, pull_mat
+from .mat_test import FibreBreak, MatTest, break_quasi_static, default_strain_rate, pull_mat
 from .pull import ForceDrop, StressDrop, pull
 from .resume import resume
 from .tensile import TensileRun, tensile_test
 
 __all__ = ["FibreBreak", "ForceDrop", "MatFracture", "MatTest", "StressDrop", "TensileRun", "break_quasi_static",
-           "fibre_test", "fracture_mat", "pull", "pull_mat", "resume", "tensile_test"]
+           "default_strain_rate", "fibre_test", "fracture_mat", "pull", "pull_mat", "resume", "tensile_test"]

@@ -23,8 +23,21 @@ from .pull import StressDrop, pull
 
 KU_LENGTH = KU.length          # [m] per kernel length unit
 
-__all__ = ["MatTest", "pull_mat", "FibreBreak", "break_quasi_static"]
+__all__ = ["MatTest", "pull_mat", "default_strain_rate", "FibreBreak", "break_quasi_static", "TRANSITS", "MAX_STRAIN"]
 
+#: the default loading of :func:`pull_mat`: ``TRANSITS`` wave transits of the mat's length to twice
+#: the fibre's failure strain, up to ``MAX_STRAIN`` x the failure strain
+TRANSITS, MAX_STRAIN = 20.0, 3.0
+
+
+def default_strain_rate(mat, transits: float = TRANSITS) -> float:
+    """``2 eps_f / (transits L / c_f)`` [1/s]: ``transits`` bar-wave transits of the mat's length L
+    (``mat.info.box[1]``) to twice the fibre's failure strain eps_f (c_f = sqrt(E_f / rho)).
+
+    20 transits (the default, that of ``pdnet paper``) overestimate a random mat's strength by about
+    6 % against 40 or more (``docs/fibre_model.md``, loading rate)."""
+    f = mat.lattice.fibre
+    return 2.0 * f.failure_strain / (float(transits) * float(mat.info.box[1]) / f.wave_speed)
 
 @dataclass
 class MatTest:
@@ -74,17 +87,23 @@ class MatTest:
         return float(self.curve.stress[k]), float(self.curve.strain[k])
 
 
-def pull_mat(mat, *, strain_rate: float, max_strain: float, area: float | None = None,
+def pull_mat(mat, *, strain_rate: float | None = None, max_strain: float | None = None, area: float | None = None,
              every: int = 20, snapshots: int = 8, dt: float | None = None, safety: float = 0.8,
              stop_fraction: float = 0.02, progress=None) -> MatTest:
     """Pull ``mat`` (a :class:`pdnet.scenes.mats.FibreMat` with grips) at ``strain_rate`` [1/s].
 
-    Stops at complete failure (bonds have broken and, after the peak, the mean stress of the last
-    ``5 * every`` steps is below ``stop_fraction`` of the peak) or at ``max_strain``.
+    ``strain_rate`` defaults to :func:`default_strain_rate` (20 wave transits of the mat to twice
+    the fibre's failure strain), ``max_strain`` to 3 x the fibre's failure strain. Stops at complete
+    failure (bonds have broken and, after the peak, the mean stress of the last ``5 * every`` steps
+    is below ``stop_fraction`` of the peak) or at ``max_strain``.
     """
     body = mat.body
     if "bottom" not in body.groups or "top" not in body.groups:
         raise ValueError("pull_mat: the mat has no grips (build it with grip_width=...)")
+    if strain_rate is None:
+        strain_rate = default_strain_rate(mat)
+    if max_strain is None:
+        max_strain = MAX_STRAIN * mat.lattice.fibre.failure_strain
     if not (math.isfinite(strain_rate) and strain_rate > 0):
         raise ValueError(f"strain_rate must be > 0 [1/s], got {strain_rate!r}")
     if not (math.isfinite(max_strain) and max_strain > 0):

@@ -37,8 +37,8 @@ def resume(path, sim=None, progress=None, refine: int | None = None):
         raise UserError(f"refine must be an integer >= 2 (dt is divided by it), got {refine!r}", path)
     if status == "failed" and refine is None:
         raise UserError(f"the run failed ({attrs.get('message', '')}); continuing it would continue past the "
-                        "failure. Continue it with a smaller dt (--refine-dt K: dt / K from the last "
-                        "checkpoint) or run the scene again", path)
+                        "failure. Continue it with a smaller dt (refine=K: dt / K from the last "
+                        "checkpoint) or run the scene again", path, flags={"refine=K": "--refine-dt K"})
     k = refine or 1
     old_dt = float(attrs["provenance.dt"])
     if sim is None:

@@ -371,8 +371,10 @@ def test_ensemble_options_checked_before_a_cluster(tmp_path):
     from pdnet.ensembles import ensemble, parse_seeds
     scene = _scene(tmp_path)
     t0 = time.perf_counter()
-    with pytest.raises(UserError, match="--workers must be a positive integer"):
+    with pytest.raises(UserError, match="n_workers must be a positive integer") as e:
         ensemble(scene, [0], out_dir=tmp_path / "e", n_workers=-2)
+    # Python names the keyword, the command line (run_cli prints cli_message) the flag
+    assert e.value.cli_message.startswith("--workers must be a positive integer")
     with pytest.raises(ValueError, match="more than 10000 tasks"):
         parse_seeds("0:1000000000")
     with pytest.raises(UserError, match="no valid parameter combination.*expected a length"):
@@ -403,8 +405,9 @@ def test_scheduler_that_is_not_dask_fails_within_the_timeout(tmp_path, reply):
     from pdnet.ensembles import ensemble
     port = _server(reply)
     t0 = time.perf_counter()
-    with pytest.raises(UserError, match="scheduler"):
+    with pytest.raises(UserError, match="scheduler='tcp://") as e:
         ensemble(_scene(tmp_path), [0], out_dir=tmp_path / "e", scheduler=f"tcp://127.0.0.1:{port}", timeout=1.0)
+    assert e.value.cli_message.startswith("--scheduler 'tcp://")
     assert time.perf_counter() - t0 < 10
 
 

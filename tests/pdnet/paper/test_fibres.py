@@ -38,9 +38,9 @@ def test_default_model_is_fibres_with_its_stages(tmp_path):
     pipe = Pipeline(tmp_path / "r", log=lambda s: None)
     assert pipe.model == "fibres" and pipe.stages == MODEL_STAGES["fibres"] == ("parameters", "fibres",
                                                                                  "networks", "report")
-    with pytest.raises(PipelineError, match="--from must be one of parameters, fibres, networks, report"):
+    with pytest.raises(PipelineError, match="from_stage must be one of parameters, fibres, networks, report"):
         pipe.run(from_stage="calibration")
-    with pytest.raises(PipelineError, match="--fibres .* belongs to --model paper"):
+    with pytest.raises(PipelineError, match="fibres=N .* belongs to model='paper'"):
         Pipeline(tmp_path / "s", fibres=3)
     with pytest.raises(PipelineError, match="model must be one of"):
         Pipeline(tmp_path / "t", model="beads")
@@ -137,6 +137,16 @@ def test_cli_paper_model_flag():
     env = {"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"}
     out = subprocess.run([sys.executable, "-m", "pdnet.cli", "paper", "--help"], capture_output=True, text=True, env=env)
     assert out.returncode == 0 and "--model {fibres,paper}" in out.stdout
+    # the help opens with what the command does, then the usage
+    assert out.stdout.startswith("Reproduce the paper's chain") and out.stdout.index("usage:") > 0
+    assert "--arrangement {random3d,random2d}" in out.stdout and "--spread DEG" in out.stdout
+    for bad, said in ((["--spread", "95"], "--spread: expected an angle in [0, 90] deg"),
+                      (["--arrangement", "aligned"], "invalid choice: 'aligned'"),
+                      (["--model", "paper", "--arrangement", "random2d"], "--arrangement and --spread belong to "
+                                                                          "--model fibres")):
+        out = subprocess.run([sys.executable, "-m", "pdnet.cli", "paper", *bad], capture_output=True, text=True,
+                             env=env)
+        assert out.returncode == 2 and said in out.stderr and len(out.stderr.strip().splitlines()) == 1
     out = subprocess.run([sys.executable, "-m", "pdnet.cli", "paper", "--model", "beads"], capture_output=True,
                          text=True, env=env)
     assert out.returncode == 2 and "invalid choice: 'beads'" in out.stderr
@@ -168,3 +178,28 @@ def test_breaks_per_fibre_tells_a_crack_from_a_shattered_mat():
     dmg[np.abs(y - 8e-6) < h] = 0.375                            # a second, 12 um away
     dmg[np.abs(y - 32e-6) < h] = 0.2                             # below the threshold: no break
     assert breaks_per_fibre(m, dmg) == 2.0
+
+
+def test_arrangement_and_spread_reach_the_mats(tmp_path):
+    """--arrangement picks the random mats' fibre_mat arrangement, --spread the aligned fibres' spread;
+    both enter the networks stage's inputs (a report of other mats is not reused) and the command."""
+    from pdnet.paper.fibres import build_mat, fibre_properties
+    pipe = Pipeline(tmp_path / "r", arrangement="random2d", spread=10.0, log=lambda s: None)
+    pipe.run(until="fibres")
+    inputs = pipe._inputs("networks")
+    assert inputs["arrangement"] == "random2d" and inputs["spread"] == 10.0
+    assert "arrangement" not in Pipeline(tmp_path / "r", log=lambda s: None)._inputs("networks")
+    assert "--arrangement random2d --spread 10" in pipe.command()
+    f = fibre_properties(pipe.load("parameters")["result"]["pristine"])
+    geo = Geometry(0.1)
+    rnd = build_mat("random", "intact", f, geometry=geo, diameter=4e-6, random_arrangement="random2d")
+    assert rnd.info.arrangement == "random2d"
+    assert np.allclose(rnd.info.directions[:, 2], 0)             # random2d: fibres lie in the plane
+    al = build_mat("aligned", "intact", f, geometry=geo, diameter=4e-6, spread_deg=10.0)
+    angles = np.degrees(np.arctan2(al.info.directions[:, 0], al.info.directions[:, 1]))
+    assert al.info.arrangement == "aligned" and 2 < np.std(angles) < 25
+    with pytest.raises(PipelineError, match="arrangement and spread belong to model='fibres'") as e:
+        Pipeline(tmp_path / "p", model="paper", arrangement="random2d")
+    assert "--arrangement and --spread belong to --model fibres" in e.value.cli_message
+    with pytest.raises(PipelineError, match="spread must be an angle"):
+        Pipeline(tmp_path / "q", spread=-1.0)

@@ -99,14 +99,14 @@ def test_pipeline_end_to_end_with_reuse(tmp_path):
     md = (rep / "summary.md").read_text()
     assert "| aligned pristine | paper |" in md and "Time per stage" in md and "counter-clockwise" in md
     _check_html((rep / "summary.html").read_text(), n_images=len(res["figures"]))
-    with pytest.raises(PipelineError, match="--from must be one of"):
+    with pytest.raises(PipelineError, match="from_stage must be one of"):
         Pipeline(rep, fibres=3, model="paper").run(from_stage="nonsense")
 
 
 @pytest.mark.slow
 def test_md_path_needs_lj_scales_and_reports_the_calibration(tmp_path):
     md = {"pristine": str(shared_path("md", "kg_pristine")), "doped": str(shared_path("md", "kg_doped"))}
-    with pytest.raises(PipelineError, match="LJ units; give --lj-scales"):
+    with pytest.raises(PipelineError, match=r"LJ units; give lj_scales=\(sigma, epsilon, mass\)"):
         Pipeline(tmp_path / "a", md=md, md_types=[1], model="paper", log=lambda s: None).run(until="parameters")
     import numba
     numba.set_num_threads(1)
@@ -143,8 +143,11 @@ def test_report_folder_of_other_inputs_is_kept_unless_overwrite(tmp_path):
     first = (rep / "stages" / "parameters.json").read_text()
     assert Pipeline(rep, log=lambda s: None).run(until="parameters")["parameters"]["reused"]
     # other inputs (the other mat model's parameters): refused before any work, the earlier stage kept
-    with pytest.raises(PipelineError, match=r"other inputs .*'parameters'.*give --overwrite"):
+    with pytest.raises(PipelineError, match=r"other inputs .*'parameters'.*give overwrite=True") as e:
         Pipeline(rep, model="paper", log=lambda s: None).run(until="parameters")
+    # Python names the keyword, the command line its flag
+    assert "give --overwrite" in e.value.cli_message and "another -o" in e.value.cli_message
+    assert "--" not in str(e.value)
     assert (rep / "stages" / "parameters.json").read_text() == first
     # --from asks for the recomputation; --overwrite allows it
     assert not Pipeline(rep, log=lambda s: None).run(from_stage="parameters", until="parameters")["parameters"]["reused"]
@@ -157,7 +160,7 @@ def test_report_folder_that_is_not_a_report_or_is_busy(tmp_path):
     other = tmp_path / "mine"
     other.mkdir()
     (other / "summary.md").write_text("my notes")
-    with pytest.raises(PipelineError, match="is not a pdnet paper report.*--overwrite"):
+    with pytest.raises(PipelineError, match="is not a pdnet paper report.*overwrite=True"):
         Pipeline(other)
     assert (other / "summary.md").read_text() == "my notes" and not (other / "stages").exists()
     (tmp_path / "f").write_text("")
@@ -179,3 +182,4 @@ def test_cli_paper_refuses_a_folder_that_is_not_a_report(tmp_path):
     out = subprocess.run([sys.executable, "-m", "pdnet.cli", "paper", "-o", str(tmp_path)],
                          capture_output=True, text=True, env={"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"})
     assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1 and "--overwrite" in out.stderr
+    assert "another -o" in out.stderr and "overwrite=True" not in out.stderr

@@ -152,6 +152,47 @@ def test_aligned_grid_places_the_fibres_it_claims(size):
     assert m.info.crossings_per_fibre == 0
 
 
+def test_simulation_takes_a_mat_whole():
+    """Simulation(mat, boundary) is Simulation(mat.body, mat.material, boundary, bonds=mat.bonds), bitwise;
+    a material or bonds given beside the mat are refused (they would replace the mat's)."""
+    from pdnet import Simulation, Velocity
+    grips = [Velocity("bottom", (0, -1.0, 0)), Velocity("top", (0, 1.0, 0))]
+    a = single_fibre(20e-6, FIBRE, diameter=D, spacing=1e-6, grip_width=2e-6)
+    b = single_fibre(20e-6, FIBRE, diameter=D, spacing=1e-6, grip_width=2e-6)
+    whole = Simulation(a, grips)
+    parts = Simulation(b.body, b.material, grips, bonds=b.bonds)
+    also = Simulation(a, boundary=grips)
+    whole.run(steps=60, every=20)
+    parts.run(steps=60, every=20)
+    also.run(steps=60, every=20)
+    np.testing.assert_array_equal(whole.positions, parts.positions)
+    np.testing.assert_array_equal(whole.positions, also.positions)
+    with pytest.raises(TypeError, match="the mat carries its material"):
+        Simulation(a, a.material, grips)
+    with pytest.raises(TypeError, match="the mat carries its bonds"):
+        Simulation(a, grips, bonds=a.bonds)
+    with pytest.raises(TypeError, match="boundary is given twice"):
+        Simulation(a, grips, grips)
+    with pytest.raises(TypeError, match="material is required"):
+        Simulation(a.body)
+
+
+def test_pull_mat_default_rate_is_the_pipelines_rule():
+    """Without strain_rate: 20 bar-wave transits of the mat's length to twice the failure strain,
+    2 eps_f / (20 L / sqrt(E_f / rho)); without max_strain: to 3 eps_f at most (the fibre breaks first)."""
+    from pdnet.protocols import default_strain_rate
+    L = 20e-6
+    m = single_fibre(L, FIBRE, diameter=D, spacing=1e-6, grip_width=2e-6)
+    rate = 2 * (55e6 / 1.14e9) / (20 * L / math.sqrt(1.14e9 / 1250.0))
+    assert default_strain_rate(m) == pytest.approx(rate, rel=1e-12)
+    assert default_strain_rate(m, 40) == pytest.approx(rate / 2, rel=1e-12)
+    r = pull_mat(m, area=m.lattice.area, every=10)
+    c = r.curve
+    k = len(c.time) // 2
+    assert c.strain[k] / c.time[k] == pytest.approx(rate, rel=1e-6)
+    assert r.stopped == "failure" and r.peak[0] == pytest.approx(FIBRE.strength, rel=0.02)
+
+
 @pytest.mark.parametrize("arrangement", ["random2d", "random3d"])
 def test_random_mat_geometry(arrangement):
     """phi reached as the union of the fibres; junctions where fibres touch; reproducible from the seed."""
