@@ -8,6 +8,8 @@
     python benchmarks/fibre_mats.py paper         # the paper-size mat (500 x 500 x 5 um, d = 2 um) to failure
     python benchmarks/fibre_mats.py paper1um      # d = 1 um: points, bonds, the measured step rate
     python benchmarks/fibre_mats.py fragments     # one fibre pulled dynamically: into how many pieces it breaks
+    python benchmarks/fibre_mats.py affine        # the affine references of the recorded mats, both lateral
+                                                  # conditions (rebuilds each mat from its seed; pulls nothing)
 
 Every mode prints a table (and appends its rows to benchmarks/data/fibre_mats.json, keyed by mode);
 the fibre is the shipped pristine MD fibre at the README's LJ scales (benchmarks/fibre_model.py).
@@ -88,6 +90,48 @@ def fragments(f, *, transits, strength_scatter, d=2e-6, slender=40):
             "separations": sum(1 for c in gaps.values() if c >= 9), "stopped": r.stopped, "steps": r.steps}
 
 
+def affine_references(f):
+    """Add both affine moduli (``E_affine`` of uniaxial strain, ``E_affine_free`` of uniaxial stress) and
+    E over each to the recorded rows of the junction and phi studies (benchmarks/data/fibre_mats.json)
+    and to the random mats of benchmarks/data/fibre_model.json, each mat rebuilt from its seed and
+    parameters (its geometry is the seed's, so the reference is that of the mat that was pulled)."""
+    size = (100e-6, 100e-6, 5e-6)
+    data = json.load(open(DATA))
+    for mode in ("junctions", "phi"):
+        for r in data[mode]["rows"]:
+            m = fibre_mat(size, f, diameter=2e-6, arrangement=r["arrangement"], rng=1, grip_width=5e-6,
+                          phi=0.2 if mode == "junctions" else round(r["phi"], 2))
+            if abs(m.info.phi - r["phi"]) > 1e-9:
+                raise SystemExit(f"{mode}: the rebuilt mat is not the recorded one (phi {m.info.phi} != {r['phi']})")
+            _set_affine(r, m)
+    with open(DATA, "w") as fh:
+        json.dump(data, fh, indent=1, default=float)
+    model = os.path.join(HERE, "data", "fibre_model.json")
+    rec = json.load(open(model))
+    for arr, r in rec["mats"].items():
+        if arr == "aligned":
+            # along aligned fibres both conditions give phi_fibres E_f: the recorded E_affine is both
+            r["E_affine_free"] = r["E_affine"]
+            continue
+        m = fibre_mat(tuple(rec["size"]), f, diameter=rec["diameter"], arrangement=arr, rng=1, grip_width=5e-6)
+        if m.info.n_fibres != r["n_fibres"] or abs(m.info.phi - r["phi"]) > 1e-9:
+            raise SystemExit(f"{arr}: the rebuilt mat is not the recorded one")
+        _set_affine(r, m)
+    with open(model, "w") as fh:
+        json.dump(rec, fh, indent=1, default=float)
+    for mode in ("junctions", "phi"):
+        show(data[mode]["rows"], ["phi", "junction_stiffness", "E", "E_affine", "E_over_affine", "E_over_affine_free"]
+             if mode == "junctions" else ["phi", "E", "E_affine", "E_over_affine", "E_over_affine_free"])
+    for arr, r in rec["mats"].items():
+        print(f"{arr}: E_affine {r['E_affine'] / 1e6:.4g} MPa (free {r['E_affine_free'] / 1e6:.4g}), "
+              f"E / E_affine {r['E'] / r['E_affine']:.4f} (free {r['E'] / r['E_affine_free']:.4f})")
+
+
+def _set_affine(row, m):
+    row["E_affine"], row["E_affine_free"] = m.affine_modulus(lateral="clamped"), m.affine_modulus(lateral="free")
+    row["E_over_affine"], row["E_over_affine_free"] = row["E"] / row["E_affine"], row["E"] / row["E_affine_free"]
+
+
 def save(mode, rows, extra=None):
     os.makedirs(os.path.dirname(DATA), exist_ok=True)
     data = json.load(open(DATA)) if os.path.exists(DATA) else {}
@@ -105,12 +149,15 @@ def show(rows, keys):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("mode", choices=["junctions", "phi", "horizon", "rate", "grips", "paper", "paper1um",
-                                     "fragments"])
+                                     "fragments", "affine"])
     ap.add_argument("--size", type=float, default=100.0, help="mat side [um]")
     ap.add_argument("--arrangement", default="random2d")
     a = ap.parse_args(argv)
     print(f"load average before: {os.getloadavg()}")
     f, _ = md_fibre()
+    if a.mode == "affine":
+        affine_references(f)
+        return
     size = (a.size * 1e-6, a.size * 1e-6, 5e-6)
     rows, extra = [], {}
     if a.mode == "junctions":

@@ -2,7 +2,8 @@
 
     python benchmarks/fibre_mats_plot.py
 
-Reads benchmarks/data/fibre_model.json (``benchmarks/fibre_model.py``: the three mats' stress-strain
+E_affine is the affine modulus of uniaxial strain (the grips hold x and z;
+``python benchmarks/fibre_mats.py affine`` adds it to the recorded rows). Reads benchmarks/data/fibre_model.json (``benchmarks/fibre_model.py``: the three mats' stress-strain
 curves) and benchmarks/data/fibre_mats.json (``benchmarks/fibre_mats.py``: the studies) and writes
 docs/figures/fibre_mats_curves.png and docs/figures/fibre_mats_studies.png. Runs nothing.
 """
@@ -47,7 +48,7 @@ def curves(record: dict, path: str) -> None:
     ax.grid(alpha=0.3)
     bx.set_xlim(0, 100 * 0.6 * f["failure_strain"])
     bx.set_ylim(0, 1.3 * al["E_affine"] * 0.6 * f["failure_strain"] / MPA)
-    bx.set_title("small strain: each mat against its affine (Cox) modulus")
+    bx.set_title("small strain: each mat against its affine (Cox) modulus of uniaxial strain", fontsize=10)
     bx.set_xlabel("strain [%]")
     bx.set_ylabel("nominal stress [MPa]")
     bx.legend(fontsize=7)
@@ -63,9 +64,9 @@ def studies(data: dict, path: str) -> None:
     rows = [r for r in data["junctions"]["rows"] if r["junction_strength"] == 1]
     rows.sort(key=lambda r: r["junction_stiffness"])
     k = [r["junction_stiffness"] for r in rows]
-    a.semilogx(k, [r["E_over_affine"] for r in rows], "o-", color="C0", label="E / E_affine")
+    a.semilogx(k, [r["E_over_affine"] for r in rows], "o-", color="C0", label="E / E_affine (uniaxial strain)")
     a.set_xlabel("junction stiffness / fibre's")
-    a.set_ylabel("E / E_affine", color="C0")
+    a.set_ylabel("E / E_affine (uniaxial strain)", color="C0")
     a.set_ylim(0, 1)
     a2 = a.twinx()
     a2.semilogx(k, [r["strength"] / MPA for r in rows], "s--", color="C3", label="strength")
@@ -81,7 +82,7 @@ def studies(data: dict, path: str) -> None:
     slope, icpt = np.polyfit(np.log(phi), np.log(E), 1)
     b.loglog(phi, E, "o", color="C0", label="E (measured)")
     b.loglog(phi, np.exp(icpt) * phi**slope, "-", color="C0", lw=1, label=f"fit: E ~ phi^{slope:.2f}")
-    b.loglog(phi, Ea, "s--", color="0.4", lw=1, label="E_affine (slope ~1)")
+    b.loglog(phi, Ea, "s--", color="0.4", lw=1, label="E_affine, uniaxial strain (slope ~1)")
     b.set_xlabel("solid fraction phi")
     b.set_ylabel("E [MPa]")
     b.set_title("solid fraction (fused junctions)")

@@ -226,7 +226,7 @@ def _cmd_run(args) -> int:
     t0 = time.perf_counter()
     try:
         sim, res = scene.run(output=args.output, progress=None if not args.quiet else False,
-                             overwrite=args.overwrite, arrangement=args.arrangement, spread=args.spread)
+                             overwrite=args.overwrite)
     except BlowUpError as e:
         return _fail(f"{e} (run file kept: {e.path})")
     except KeyboardInterrupt:

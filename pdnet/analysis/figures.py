@@ -18,22 +18,35 @@ def _figure(**kw):
     return Figure(**kw)
 
 
-def stress_strain_figure(curves: dict, path: str, title: str = "stress-strain") -> str:
-    """One plot of several curves (paper Fig. 13). ``curves``: label -> (strain [-], stress [Pa])."""
+def stress_strain_figure(curves: dict, path: str, title: str = "stress-strain", note: str | None = None) -> str:
+    """One plot of several curves (paper Fig. 13), and their rising part on its own scales.
+
+    ``curves``: label -> (strain [-], stress [Pa]). ``note``: a sentence written on the figure
+    (e.g. why the stress rings after the peak), under the plots."""
+    import textwrap
     fig = _figure(figsize=(10, 4), layout="constrained")
     ax = fig.subplots(1, 2)
     for label, (e, s) in curves.items():
         for a in ax:
             a.plot(np.asarray(e) * 100, np.asarray(s) / 1e6, label=label)
     emax = max(float(np.asarray(e)[int(np.argmax(s))]) for e, s in curves.values())
-    ax[1].set_xlim(0, 100 * 0.6 * emax)
-    ax[1].set_title("rising part (to 60 % of the largest strain at a peak)", fontsize=9)
+    xmax = 0.6 * emax
+    ax[1].set_xlim(0, 100 * xmax)
+    # the rising part on its own stress scale: the range of the curves inside its strain window
+    inside = [np.asarray(s)[np.asarray(e) <= xmax] / 1e6 for e, s in curves.values()]
+    lo = min(min(float(v.min()), 0.0) for v in inside if v.size)
+    hi = max(float(v.max()) for v in inside if v.size)
+    ax[1].set_ylim(lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
+    ax[1].set_title("rising part (to 60 % of the largest strain at a peak; own stress scale)", fontsize=9)
     for a in ax:
         a.set_xlabel("strain [%]")
         a.set_ylabel("stress [MPa]")
         a.grid(alpha=0.3)
+        a.axhline(0.0, color="0.3", lw=0.6)
+        a.legend(fontsize=8, loc="upper left" if a is ax[1] else "upper right")
     ax[0].set_title(title, fontsize=9)
-    ax[0].legend(fontsize=8)
+    if note:                                    # under both plots, where it hides no curve
+        fig.supxlabel("\n".join(textwrap.wrap(note, 150)), fontsize=8, color="0.15")
     fig.savefig(path, dpi=120)
     return path
 
@@ -44,14 +57,15 @@ def _draw_grips(ax, grips, xlo):
         ax.text(xlo, 0.5 * (lo + hi) * 1e6, "grip", fontsize=6, va="center", ha="left", color="0.2")
 
 
-def draw_damage_map(ax, positions, damage, *, crack=None, grips=None, title: str = ""):
-    """Damage (colour, 0-1) of every point in x-y [um] on ``ax``; the pre-crack (black line) and the
-    grips (grey bands ``[(y_lo, y_hi), ...]`` in m) drawn. Returns the scatter (for a colour bar)."""
+def draw_damage_map(ax, positions, damage, *, crack=None, grips=None, title: str = "", vmax: float = 1.0):
+    """Damage (colour from 0 to ``vmax``, default 1) of every point in x-y [um] on ``ax``; the pre-crack
+    (black line) and the grips (grey bands ``[(y_lo, y_hi), ...]`` in m) drawn. Returns the scatter
+    (for a colour bar)."""
     x = np.asarray(positions) * 1e6
     dmg = np.asarray(damage)
     order = np.argsort(dmg)
     size = min(3.0, max(0.3, 6000.0 / max(len(dmg), 1)))
-    sc = ax.scatter(x[order, 0], x[order, 1], c=dmg[order], s=size, cmap="viridis", vmin=0, vmax=1,
+    sc = ax.scatter(x[order, 0], x[order, 1], c=dmg[order], s=size, cmap="viridis", vmin=0, vmax=vmax,
                     rasterized=True)
     xlo, xhi = float(x[:, 0].min()), float(x[:, 0].max())
     _draw_grips(ax, grips, xlo)
@@ -67,28 +81,36 @@ def draw_damage_map(ax, positions, damage, *, crack=None, grips=None, title: str
 
 
 def damage_stages_figure(positions, snapshots, labels, path: str, curve=None, marks=None,
-                         title: str = "", crack=None, grips=None) -> str:
+                         title: str = "", crack=None, grips=None, vmax: float | None = None) -> str:
     """Damage maps at the given snapshots (paper Figs. 14-15), and the stress-strain curve with the
-    snapshots marked (Fig. 16). ``crack``: the pre-crack to draw; ``grips``: [(y_lo, y_hi), ...] [m]."""
+    snapshots marked (Fig. 16). ``crack``: the pre-crack to draw; ``grips``: [(y_lo, y_hi), ...] [m].
+
+    The colour scale runs from 0 to ``vmax``, by default the largest damage in these maps (the
+    colour bar says so); ``marks``: the (strain, stress) of each snapshot on the curve."""
     n = len(snapshots)
     ncol = n + (curve is not None)
     fig = _figure(figsize=(3.4 * ncol, 3.9), layout="constrained")
     ax = np.atleast_1d(fig.subplots(1, ncol))
+    top = float(max(np.max(d) for d in snapshots)) if snapshots else 1.0
+    scale = vmax if vmax is not None else (top if top > 0 else 1.0)
     sc = None
     for k, (dmg, lab) in enumerate(zip(snapshots, labels)):
-        sc = draw_damage_map(ax[k], positions, dmg, crack=crack, grips=grips, title=lab)
+        sc = draw_damage_map(ax[k], positions, dmg, crack=crack, grips=grips, title=lab, vmax=scale)
         if k:
             ax[k].set_ylabel("")
-    fig.colorbar(sc, ax=list(ax[:n]), fraction=0.03, label="damage (broken fraction of bonds)")
+    said = f"0-{scale:.2f}: the maps' largest" if vmax is None else f"0-{scale:.2f}"
+    cb = fig.colorbar(sc, ax=list(ax[:n]), fraction=0.03)
+    cb.set_label(f"damage (broken fraction of bonds)\nscale {said}", fontsize=8)
     if curve is not None:
         e, s = curve
         a = ax[n]
-        a.plot(np.asarray(e) * 100, np.asarray(s) / 1e6, "k-")
-        for (em, sm), lab in zip(marks or [], "abcd"):
-            a.plot(em * 100, sm / 1e6, "ro")
+        a.plot(np.asarray(e) * 100, np.asarray(s) / 1e6, "k-", lw=1, label="stress-strain")
+        for k, ((em, sm), lab) in enumerate(zip(marks or [], "abcdefgh")):
+            a.plot(em * 100, sm / 1e6, "ro", label="the maps' snapshots" if k == 0 else None)
             a.annotate(lab, (em * 100, sm / 1e6), textcoords="offset points", xytext=(4, 4))
         a.set_xlabel("strain [%]")
         a.set_ylabel("stress [MPa]")
+        a.legend(fontsize=7, loc="lower left")
         a.set_box_aspect(1)
     fig.suptitle(title, fontsize=10)
     fig.savefig(path, dpi=120)

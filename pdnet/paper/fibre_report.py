@@ -14,20 +14,25 @@ import numpy as np
 
 from .data import BETA, EXPERIMENTS, TABLE2, TABLE2_MATERIAL
 from .fibres import DAMAGE_THRESHOLD, MODES, Geometry
-from .report import MODELS, _SIGN, _f, _jsonable, case_table, table2_lines, to_html
-from .table import RUN_LABEL, mts_theta0
+from .report import (MODELS, _SIGN, _f, _jsonable, case_table, stage_time_lines, table2_lines, to_html,
+                     with_report_time)
+from .table import RUN_LABEL, damage_stages, mts_theta0, ringing_note, stage_snapshots
 
 __all__ = ["build_fibres", "findings", "WHY_FIBRES"]
 
 #: one line per quantity on why the fibre model's number differs from the paper's
 WHY_FIBRES = {
     "E": "an aligned mat of fibres in parallel has E = phi E_f (phi = 0.2 here; the paper gives no porosity), "
-         "a random one at most its affine (Cox) modulus E_affine (the mats' table), a fraction of phi E_f; the "
+         "a random one at most its affine (Cox) modulus E_affine of uniaxial strain (the grips hold the mat's "
+         "width and thickness; the mats' table), a fraction of phi E_f; the "
          "paper's E comes from 3D PMB point clouds whose points overlap, and its aligned and random values are "
          "within 7 %.",
-    "strength": "the intact mat's peak: about phi sigma_f for the aligned mat (sigma_f = the MD fibre's peak "
-                "stress), less for the random one, whose fibres most aligned with the load break first; the "
-                "paper's strength column is its pre-cracked peak (its Eq. 24 gives its K_IC column from it).",
+    "strength": "ours and the paper's are both the pre-cracked (mode-I) mat's peak (the paper's Eq. 24 gives its "
+                "K_IC column from it). In the aligned grid a centre crack cuts 2a / 2W = 40 % of the fibres and the "
+                "others carry on, so its peak is about 0.6 x the intact one; in the random mats the crack leaves "
+                "a path of few fibres around it. The intact peak (own column) is about phi sigma_f for the "
+                "aligned mat (sigma_f = the MD fibre's peak stress), less for the random one, whose fibres most "
+                "aligned with the load break first.",
     "K_IC": "Eq. 24 (Tada) at the mode-I run's peak, withheld when the pre-crack did not grow from its tips; "
             "in a mat of a few fibres across the crack the peak is a count of the uncut fibres, and at the "
             "quick mats' size (a = 20 um) K scales with sqrt(a) only where LEFM holds.",
@@ -37,6 +42,10 @@ WHY_FIBRES = {
               "|theta0| = 70 deg without a sign.",
 }
 
+
+
+def _ratio(a, b, digits: int = 3) -> str:
+    return "-" if not a or not b else f"{a / b:.{digits}f}"
 
 
 def _curve(runs: Path, row):
@@ -162,26 +171,39 @@ def _markdown(r, figures: dict) -> str:
     lines += ["", "h is the station spacing along a fibre (its horizon). A fibre break dissipates G_break, not G0, "
               "where h is larger than the derived one (or none exists at this d_f).", "",
               "## Mats", "",
-              "| case | arrangement | fibres | phi (target) | junctions / fibre | mean free segment [um] | E_affine [MPa] |",
-              "|---|---|---|---|---|---|---|"]
+              "| case | arrangement | fibres | phi (target) | junctions / fibre | mean free segment [um] | E_affine [MPa] | E / E_affine |",
+              "|---|---|---|---|---|---|---|---|"]
     for d in r["table"]:
         row = r["_rows"].get((d["orientation"], d["material"], "intact"))
         if row:
             seg = row["mean_free_segment"]
             lines.append(f"| {d['case']} | {row['arrangement']} | {row['n_fibres']} | {row['phi']:.3f} +- "
                          f"{row['phi_error']:.3f} ({row['phi_target']:.2f}) | {row['crossings_per_fibre']:.2f} | "
-                         f"{'-' if seg is None else _f(seg, 1e-6, 3)} | {_f(row['E_affine'], 1e6, 0)} |")
-    lines += ["", "Junctions fused (stiffness and strength the fibre's own), bonds in and next to the grips "
-              "unbreakable, the paper's `random` is the face-pair rule (`random3d`; `random2d` would be fibres "
-              "lying in layers, as electrospun mats are), `aligned` a grid along the load whose fibres never touch "
-              "(no junctions: a bundle of independent fibres, so a pre-crack's peak is that of the fibres it does "
-              "not cut). E_affine: the affine (Cox) modulus of the mat's own fibre directions.", "",
+                         f"{'-' if seg is None else _f(seg, 1e-6, 3)} | {_f(row['E_affine'], 1e6, 0)} | "
+                         f"{_ratio(row.get('E'), row.get('E_affine'))} |")
+    rnd, spread = net.get("random_arrangement", "random3d"), net.get("spread_deg", 0.0) or 0.0
+    rnd_text = ("the paper's `random` is its face-pair rule (`random3d`; `--arrangement random2d`: fibres lying in "
+                "layers, as electrospun mats are)" if rnd == "random3d" else
+                "the paper's `random` is `random2d` (`--arrangement random2d`: isotropic fibres lying in touching "
+                "layers, as electrospun mats are; the paper's own face-pair rule is `random3d`)")
+    al_text = ("`aligned` a grid along the load whose fibres never touch (no junctions: a bundle of independent "
+               "fibres, so a pre-crack's peak is that of the fibres it does not cut)" if spread == 0 else
+               f"`aligned` fibres at random positions with a normal angular spread of {spread:g} deg about the load "
+               f"(`--spread {spread:g}`)")
+    lines += ["", f"Junctions fused (stiffness and strength the fibre's own), bonds in and next to the grips "
+              f"unbreakable, {rnd_text}, {al_text}. E_affine: the affine (Cox) modulus of the mat's own fibre "
+              "directions under uniaxial strain, `phi_fibres E_f <cos^4 theta>` (the grips hold the mat's width "
+              "and thickness; `FibreMat.affine_modulus`, docs/fibre_model.md), an upper bound of E: "
+              "E / E_affine <= 1 within the fit of E.", "",
               "## Table 2 (the paper's rows 1-4)", "",
-              "Each cell: ours (the paper's; ours / paper). The paper gives theta0 as a magnitude (+-).", ""]
+              "Each cell: ours (the paper's; ours / paper), each ratio between quantities of one definition: "
+              "the strength is the mode-I (pre-cracked) peak, as the paper's; the intact peak, which the paper "
+              "does not give, in the last column. The paper gives theta0 as a magnitude (+-).", ""]
     lines += table2_lines(r, WHY_FIBRES)
     lines += ["", "## The experiments of the paper's Table 2 (rows 5-8)", "",
-              "Ours: the pristine mat of the same orientation (no gelatine or HA in our fibres).", "",
-              "| row | reference | orientation | treatment | E [MPa] | strength [MPa] | ours E (ratio) | ours strength (ratio) |",
+              "Ours: the intact pristine mat of the same orientation (no gelatine or HA in our fibres): the "
+              "experiments' strength is an intact specimen's, so ours is the intact peak.", "",
+              "| row | reference | orientation | treatment | E [MPa] | strength [MPa] | ours E (ratio) | ours intact peak (ratio) |",
               "|---|---|---|---|---|---|---|---|"]
     for e in r["experiments"]:
         lines.append(f"| {e['row']} | {e['reference']} | {e['orientation']} | {e['treatment']} | {_f(e['E'], 1e6, 0)} | "
@@ -214,14 +236,12 @@ def _markdown(r, figures: dict) -> str:
               "", "## Figures", ""]
     for path, caption in figures.items():
         lines += [f"![{caption}]({path})", "", f"*{caption}*", ""]
-    lines += ["## Time per stage", "", "| stage | wall time [s] | reused |", "|---|---|---|"]
-    lines += [f"| {s} | {t['wall_time']:.3g} | {'yes' if t.get('reused') else 'no'} |"
-              for s, t in r["stage_wall_time"].items()]
+    lines += stage_time_lines(r["stage_wall_time"])
     return "\n".join(lines) + "\n"
 
 
 def _figures(out: Path, rows, geometry: Geometry) -> dict:
-    from ..analysis.figures import crack_angle_figure, damage_stages_figure, stress_strain_figure
+    from ..analysis.figures import crack_angle_figure, stress_strain_figure
     from ..body import SegmentCrack
     figdir, runs = out / "figures", out / "runs"
     figs = {}
@@ -232,32 +252,29 @@ def _figures(out: Path, rows, geometry: Geometry) -> dict:
                 d = _curve(runs, rows[(o, m, "intact")])
                 curves[f"{o} {m}"] = (d["strain"], d["stress"])
     if curves:
+        note = ringing_note(curves)
         p = stress_strain_figure(curves, str(figdir / "stress_strain.png"),
-                                 title="intact fibre mats, stress-strain (paper Fig. 13)")
-        figs[p] = "Stress-strain curves of the intact fibre-resolved mats (paper Fig. 13)."
+                                 title="intact fibre mats, stress-strain (paper Fig. 13)", note=note)
+        figs[p] = ("Stress-strain curves of the intact fibre-resolved mats (paper Fig. 13); right: the rising part "
+                   "on its own scales." + (f" {note}" if note else ""))
     for o in ("aligned", "random"):
         row = rows.get((o, "pristine", "mixed"))
         if row is None:
             continue
         d = _curve(runs, row)
-        e, s, snaps, st, x, t = d["strain"], d["stress"], d["snapshots"], d["snapshot_times"], d["positions"], d["time"]
+        s, snaps, st, x, t = d["stress"], d["snapshots"], d["snapshot_times"], d["positions"], d["time"]
         c = d["crack"]
         crack = SegmentCrack((c[0], c[1]), (c[2], c[3]))
-        k = int(np.argmax(s))
-        picks = [int(np.flatnonzero(s[:k + 1] >= 0.5 * s[k])[0]), k]
-        after = np.flatnonzero(s[k:] <= 0.5 * s[k])
-        picks += [k + int(after[0]) if after.size else len(s) - 1, len(s) - 1]
-        idx = [int(np.argmin(np.abs(st - t[q]))) for q in picks]
-        labels = [f"{lab}, t = {st[i] * 1e6:.3f} us" for lab, i in
-                  zip(("a) linear", "b) peak", "c) propagation", "d) severe damage"), idx)]
-        p = damage_stages_figure(x, [snaps[i] for i in idx], labels, str(figdir / f"damage_{o}_mixed.png"),
-                                 curve=(e, s), marks=[(e[q], s[q]) for q in picks], crack=crack, grips=geometry.grips,
-                                 title=f"{o} pristine fibre mat, crack at {BETA:.0f} deg to the load: damage at the "
-                                       "stages marked on the curve (paper Figs. 14-16)")
-        figs[p] = (f"Damage of the {o} pristine fibre mat with the inclined pre-crack (black) at four stages; grey "
-                   "bands: the grips.")
+        p = damage_stages(d, str(figdir / f"damage_{o}_mixed.png"), crack=crack, grips=geometry.grips,
+                          title=f"{o} pristine fibre mat, crack at {BETA:.0f} deg to the load: damage at the "
+                                "stages marked on the curve (paper Figs. 14-16)")
+        idx = [j for _, j in stage_snapshots(t, s, st)]
+        figs[p] = (f"Damage of the {o} pristine fibre mat with the inclined pre-crack (black) at four stages, each a "
+                   "different snapshot, marked on the curve at its time; grey bands: the grips; the colour scale runs "
+                   "to the largest damage in the maps (the colour bar says how far: a point next to one broken "
+                   "fibre section has lost 3 of its 8 bonds).")
         th = row.get("theta0")
-        j = int(np.argmin(np.abs(st - row.get("theta0_time", st[idx[2]]))))
+        j = int(np.argmin(np.abs(st - row.get("theta0_time", st[idx[min(2, len(idx) - 1)]]))))
         p = crack_angle_figure(x, snaps[j], crack, th, mts_theta0(), str(figdir / f"crack_angle_{o}.png"),
                                threshold=DAMAGE_THRESHOLD, grips=geometry.grips,
                                title=f"{o} pristine fibre mat, t = {st[j] * 1e6:.3f} us (paper Fig. 17)")
@@ -269,7 +286,9 @@ def _figures(out: Path, rows, geometry: Geometry) -> dict:
 
 def build_fibres(out: Path, *, params, fib, net, mode, seed, stage_times, command) -> dict:
     """Write results.json, summary.md, summary.html and figures/ of the fibre model into ``out``."""
+    import time
     from .. import __version__
+    t_start = time.perf_counter()
     out = Path(out)
     rows = {(r["orientation"], r["material"], r["run"]): r for r in net["rows"]}
     geo = Geometry(net["scale"])
@@ -284,15 +303,18 @@ def build_fibres(out: Path, *, params, fib, net, mode, seed, stage_times, comman
         ours = next((d for d in table if d["orientation"] == e["orientation"] and d["material"] == "pristine"), None)
         rec = dict(e)
         if ours:
-            for k in ("E", "strength"):
-                rec[f"ours_{k}"] = ours[k]
-                rec[f"ratio_{k}"] = ours[k] / e[k] if ours[k] else None
+            # the experiments are tensile tests of intact specimens: our intact E and intact peak
+            for k, key in (("E", "E"), ("strength", "intact_strength")):
+                rec[f"ours_{k}"] = ours[key]
+                rec[f"ratio_{k}"] = ours[key] / e[k] if ours[key] else None
         experiments.append(rec)
     figures = _figures(out, rows, geo)
+    found = findings(rows, out / "runs", geo, table)
+    stage_times = with_report_time(stage_times, t_start)
     results = {"model": "fibres", "mode": mode, "seed": seed, "version": __version__, "command": command,
                "parameters": params, "fibres": fib,
                "networks": {k: v for k, v in net.items() if k != "rows"}, "table": table,
-               "experiments": experiments, "findings": findings(rows, out / "runs", geo, table),
+               "experiments": experiments, "findings": found,
                "theta0_sign_convention": _SIGN, "mts_theta0": mts_theta0(), "why_different": WHY_FIBRES,
                "paper_table2": {f"{o} {m}": v for (o, m), v in TABLE2.items()},
                "stage_wall_time": stage_times, "figures": list(figures),

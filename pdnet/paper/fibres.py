@@ -156,9 +156,12 @@ def build_mat(orientation: str, run: str, fibre, *, geometry: Geometry, diameter
 
 
 def run_case(orientation: str, fibre, run: str, *, label: str, geometry: Geometry, diameter: float,
-             phi: float = PHI, seed: int = 1, out=None, snapshots: int = 16, log=print,
+             phi: float = PHI, seed: int = 1, out=None, snapshots: int = 48, log=print,
              random_arrangement: str = "random3d", spread_deg: float = 0.0) -> dict:
-    """Pull one mat to failure; returns its record (SI), written with the run file into ``out``."""
+    """Pull one mat to failure; returns its record (SI), written with the run file into ``out``.
+
+    ``snapshots``: damage snapshots spread over the longest run (to 3 eps_f); a mat that fails near
+    eps_f keeps about a third of them, enough for four distinct stages in the damage maps."""
     from ..analysis.mechanics import young_modulus
     from ..protocols.mat_test import default_strain_rate, pull_mat
     from .runfile import write_tensile_run

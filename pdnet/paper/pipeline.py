@@ -10,7 +10,7 @@ whose inputs did not change since its last run is reused, not recomputed):
 
 1. ``parameters``: E, nu, K, G0 of the pristine and the doped fibre: the paper's
    Table 1 by default, or mdparams' analysis of the user's LAMMPS runs
-   (``--md-pristine DIR --md-doped DIR``; LJ runs need ``--lj SIGMA EPSILON MASS``).
+   (``--md-pristine DIR --md-doped DIR``; LJ runs need ``--lj-scales SIGMA EPSILON MASS``).
 2. ``calibration``: PMB constants from (K, G0) and the horizon. With an MD curve the
    horizon is calibrated so that the PD fibre's peak strength equals the MD fibre's
    (:func:`pdnet.bridge.calibrate_horizon`) and the PD strain scale factor is
@@ -306,7 +306,7 @@ class Pipeline:
 
     def _run(self, from_stage, last):
         forced = False
-        times = {}
+        times = self._times = {}
         for stage in self.stages[:last + 1]:
             forced = forced or stage == from_stage
             inputs = self._inputs(stage)
@@ -513,7 +513,10 @@ class Pipeline:
     def _stage_report(self):
         from .fibre_report import build_fibres
         from .report import build
-        times = {st: {"wall_time": self.load(st)["wall_time"]} for st in self.stages[:-1]}
+        # each earlier stage's time, and whether this run reused it (the report adds its own time)
+        done = getattr(self, "_times", {})
+        times = {st: {"wall_time": self.load(st)["wall_time"], "reused": done.get(st, {}).get("reused", False)}
+                 for st in self.stages[:-1]}
         if self.model == "fibres":
             res = build_fibres(self.out, params=self.load("parameters")["result"], fib=self.load("fibres")["result"],
                                net=self.load("networks")["result"], mode=self.mode, seed=self.seed,

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .data import BETA, CRACK_LENGTH, SIZE, TABLE2, TABLE2_MATERIAL, THETA0_NOTE
-from .table import GRIPS, RUN_LABEL, derive, mts_theta0
+from .table import GRIPS, RUN_LABEL, damage_stages, derive, mts_theta0, ringing_note, stage_snapshots
 
 __all__ = ["MODELS", "WHY", "build", "case_table", "to_html"]
 
@@ -30,19 +30,37 @@ WHY = {
     "E": "a PMB stress scales with the square of the point volumes and the mat's points overlap (solid volume "
          "fraction above 1 at the calibrated fibre's cross-section); the paper also scales its PD strains onto "
          "MD's (its section 3.2), which is not done here. E is not tuned to the paper's.",
-    "strength": "ours is the intact mat's peak, which fails along the grips' edges; the paper's strength column is "
-                "its pre-cracked peak (Eq. 24 of it gives its K_IC column to 0.2 %).",
+    "strength": "ours and the paper's are both the pre-cracked (mode-I) mat's peak (the paper's Eq. 24 gives its "
+                "K_IC column from it to 0.2 %); the intact mat's peak, which the paper does not give, is in its own "
+                "column (the random point clouds' is about the pre-cracked one: their crack does not change the peak).",
     "K_IC": "Eq. 24 (Tada) at the mode-I run's peak; the peak carries a bias of about +5 % from dt = 0.5 x the "
             "stable bound (docs/networks.md).",
     "K_IIC": "Eq. 25 with the paper's F_I = 0.8456, F_II = 0.4497 at the inclined run's peak, from our K_IC.",
     "theta0": THETA0_NOTE + "; the MTS angle is that of a homogeneous isotropic plate, not of a fibre mat.",
 }
-_QUANTITIES = (("E", "E [MPa]", 1e6, 0), ("strength", "strength [MPa]", 1e6, 2),
+_QUANTITIES = (("E", "E [MPa]", 1e6, 0), ("strength", "strength: mode-I peak [MPa]", 1e6, 2),
                ("K_IC", "K_IC [MPa m^0.5]", 1e6, 4), ("K_IIC", "K_IIC [MPa m^0.5]", 1e6, 4))
 _SIGN = ("theta0 is measured from each pre-crack tip's outward direction to the new crack path, "
          "counter-clockwise positive in the x-y plane (x across the mat, y along the load; the inclined "
          f"pre-crack points along (sin {BETA:.0f} deg, cos {BETA:.0f} deg)). Negative: the crack turns towards "
          "the x axis, across the load, as MTS predicts; positive: towards the load (fibre) direction.")
+
+
+def stage_time_lines(stage_times: dict) -> list[str]:
+    """The Markdown table of the stages' wall times; the report stage's own time runs to the writing
+    of the table (the page is written last)."""
+    lines = ["## Time per stage", "", "| stage | wall time [s] | reused |", "|---|---|---|"]
+    for st, t in stage_times.items():
+        wall = f"{t['wall_time']:.3g}" + (" (to the writing of this table)" if t.get("to_this_table") else "")
+        lines.append(f"| {st} | {wall} | {'yes' if t.get('reused') else 'no'} |")
+    return lines
+
+
+def with_report_time(stage_times: dict, t_start: float) -> dict:
+    """``stage_times`` and the report stage's time since ``t_start`` (``time.perf_counter()``)."""
+    import time
+    return {**stage_times, "report": {"wall_time": time.perf_counter() - t_start, "reused": False,
+                                      "to_this_table": True}}
 
 
 def case_table(rows: dict, model: str = "paper", **geometry) -> list[dict]:
@@ -57,7 +75,8 @@ def case_table(rows: dict, model: str = "paper", **geometry) -> list[dict]:
             d = derive(rows, o, m, **geometry)
             paper = TABLE2[(o, TABLE2_MATERIAL[m])]
             rec = {"case": f"{o} {m}", "model": model, "orientation": o, "material": m,
-                   "E": d.get("E"), "strength": d.get("strength"), "K_IC": d.get("K_IC"),
+                   "E": d.get("E"), "strength": d.get("strength"), "intact_strength": d.get("intact_strength"),
+                   "K_IC": d.get("K_IC"),
                    "K_IIC": d.get("K_IIC_paper_F"), "K_IIC_tada_F": d.get("K_IIC_tada_F"),
                    "theta0": d.get("theta0"), "mode1_peak": d.get("mode1_peak"), "mixed_peak": d.get("mixed_peak"),
                    "paper": paper, "withheld": {}, "ratio": {}}
@@ -87,8 +106,9 @@ def _f(v, scale=1.0, d=3):
 
 def table2_lines(r, why: dict) -> list[str]:
     """The Markdown of the Table-2 comparison: its table, the sign convention, why ours differ, what is withheld."""
-    lines = ["| case | model | " + " | ".join(lab for _, lab, _, _ in _QUANTITIES) + " | theta0 [deg] |",
-             "|---|---|" + "---|" * (len(_QUANTITIES) + 1)]
+    lines = ["| case | model | " + " | ".join(lab for _, lab, _, _ in _QUANTITIES) + " | theta0 [deg] | "
+             "intact peak [MPa] (paper: none) |",
+             "|---|---|" + "---|" * (len(_QUANTITIES) + 2)]
     for d in r["table"]:
         cells = []
         for k, _, scale, dig in _QUANTITIES:
@@ -101,6 +121,7 @@ def table2_lines(r, why: dict) -> list[str]:
         paper_th = "-" if pth is None else f"+-{pth:.0f}"
         cells.append(("withheld" if "theta0" in d["withheld"] else "-") + f" ({paper_th})" if th is None
                      else f"{th:+.1f} ({paper_th})")
+        cells.append(_f(d.get("intact_strength"), 1e6, 2))
         lines.append(f"| {d['case']} | {d['model']} | " + " | ".join(cells) + " |")
     lines += ["", f"Signs: {_SIGN} MTS for a homogeneous isotropic plate at beta = {BETA:.0f} deg: "
               f"{r['mts_theta0']:+.1f} deg.", "", "Why ours differ from the paper's:", ""]
@@ -155,9 +176,7 @@ def _markdown(r, figures: dict) -> str:
               "`.xdmf` (damage snapshots).", "", "## Figures", ""]
     for path, caption in figures.items():
         lines += [f"![{caption}]({path})", "", f"*{caption}*", ""]
-    lines += ["## Time per stage", "", "| stage | wall time [s] | reused |", "|---|---|---|"]
-    lines += [f"| {s} | {t['wall_time']:.3g} | {'yes' if t.get('reused') else 'no'} |"
-              for s, t in r["stage_wall_time"].items()]
+    lines += stage_time_lines(r["stage_wall_time"])
     return "\n".join(lines) + "\n"
 
 
@@ -225,10 +244,13 @@ def to_html(md: str, base: Path, title: str = "pdnet paper") -> str:
 
 def build(out: Path, *, params, cal, net, mode, seed, fibres, stage_times, command, model="paper") -> dict:
     """Write results.json, summary.md, summary.html and figures/ into ``out``; returns the results."""
+    import time
     from .. import __version__
+    t_start = time.perf_counter()
     rows = {(r["orientation"], r["material"], r["run"]): r for r in net["rows"]}
     table = case_table(rows, model=model)
     figures = _figures(out, rows, cal, params)
+    stage_times = with_report_time(stage_times, t_start)
     results = {"model": model, "mode": mode, "fibres": fibres, "seed": seed, "version": __version__,
                "command": command, "parameters": params, "calibration": cal, "table": table,
                "theta0_sign_convention": _SIGN, "mts_theta0": mts_theta0(), "why_different": WHY,
@@ -257,7 +279,7 @@ def _jsonable(x):
 
 def _figures(out: Path, rows, cal, params) -> dict:
     """The report's figures: {relative path: caption}."""
-    from ..analysis.figures import stress_strain_figure, damage_stages_figure, crack_angle_figure
+    from ..analysis.figures import stress_strain_figure, crack_angle_figure
     from ..scenes import centre_crack
     from .runfile import read_tensile_run
     figdir = out / "figures"
@@ -271,7 +293,7 @@ def _figures(out: Path, rows, cal, params) -> dict:
                 curves[f"{o} {m}"] = (d["strain"], d["stress"])
     if curves:
         p = stress_strain_figure(curves, str(figdir / "stress_strain.png"),
-                                 title="intact networks, stress-strain (paper Fig. 13)")
+                                 title="intact networks, stress-strain (paper Fig. 13)", note=ringing_note(curves))
         figs[p] = "Stress-strain curves of the intact networks (paper Fig. 13)."
     crack = centre_crack(SIZE, CRACK_LENGTH, BETA)
     for o in ("aligned", "random"):
@@ -279,23 +301,17 @@ def _figures(out: Path, rows, cal, params) -> dict:
         if key not in rows:
             continue
         d = read_tensile_run(runs / rows[key]["run_file"])
-        e, s, snaps, st, x, t = d["strain"], d["stress"], d["snapshots"], d["snapshot_times"], d["positions"], d["time"]
-        k = int(np.argmax(s))
-        picks = [int(np.flatnonzero(s[:k + 1] >= 0.5 * s[k])[0]), k]
-        after = np.flatnonzero(s[k:] <= 0.5 * s[k])
-        picks += [k + int(after[0]) if after.size else len(s) - 1, len(s) - 1]
-        idx = [int(np.argmin(np.abs(st - t[p]))) for p in picks]
-        labels = [f"{lab}, t = {st[i] * 1e6:.3f} us" for lab, i in
-                  zip(("a) linear", "b) peak", "c) propagation", "d) severe damage"), idx)]
-        p = damage_stages_figure(x, [snaps[i] for i in idx], labels, str(figdir / f"damage_{o}_mixed.png"),
-                                 curve=(e, s), marks=[(e[q], s[q]) for q in picks], crack=crack, grips=GRIPS,
-                                 title=f"{o} pristine, crack at {BETA:.0f} deg to the load: damage at the stages "
-                                       "marked on the curve (paper Figs. 14-16)")
-        figs[p] = (f"Damage of the {o} pristine mat with the inclined pre-crack (black) at four stages; grey bands: "
-                   "the grips.")
+        s, snaps, st, x, t = d["stress"], d["snapshots"], d["snapshot_times"], d["positions"], d["time"]
+        p = damage_stages(d, str(figdir / f"damage_{o}_mixed.png"), crack=crack, grips=GRIPS,
+                          title=f"{o} pristine, crack at {BETA:.0f} deg to the load: damage at the stages "
+                                "marked on the curve (paper Figs. 14-16)")
+        idx = [j for _, j in stage_snapshots(t, s, st)]
+        figs[p] = (f"Damage of the {o} pristine mat with the inclined pre-crack (black) at four stages, each a "
+                   "different snapshot, marked on the curve at its time; grey bands: the grips; the colour scale runs "
+                   "to the largest damage in the maps (the colour bar says how far).")
         row = rows[key]
         th = row.get("theta0")
-        j = int(np.argmin(np.abs(st - row.get("theta0_time", st[idx[2]]))))
+        j = int(np.argmin(np.abs(st - row.get("theta0_time", st[idx[min(2, len(idx) - 1)]]))))
         p = crack_angle_figure(x, snaps[j], crack, th, mts_theta0(), str(figdir / f"crack_angle_{o}.png"), grips=GRIPS,
                                title=f"{o} pristine, t = {st[j] * 1e6:.3f} us (paper Fig. 17)")
         figs[p] = (f"Crack extension angle, {o} pristine: " + (f"measured {th:+.1f} deg" if th is not None else

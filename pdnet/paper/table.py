@@ -178,9 +178,11 @@ def derive(rows: dict, orientation: str, material: str, *, crack_length: float =
            width: float = SIZE[0]) -> dict:
     """E, strength, K_IC, K_IIC (paper F and Tada closed forms) and theta_0 of one case from its runs.
 
-    A toughness is withheld (None, with ``<name>_withheld`` giving the reason) when its pre-crack
-    did not grow from its tips: the run's peak then does not belong to the crack. ``crack_length``
-    2a and ``width`` 2W [m] default to the paper's (a / W = 0.4 either way in :mod:`pdnet.paper`).
+    ``strength`` is the mode-I run's peak stress, as the paper's Table 2 defines its strength (its
+    Eq. 24 gives its K_IC column from it); ``intact_strength`` the intact run's peak. A toughness
+    is withheld (None, with ``<name>_withheld`` giving the reason) when its pre-crack did not grow
+    from its tips: the run's peak then does not belong to the crack. ``crack_length`` 2a and
+    ``width`` 2W [m] default to the paper's (a / W = 0.4 either way in :mod:`pdnet.paper`).
     """
     from ..analysis import k_i_centre_crack, k_iic_elliptical, mixed_mode_factors, PAPER_FACTORS
     a, W = 0.5 * crack_length, 0.5 * width
@@ -188,9 +190,9 @@ def derive(rows: dict, orientation: str, material: str, *, crack_length: float =
     d = {}
     if r["intact"]:
         d["E"] = r["intact"]["E"]
-        d["strength"] = r["intact"]["peak_stress"]
+        d["intact_strength"] = r["intact"]["peak_stress"]
     if r["mode1"]:
-        d["mode1_peak"] = r["mode1"]["peak_stress"]
+        d["mode1_peak"] = d["strength"] = r["mode1"]["peak_stress"]
         why = _not_grown(r["mode1"], "mode-I", r["intact"])
         d["K_IC"] = None if why else k_i_centre_crack(r["mode1"]["peak_stress"], a, W)
         if why:
@@ -224,9 +226,9 @@ def print_table(rows, log=print):
     """The table: each quantity with the paper's value beside it."""
     log("")
     log(f"{'case':19s} {'E [MPa]':>13s} {'strength [MPa]':>15s} {'K_IC [MPa m^.5]':>17s} "
-        f"{'K_IIC [MPa m^.5]':>24s} {'theta0 [deg]':>13s}")
-    log(f"{'':19s} {'ours / paper':>13s} {'ours / paper':>15s} {'ours / paper':>17s} "
-        f"{'ours(paper F, Tada F) / paper':>24s} {'ours / paper':>13s}")
+        f"{'K_IIC [MPa m^.5]':>24s} {'theta0 [deg]':>13s} {'intact peak':>11s}")
+    log(f"{'':19s} {'ours / paper':>13s} {'mode-I peak':>15s} {'ours / paper':>17s} "
+        f"{'ours(paper F, Tada F) / paper':>24s} {'ours / paper':>13s} {'[MPa]':>11s}")
     for o, m in CASES:
         d = derive(rows, o, m)
         if not d:
@@ -237,11 +239,14 @@ def print_table(rows, log=print):
             f"{_fmt(d.get('strength'), 1e6, 2):>7s} / {p['strength'] / 1e6:4.2f} "
             f"{_fmt(d.get('K_IC'), 1e6, 4):>8s} / {p['K_IC'] / 1e6:.4f} "
             f"{_fmt(d.get('K_IIC_paper_F'), 1e6, 4):>6s},{_fmt(d.get('K_IIC_tada_F'), 1e6, 4):>6s} / {p['K_IIC'] / 1e6:.4f} "
-            f"{'-' if th is None else f'{th:+.0f}':>5s} / {'-' if p['theta0'] is None else '+-' + str(int(p['theta0']))}")
+            f"{'-' if th is None else f'{th:+.0f}':>5s} / {'-' if p['theta0'] is None else '+-' + str(int(p['theta0']))}"
+            f" {_fmt(d.get('intact_strength'), 1e6, 2):>11s}")
     for o, m in CASES:
         for k, v in derive(rows, o, m).items():
             if k.endswith("_withheld") and "tada" not in k:
                 log(f"  {o} {m}: {k[:-9]} withheld: {v}")
+    log("strength: the mode-I (pre-cracked) peak, as the paper's Table 2 (its K_IC is Eq. 24 of it); the intact "
+        "mat's peak in its own column")
     log(f"theta0: counter-clockwise from the pre-crack's direction (x across, y along the load); the paper "
         f"gives no sign. MTS for a homogeneous isotropic plate at beta = {BETA:.0f} deg: {mts_theta0():+.1f} deg")
 
@@ -354,9 +359,82 @@ def mts_theta0() -> float:
     return mts_angle_for_crack(BETA)
 
 
+#: the four stages of the damage maps (paper Figs. 14-16)
+STAGE_LABELS = ("a) linear", "b) peak", "c) propagation", "d) severe damage")
+
+
+def stage_snapshots(time, stress, snapshot_times) -> list[tuple[str, int]]:
+    """(label, snapshot index) of the damage maps at the four stages, each a different snapshot.
+
+    The stages are the first output at half the peak stress on the way up (linear), the peak, the
+    first output after it back at half the peak (propagation) and the end of the run (severe
+    damage). Each takes the snapshot nearest its time; one already taken moves the later stage to
+    the next snapshot (and, at the end of the run, the earlier ones back), so the maps are four
+    distinct snapshots where the run has four; a stage that finds none left is dropped.
+    """
+    t, s, st = np.asarray(time), np.asarray(stress), np.asarray(snapshot_times)
+    k = int(np.argmax(s))
+    up = np.flatnonzero(s[:k + 1] >= 0.5 * s[k])
+    after = np.flatnonzero(s[k:] <= 0.5 * s[k])
+    targets = [t[up[0]], t[k], t[k + after[0]] if after.size else t[-1], t[-1]]
+    idx = [int(np.argmin(np.abs(st - x))) for x in targets]
+    for i in range(1, len(idx)):
+        idx[i] = max(idx[i], idx[i - 1] + 1)
+    if idx[-1] > st.size - 1:
+        idx[-1] = st.size - 1
+        for i in range(len(idx) - 2, -1, -1):
+            idx[i] = min(idx[i], idx[i + 1] - 1)
+    return [(lab, j) for lab, j in zip(STAGE_LABELS, idx) if j >= 0]
+
+
+def _stage_labels(picks, t, s, st):
+    """Each picked snapshot labelled by where it lies on the curve: a stage's name where the snapshot
+    is that stage (the peak: within 5 % of it), else what it is, with its share of the peak stress."""
+    k = int(np.argmax(s))
+    peak, t_peak = float(s[k]), float(t[k])
+    out = []
+    for letter, (lab, j) in zip("abcdefgh", picks):
+        frac = float(np.interp(st[j], t, s)) / peak
+        if frac >= 0.95 and abs(st[j] - t_peak) <= 0.05 * t_peak:
+            name = "peak"
+        elif st[j] < t_peak:
+            name = ("linear" if lab == STAGE_LABELS[0] else "before the peak") + f", {100 * frac:.0f} % of the peak"
+        elif j == len(st) - 1:
+            name = "severe damage (end of the run)"
+        else:
+            name = f"propagation, {100 * frac:.0f} % of the peak"
+        out.append((f"{letter}) {name}", j))
+    return out
+
+
+def damage_stages(d: dict, path: str, *, crack, grips, title: str) -> str:
+    """The damage maps of a run file's snapshots at the four stages (:func:`stage_snapshots`), each
+    marked on the stress-strain curve at its own time (``d``: :func:`pdnet.paper.runfile.read_tensile_run`)."""
+    from ..analysis.figures import damage_stages_figure
+    e, s, t, st = d["strain"], d["stress"], d["time"], d["snapshot_times"]
+    picks = stage_snapshots(t, s, st)
+    marks = [(float(np.interp(st[j], t, e)), float(np.interp(st[j], t, s))) for _, j in picks]
+    labels = [f"{lab}\nt = {st[j] * 1e6:.3f} us" for lab, j in _stage_labels(picks, t, s, st)]
+    return damage_stages_figure(d["positions"], [d["snapshots"][j] for _, j in picks], labels, path, curve=(e, s),
+                                marks=marks, crack=crack, grips=grips, title=title)
+
+
+def ringing_note(curves: dict) -> str | None:
+    """A sentence for a stress-strain figure whose curves go into compression after their peak
+    (``curves``: label -> (strain, stress [Pa])), or None when none does."""
+    low = {lab: float(np.min(np.asarray(s)[int(np.argmax(s)):])) for lab, (_, s) in curves.items()}
+    lab = min(low, key=low.get)
+    peak = float(np.max(curves[lab][1]))
+    if low[lab] >= -0.02 * peak:
+        return None
+    return (f"After the peak the stress rings, down to {low[lab] / 1e6:.1f} MPa ({lab}; compression): in this "
+            "dynamic pull (explicit, undamped) what a break releases recoils as elastic waves "
+            "(docs/fibre_model.md). The rising part and the peak are the mat's; the ringing is the method's.")
+
+
 def table_figures(folder: str) -> list[str]:
     """The figures of a ``pdnet paper-table`` output folder (its ``*.h5`` run files and table.json)."""
-    from ..analysis.figures import stress_strain_figure, damage_stages_figure, crack_angle_figure
+    from ..analysis.figures import stress_strain_figure, crack_angle_figure
     from ..body import SegmentCrack
     out = []
     files = sorted(glob.glob(os.path.join(folder, "*_*_*.h5")))
@@ -375,31 +453,23 @@ def table_figures(folder: str) -> list[str]:
                 curves[name.rsplit("_", 1)[0].replace("_", " ")] = (d["strain"], d["stress"])
         if curves:
             out.append(stress_strain_figure(curves, os.path.join(folder, f"fig13_stress_strain_{run}.png"),
-                                            title=f"stress-strain, {RUN_LABEL[run]} networks"))
+                                            title=f"stress-strain, {RUN_LABEL[run]} networks",
+                                            note=ringing_note(curves)))
     for name, f in runs.items():
         if not (name.endswith("_mode1") or name.endswith("_mixed")):
             continue
         d = read_tensile_run(f)
-        s, e, t = d["stress"], d["strain"], d["time"]
+        s, t = d["stress"], d["time"]
         c = d["crack"]
         crack = SegmentCrack((c[0], c[1]), (c[2], c[3])) if c.size == 4 else None
-        k = int(np.argmax(s))
-        lin = int(np.flatnonzero(s[:k + 1] >= 0.5 * s[k])[0])
-        aft = np.flatnonzero(s[k:] <= 0.5 * s[k])
-        prop = k + int(aft[0]) if aft.size else len(s) - 1
-        idx = [lin, k, prop, len(s) - 1]
-        snaps = [int(np.argmin(np.abs(d["snapshot_times"] - t[i]))) for i in idx]
-        labels = [f"{lab}, t = {d['snapshot_times'][j] * 1e6:.3f} us" for lab, j in
-                  zip(("a) linear", "b) peak", "c) propagation", "d) severe damage"), snaps)]
         o, m, r = name.split("_")
-        out.append(damage_stages_figure(d["positions"], [d["snapshots"][j] for j in snaps], labels,
-                                        os.path.join(folder, f"fig14_16_damage_{name}.png"),
-                                        curve=(e, s), marks=[(e[i], s[i]) for i in idx], crack=crack, grips=GRIPS,
-                                        title=f"{o} {m}, {RUN_LABEL[r]}: damage at the stages marked on the curve"))
+        out.append(damage_stages(d, os.path.join(folder, f"fig14_16_damage_{name}.png"), crack=crack, grips=GRIPS,
+                                 title=f"{o} {m}, {RUN_LABEL[r]}: damage at the stages marked on the curve"))
+        snaps = [j for _, j in stage_snapshots(t, s, d["snapshot_times"])]
         if r == "mixed" and crack is not None:
             th = table.get(name, {}).get("theta0")
             t_th = table.get(name, {}).get("theta0_time")
-            j = snaps[2] if t_th is None else int(np.argmin(np.abs(d["snapshot_times"] - t_th)))
+            j = snaps[min(2, len(snaps) - 1)] if t_th is None else int(np.argmin(np.abs(d["snapshot_times"] - t_th)))
             out.append(crack_angle_figure(d["positions"], d["snapshots"][j], crack, th, mts_theta0(),
                                           os.path.join(folder, f"fig17_crack_angle_{name}.png"), grips=GRIPS,
                                           title=f"{o} {m}, {RUN_LABEL[r]}, t = {d['snapshot_times'][j] * 1e6:.3f} us"))

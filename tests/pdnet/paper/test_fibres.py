@@ -106,6 +106,19 @@ def test_fibre_pipeline_end_to_end(tiny_report):
     _check_html((rep / "summary.html").read_text(), n_images=len(res["figures"]))
     assert {f["finding"].split(" (")[0] for f in res["findings"]} >= {"aligned stiffer than random",
                                                                     "aligned fails earlier"}
+    # like with like: the strength beside the paper's is the mode-I peak (the paper's definition), the intact
+    # peak in its own column; the experiments (intact specimens) beside our intact peak
+    for row in res["table"]:
+        assert row["strength"] == row["runs"]["mode1"]["peak_stress"]
+        assert row["intact_strength"] == row["runs"]["intact"]["peak_stress"]
+        assert row["ratio"]["strength"] == pytest.approx(row["strength"] / row["paper"]["strength"])
+    for e in res["experiments"]:
+        ours = next(r for r in res["table"] if r["case"] == f"{e['orientation']} pristine")
+        assert e["ours_strength"] == ours["intact_strength"] and e["ours_E"] == ours["E"]
+    assert "strength: mode-I peak [MPa]" in md and "intact peak [MPa] (paper: none)" in md
+    # every stage timed, the report's own included
+    assert list(res["stage_wall_time"]) == ["parameters", "fibres", "networks", "report"]
+    assert "| report | " in md and "(to the writing of this table)" in md
     # reused on a second run with the same inputs
     again = Pipeline(rep, mat_scale=0.1, diameter=4e-6, log=lambda s: None).run()
     assert all(t["reused"] for t in again.values())
@@ -121,7 +134,8 @@ def test_withholding_of_a_crack_that_did_not_grow():
     rows = {("random", "pristine", "intact"): intact, ("random", "pristine", "mode1"): mode1,
             ("random", "pristine", "mixed"): mixed}
     d = derive(rows, "random", "pristine", crack_length=geo.crack_length, width=geo.size[0])
-    assert d["E"] == 5e8 and d["strength"] == 10e6
+    # the strength beside the paper's is the pre-cracked (mode-I) peak, as its Table 2's; the intact peak apart
+    assert d["E"] == 5e8 and d["strength"] == 9.9e6 and d["intact_strength"] == 10e6
     assert d["K_IC"] is None and "did not grow from its tips" in d["K_IC_withheld"] and "0.990 x" in d["K_IC_withheld"]
     assert d["K_IIC_paper_F"] is None and d["theta0"] is None
     # grown: Tada's K_IC at the scaled crack (a / W = 0.4 as the paper's), sigma sqrt(pi a) F(0.4)
@@ -203,3 +217,35 @@ def test_arrangement_and_spread_reach_the_mats(tmp_path):
     assert "--arrangement and --spread belong to --model fibres" in e.value.cli_message
     with pytest.raises(PipelineError, match="spread must be an angle"):
         Pipeline(tmp_path / "q", spread=-1.0)
+
+
+def test_damage_maps_are_distinct_snapshots_labelled_where_they_lie():
+    """The four stages take four different snapshots in time order; with too few snapshots a stage is
+    dropped, never shown twice; each label says where its snapshot lies on the curve."""
+    from pdnet.paper.table import _stage_labels, stage_snapshots
+    t = np.linspace(0, 1, 101)
+    s = np.where(t <= 0.5, t, np.maximum(0.0, 0.5 - 2 * (t - 0.5)))        # peak 0.5 at t = 0.5
+    st = np.array([0.0, 0.3, 0.51, 0.6, 1.0])
+    picks = stage_snapshots(t, s, st)
+    assert [j for _, j in picks] == [1, 2, 3, 4]
+    assert [lab for lab, _ in _stage_labels(picks, t, s, st)] == [
+        "a) linear, 60 % of the peak", "b) peak", "c) propagation, 60 % of the peak",
+        "d) severe damage (end of the run)"]
+    # propagation's nearest snapshot is the peak's: it moves on, the others back; four distinct maps
+    st = np.array([0.0, 0.3, 0.51, 1.0])
+    picks = stage_snapshots(t, s, st)
+    assert [j for _, j in picks] == [0, 1, 2, 3]
+    labels = [lab for lab, _ in _stage_labels(picks, t, s, st)]
+    assert labels[1] == "b) before the peak, 60 % of the peak" and labels[2] == "c) peak"
+    # too few snapshots: a stage is dropped, none shown twice
+    few = stage_snapshots(t, s, np.array([0.0, 1.0]))
+    assert [j for _, j in few] == [0, 1]
+
+
+def test_ringing_note_only_where_the_curve_goes_into_compression():
+    from pdnet.paper.table import ringing_note
+    e = np.linspace(0, 0.03, 50)
+    s = np.concatenate([np.linspace(0, 10e6, 25), np.linspace(10e6, -7.3e6, 25)])
+    note = ringing_note({"a": (e, s), "b": (e, np.abs(s))})
+    assert note is not None and "-7.3 MPa (a; compression)" in note
+    assert ringing_note({"b": (e, np.abs(s))}) is None
