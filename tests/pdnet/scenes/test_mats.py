@@ -290,3 +290,29 @@ def test_union_fraction_counts_shared_samples():
         multi += len(fibres) > 1
     m = multi / held
     assert multi > 10 and shared == pytest.approx(2 * m / (1 + m), rel=1e-12)
+
+
+def test_bond_codes_follow_the_family_names():
+    """Each bond code is its family's row + 1 in the mat's material, derived from the names: a mat's
+    tie, held, junction and fibre bonds carry the constants of the family of that name."""
+    from pdnet.scenes import mats
+    FAMILY_NAMES, STRENGTH_LEVELS = mats.FAMILY_NAMES, mats.STRENGTH_LEVELS
+    TIE, GRIP_FIBRE, GRIP_TIE, JUNCTION = mats.TIE, mats.GRIP_FIBRE, mats.GRIP_TIE, mats.JUNCTION
+    m = fibre_mat((40e-6, 40e-6, 5e-6), FIBRE, diameter=D, arrangement="random2d", rng=2, grip_width=4e-6)
+    fams = m.material.families
+    for code, name in ((TIE, "tie"), (GRIP_FIBRE, "held fibre"), (GRIP_TIE, "held tie"), (JUNCTION, "junction")):
+        assert fams[code - 1].name == name == FAMILY_NAMES[code - 1]
+    assert [f.name for f in fams[mats.FIBRE - 1:]] == [f"fibre {k}" for k in range(STRENGTH_LEVELS)]
+    lat = m.lattice
+    assert fams[TIE - 1].c == pytest.approx(lat.tie_stiffness * lat.c) and fams[TIE - 1].s0 == lat.s0
+    assert fams[GRIP_FIBRE - 1].c == lat.c and math.isinf(fams[GRIP_FIBRE - 1].s0)
+    codes = np.unique(m.bonds.alive)
+    assert set(codes) <= set(range(1, len(fams) + 1)) and {TIE, GRIP_TIE, JUNCTION} <= set(codes)
+
+
+def test_every_name_other_code_imports_stays_in_pdnet_scenes_mats():
+    import pdnet.scenes.mats as mats
+    for name in ("FIBRE", "JUNCTION", "TIE", "GRIP_FIBRE", "GRIP_TIE", "STRENGTH_LEVELS", "FibreProperties",
+                 "FibreLattice", "fibre_mat", "single_fibre", "FibreMat", "MatInfo", "affine_modulus", "ARRANGEMENTS",
+                 "_union_fraction", "_aligned_grid", "_station_bonds"):
+        assert hasattr(mats, name), name
