@@ -75,12 +75,17 @@ def test_run_file_that_exists_python_keyword_cli_flag(tmp_path, capsys):
     with pytest.raises(UserError) as e:
         check_output_path(str(p))
     assert "give overwrite=True to replace it" in str(e.value) and "--" not in str(e.value)
+    with pytest.raises(UserError) as e:                 # as the command line calls it
+        check_output_path(str(p), flag="--overwrite")
+    assert "give --overwrite to replace it" in str(e.value)
 
+
+def test_run_cli_prints_the_flags_of_a_keyword_message(capsys):
     def command():
-        raise e.value
+        raise UserError("x.h5: exists (give overwrite=True to replace it)", flags={"overwrite=True": "--overwrite"})
     assert run_cli("pdnet", command) == 2
     err = capsys.readouterr().err
-    assert "give --overwrite to replace it" in err and "overwrite=True" not in err
+    assert err == "pdnet: error: x.h5: exists (give --overwrite to replace it)\n"
 
 
 def test_mdparams_axis_python_keyword_cli_flag():
