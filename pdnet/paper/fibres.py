@@ -194,7 +194,8 @@ def run_case(orientation: str, fibre, run: str, *, label: str, geometry: Geometr
         row.update(E=fit.E, E_r2=fit.r2, E_window=list(fit.strain_range), E_points=fit.n_points)
     except ValueError as e:
         row.update(E=None, E_error=str(e))
-    row["E_affine"] = mat.affine_modulus()
+    # the grips hold x and z: the affine reference of uniaxial strain (FibreMat.affine_modulus)
+    row["E_affine"] = mat.affine_modulus(lateral="clamped")
     if run in ("mode1", "mixed"):
         row.update(crack_growth(mat.body.positions, res.snapshots, res.snapshot_times, mat.body.cracks[0],
                                 angle=run == "mixed", horizon=geometry.length_scale, size=geometry.size,
