@@ -160,8 +160,10 @@ def check_output_path(path: str, overwrite: bool = False, inputs=(), flag: str =
                         f"(give {flag} to replace it, or choose another output path)")
     part = part_path(path)
     if os.path.exists(path) and _resumable(part):
+        python = f"pdnet.resume({part!r})"
         raise UserError(f"{part}: holds a run that was to replace {os.path.basename(path)} and did not "
-                        f"complete (continue it with pdnet run --resume {part}, or delete it)")
+                        f"complete (continue it with {python}, or delete it)",
+                        flags={python: f"pdnet run --resume {part}"})
 
 
 def _resumable(path: str) -> bool:

@@ -38,8 +38,8 @@ def resume(path, sim=None, progress=None, refine: int | None = None):
         raise UserError(f"refine must be an integer >= 2 (dt is divided by it), got {refine!r}", path)
     if status == "failed" and refine is None:
         raise UserError(f"the run failed ({attrs.get('message', '')}); continuing it would continue past the "
-                        "failure. Continue it with a smaller dt (--refine-dt K: dt / K from the last "
-                        "checkpoint) or run the scene again", path)
+                        "failure. Continue it with a smaller dt (refine=K: dt / K from the last "
+                        "checkpoint) or run the scene again", path, flags={"refine=K": "--refine-dt K"})
     missing = [name for name in ("provenance.dt", "run.fields", "run.fields_every", "run.end_step", "run.every",
                                  "run.checkpoint_every", "run.checkpoint_minutes") if name not in attrs]
     if missing:

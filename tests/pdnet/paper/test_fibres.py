@@ -38,9 +38,9 @@ def test_default_model_is_fibres_with_its_stages(tmp_path):
     pipe = Pipeline(tmp_path / "r", log=lambda s: None)
     assert pipe.model == "fibres" and pipe.stages == MODEL_STAGES["fibres"] == ("parameters", "fibres",
                                                                                  "networks", "report")
-    with pytest.raises(PipelineError, match="--from must be one of parameters, fibres, networks, report"):
+    with pytest.raises(PipelineError, match="from_stage must be one of parameters, fibres, networks, report"):
         pipe.run(from_stage="calibration")
-    with pytest.raises(PipelineError, match="--fibres .* belongs to --model paper"):
+    with pytest.raises(PipelineError, match="fibres=N .* belongs to model='paper'"):
         Pipeline(tmp_path / "s", fibres=3)
     with pytest.raises(PipelineError, match="model must be one of"):
         Pipeline(tmp_path / "t", model="beads")
@@ -106,6 +106,19 @@ def test_fibre_pipeline_end_to_end(tiny_report):
     _check_html((rep / "summary.html").read_text(), n_images=len(res["figures"]))
     assert {f["finding"].split(" (")[0] for f in res["findings"]} >= {"aligned stiffer than random",
                                                                     "aligned fails earlier"}
+    # like with like: the strength beside the paper's is the mode-I peak (the paper's definition), the intact
+    # peak in its own column; the experiments (intact specimens) beside our intact peak
+    for row in res["table"]:
+        assert row["strength"] == row["runs"]["mode1"]["peak_stress"]
+        assert row["intact_strength"] == row["runs"]["intact"]["peak_stress"]
+        assert row["ratio"]["strength"] == pytest.approx(row["strength"] / row["paper"]["strength"])
+    for e in res["experiments"]:
+        ours = next(r for r in res["table"] if r["case"] == f"{e['orientation']} pristine")
+        assert e["ours_strength"] == ours["intact_strength"] and e["ours_E"] == ours["E"]
+    assert "strength: mode-I peak [MPa]" in md and "intact peak [MPa] (paper: none)" in md
+    # every stage timed, the report's own included
+    assert list(res["stage_wall_time"]) == ["parameters", "fibres", "networks", "report"]
+    assert "| report | " in md and "(to the writing of this table)" in md
     # reused on a second run with the same inputs
     again = Pipeline(rep, mat_scale=0.1, diameter=4e-6, log=lambda s: None).run()
     assert all(t["reused"] for t in again.values())
@@ -121,7 +134,8 @@ def test_withholding_of_a_crack_that_did_not_grow():
     rows = {("random", "pristine", "intact"): intact, ("random", "pristine", "mode1"): mode1,
             ("random", "pristine", "mixed"): mixed}
     d = derive(rows, "random", "pristine", crack_length=geo.crack_length, width=geo.size[0])
-    assert d["E"] == 5e8 and d["strength"] == 10e6
+    # the strength beside the paper's is the pre-cracked (mode-I) peak, as its Table 2's; the intact peak apart
+    assert d["E"] == 5e8 and d["strength"] == 9.9e6 and d["intact_strength"] == 10e6
     assert d["K_IC"] is None and "did not grow from its tips" in d["K_IC_withheld"] and "0.990 x" in d["K_IC_withheld"]
     assert d["K_IIC_paper_F"] is None and d["theta0"] is None
     # grown: Tada's K_IC at the scaled crack (a / W = 0.4 as the paper's), sigma sqrt(pi a) F(0.4)
@@ -137,6 +151,16 @@ def test_cli_paper_model_flag():
     env = {"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"}
     out = subprocess.run([sys.executable, "-m", "pdnet.cli", "paper", "--help"], capture_output=True, text=True, env=env)
     assert out.returncode == 0 and "--model {fibres,paper}" in out.stdout
+    # the help opens with what the command does, then the usage
+    assert out.stdout.startswith("Reproduce the paper's chain") and out.stdout.index("usage:") > 0
+    assert "--arrangement {random3d,random2d}" in out.stdout and "--spread DEG" in out.stdout
+    for bad, said in ((["--spread", "95"], "--spread: expected an angle in [0, 90] deg"),
+                      (["--arrangement", "aligned"], "invalid choice: 'aligned'"),
+                      (["--model", "paper", "--arrangement", "random2d"], "--arrangement and --spread belong to "
+                                                                          "--model fibres")):
+        out = subprocess.run([sys.executable, "-m", "pdnet.cli", "paper", *bad], capture_output=True, text=True,
+                             env=env)
+        assert out.returncode == 2 and said in out.stderr and len(out.stderr.strip().splitlines()) == 1
     out = subprocess.run([sys.executable, "-m", "pdnet.cli", "paper", "--model", "beads"], capture_output=True,
                          text=True, env=env)
     assert out.returncode == 2 and "invalid choice: 'beads'" in out.stderr
@@ -168,3 +192,60 @@ def test_breaks_per_fibre_tells_a_crack_from_a_shattered_mat():
     dmg[np.abs(y - 8e-6) < h] = 0.375                            # a second, 12 um away
     dmg[np.abs(y - 32e-6) < h] = 0.2                             # below the threshold: no break
     assert breaks_per_fibre(m, dmg) == 2.0
+
+
+def test_arrangement_and_spread_reach_the_mats(tmp_path):
+    """--arrangement picks the random mats' fibre_mat arrangement, --spread the aligned fibres' spread;
+    both enter the networks stage's inputs (a report of other mats is not reused) and the command."""
+    from pdnet.paper.fibres import build_mat, fibre_properties
+    pipe = Pipeline(tmp_path / "r", arrangement="random2d", spread=10.0, log=lambda s: None)
+    pipe.run(until="fibres")
+    inputs = pipe._inputs("networks")
+    assert inputs["arrangement"] == "random2d" and inputs["spread"] == 10.0
+    assert "arrangement" not in Pipeline(tmp_path / "r", log=lambda s: None)._inputs("networks")
+    assert "--arrangement random2d --spread 10" in pipe.command()
+    f = fibre_properties(pipe.load("parameters")["result"]["pristine"])
+    geo = Geometry(0.1)
+    rnd = build_mat("random", "intact", f, geometry=geo, diameter=4e-6, random_arrangement="random2d")
+    assert rnd.info.arrangement == "random2d"
+    assert np.allclose(rnd.info.directions[:, 2], 0)             # random2d: fibres lie in the plane
+    al = build_mat("aligned", "intact", f, geometry=geo, diameter=4e-6, spread_deg=10.0)
+    angles = np.degrees(np.arctan2(al.info.directions[:, 0], al.info.directions[:, 1]))
+    assert al.info.arrangement == "aligned" and 2 < np.std(angles) < 25
+    with pytest.raises(PipelineError, match="arrangement and spread belong to model='fibres'") as e:
+        Pipeline(tmp_path / "p", model="paper", arrangement="random2d")
+    assert "--arrangement and --spread belong to --model fibres" in e.value.cli_message
+    with pytest.raises(PipelineError, match="spread must be an angle"):
+        Pipeline(tmp_path / "q", spread=-1.0)
+
+
+def test_damage_maps_are_distinct_snapshots_labelled_where_they_lie():
+    """The four stages take four different snapshots in time order; with too few snapshots a stage is
+    dropped, never shown twice; each label says where its snapshot lies on the curve."""
+    from pdnet.paper.table import _stage_labels, stage_snapshots
+    t = np.linspace(0, 1, 101)
+    s = np.where(t <= 0.5, t, np.maximum(0.0, 0.5 - 2 * (t - 0.5)))        # peak 0.5 at t = 0.5
+    st = np.array([0.0, 0.3, 0.51, 0.6, 1.0])
+    picks = stage_snapshots(t, s, st)
+    assert [j for _, j in picks] == [1, 2, 3, 4]
+    assert [lab for lab, _ in _stage_labels(picks, t, s, st)] == [
+        "a) linear, 60 % of the peak", "b) peak", "c) propagation, 60 % of the peak",
+        "d) severe damage (end of the run)"]
+    # propagation's nearest snapshot is the peak's: it moves on, the others back; four distinct maps
+    st = np.array([0.0, 0.3, 0.51, 1.0])
+    picks = stage_snapshots(t, s, st)
+    assert [j for _, j in picks] == [0, 1, 2, 3]
+    labels = [lab for lab, _ in _stage_labels(picks, t, s, st)]
+    assert labels[1] == "b) before the peak, 60 % of the peak" and labels[2] == "c) peak"
+    # too few snapshots: a stage is dropped, none shown twice
+    few = stage_snapshots(t, s, np.array([0.0, 1.0]))
+    assert [j for _, j in few] == [0, 1]
+
+
+def test_ringing_note_only_where_the_curve_goes_into_compression():
+    from pdnet.paper.table import ringing_note
+    e = np.linspace(0, 0.03, 50)
+    s = np.concatenate([np.linspace(0, 10e6, 25), np.linspace(10e6, -7.3e6, 25)])
+    note = ringing_note({"a": (e, s), "b": (e, np.abs(s))})
+    assert note is not None and "-7.3 MPa (a; compression)" in note
+    assert ringing_note({"b": (e, np.abs(s))}) is None

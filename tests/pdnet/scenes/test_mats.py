@@ -2,7 +2,7 @@
 
 References: E_f A and E_f pi d^4/64 of a circular fibre (closed forms), sigma_f (the fibre's input
 strength), phi E_f and phi sigma_f of fibres in parallel (rule of mixtures), the affine (Cox)
-modulus phi E_f / 3 of isotropic in-plane fibres.
+modulus of isotropic in-plane fibres (3/8 phi E_f clamped, 1/3 free), the aligned grid's fibre count.
 """
 from __future__ import annotations
 
@@ -101,13 +101,96 @@ def test_aligned_mat_is_fibres_in_parallel():
 
 
 def test_affine_modulus_closed_forms():
-    """Cox: phi E_f / 3 for isotropic in-plane fibres, phi E_f / 6 for isotropic 3D fibres."""
+    """Cox, both lateral conditions, against closed forms of <n n n n>.
+
+    Uniaxial strain (clamped): C_yyyy = phi E_f <cos^4 theta>; isotropic in-plane fibres average
+    cos^4 over theta uniform in [0, pi): 3/8; isotropic 3D fibres <n_y^4> = 1/5; in-plane fibres
+    with a normal spread s about y: cos^4 = (3 + 4 cos 2t + cos 4t) / 8 and <cos k t> = exp(-k^2 s^2 / 2)
+    give (3 + 4 exp(-2 s^2) + exp(-8 s^2)) / 8. Uniaxial stress (free): the in-plane compliance of
+    C_xxxx = C_yyyy = 3/8, C_xxyy = C_xyxy = 1/8 gives S_yyyy = 3 (E = phi E_f / 3); 3D: 1/6.
+    Aligned fibres: both phi E_f.
+    """
     th = np.linspace(0, np.pi, 3601)[:-1]
     n2 = np.column_stack([np.cos(th), np.sin(th), np.zeros_like(th)])
-    assert affine_modulus(n2, np.ones(th.size), 1.0) == pytest.approx(1 / 3, rel=1e-6)
+    w = np.ones(th.size)
+    assert affine_modulus(n2, w, 1.0, lateral="free") == pytest.approx(1 / 3, rel=1e-6)
+    assert affine_modulus(n2, w, 1.0, lateral="clamped") == pytest.approx(3 / 8, rel=1e-6)
+    assert affine_modulus(n2, w, 1.0) == affine_modulus(n2, w, 1.0, lateral="clamped")     # the default
     g = np.random.default_rng(0).standard_normal((400_000, 3))
     n3 = g / np.linalg.norm(g, axis=1)[:, None]
-    assert affine_modulus(n3, np.ones(len(n3)), 1.0, plane_stress=False) == pytest.approx(1 / 6, rel=0.01)
+    assert affine_modulus(n3, np.ones(len(n3)), 1.0, lateral="free", plane_stress=False) == pytest.approx(1 / 6, rel=0.01)
+    assert affine_modulus(n3, np.ones(len(n3)), 1.0, lateral="clamped") == pytest.approx(1 / 5, rel=0.01)
+    y = np.tile([0.0, 1.0, 0.0], (5, 1))
+    for lateral in ("clamped", "free"):
+        assert affine_modulus(y, np.ones(5), 7.0, lateral=lateral) == pytest.approx(7.0, rel=1e-9)
+    for spread in (10.0, 20.0, 30.0):
+        s = math.radians(spread)
+        t = np.linspace(-8 * s, 8 * s, 20001)                  # angle to y, weighted by its normal density
+        n = np.column_stack([np.sin(t), np.cos(t), np.zeros_like(t)])
+        ref = (3 + 4 * math.exp(-2 * s * s) + math.exp(-8 * s * s)) / 8
+        assert affine_modulus(n, np.exp(-0.5 * (t / s) ** 2), 1.0) == pytest.approx(ref, rel=1e-6)
+        assert affine_modulus(n, np.exp(-0.5 * (t / s) ** 2), 1.0, lateral="free") < ref
+    with pytest.raises(ValueError, match="lateral"):
+        affine_modulus(n2, w, 1.0, lateral="stress")
+
+
+@pytest.mark.parametrize("size", [(100e-6, 20e-6, 5e-6), (60e-6, 20e-6, 5e-6), (90e-6, 20e-6, 7.5e-6),
+                                  (30e-6, 20e-6, 10e-6), (40e-6, 20e-6, 2.5e-6)])
+def test_aligned_grid_places_the_fibres_it_claims(size):
+    """round(phi 2W t / A) fibres, all inside the width, none touching: an even count per layer used to
+    drop the second layer's last fibre (it landed on x = 2W), and fewer fibres than layers x per-layer
+    placed too many."""
+    d = 2.5e-6
+    m = fibre_mat(size, FIBRE, diameter=d, arrangement="aligned", phi=0.2, grip_width=4e-6, phi_samples=2000)
+    A = math.pi * d * d / 4
+    nf = round(0.2 * size[0] * size[2] / A)
+    assert m.info.n_fibres == nf
+    assert m.info.phi == pytest.approx(nf * A / (size[0] * size[2]), rel=1e-9)
+    assert abs(m.info.phi - 0.2) <= 0.5 * A / (size[0] * size[2]) + 1e-12
+    x = m.body.positions[:, 0]
+    assert x.min() > 0 and x.max() < size[0]
+    assert m.info.crossings_per_fibre == 0
+
+
+def test_simulation_takes_a_mat_whole():
+    """Simulation(mat, boundary) is Simulation(mat.body, mat.material, boundary, bonds=mat.bonds), bitwise;
+    a material or bonds given beside the mat are refused (they would replace the mat's)."""
+    from pdnet import Simulation, Velocity
+    grips = [Velocity("bottom", (0, -1.0, 0)), Velocity("top", (0, 1.0, 0))]
+    a = single_fibre(20e-6, FIBRE, diameter=D, spacing=1e-6, grip_width=2e-6)
+    b = single_fibre(20e-6, FIBRE, diameter=D, spacing=1e-6, grip_width=2e-6)
+    whole = Simulation(a, grips)
+    parts = Simulation(b.body, b.material, grips, bonds=b.bonds)
+    also = Simulation(a, boundary=grips)
+    whole.run(steps=60, every=20)
+    parts.run(steps=60, every=20)
+    also.run(steps=60, every=20)
+    np.testing.assert_array_equal(whole.positions, parts.positions)
+    np.testing.assert_array_equal(whole.positions, also.positions)
+    with pytest.raises(TypeError, match="the mat carries its material"):
+        Simulation(a, a.material, grips)
+    with pytest.raises(TypeError, match="the mat carries its bonds"):
+        Simulation(a, grips, bonds=a.bonds)
+    with pytest.raises(TypeError, match="boundary is given twice"):
+        Simulation(a, grips, grips)
+    with pytest.raises(TypeError, match="material is required"):
+        Simulation(a.body)
+
+
+def test_pull_mat_default_rate_is_the_pipelines_rule():
+    """Without strain_rate: 20 bar-wave transits of the mat's length to twice the failure strain,
+    2 eps_f / (20 L / sqrt(E_f / rho)); without max_strain: to 3 eps_f at most (the fibre breaks first)."""
+    from pdnet.protocols import default_strain_rate
+    L = 20e-6
+    m = single_fibre(L, FIBRE, diameter=D, spacing=1e-6, grip_width=2e-6)
+    rate = 2 * (55e6 / 1.14e9) / (20 * L / math.sqrt(1.14e9 / 1250.0))
+    assert default_strain_rate(m) == pytest.approx(rate, rel=1e-12)
+    assert default_strain_rate(m, 40) == pytest.approx(rate / 2, rel=1e-12)
+    r = pull_mat(m, area=m.lattice.area, every=10)
+    c = r.curve
+    k = len(c.time) // 2
+    assert c.strain[k] / c.time[k] == pytest.approx(rate, rel=1e-6)
+    assert r.stopped == "failure" and r.peak[0] == pytest.approx(FIBRE.strength, rel=0.02)
 
 
 @pytest.mark.parametrize("arrangement", ["random2d", "random3d"])
@@ -207,3 +290,29 @@ def test_union_fraction_counts_shared_samples():
         multi += len(fibres) > 1
     m = multi / held
     assert multi > 10 and shared == pytest.approx(2 * m / (1 + m), rel=1e-12)
+
+
+def test_bond_codes_follow_the_family_names():
+    """Each bond code is its family's row + 1 in the mat's material, derived from the names: a mat's
+    tie, held, junction and fibre bonds carry the constants of the family of that name."""
+    from pdnet.scenes import mats
+    FAMILY_NAMES, STRENGTH_LEVELS = mats.FAMILY_NAMES, mats.STRENGTH_LEVELS
+    TIE, GRIP_FIBRE, GRIP_TIE, JUNCTION = mats.TIE, mats.GRIP_FIBRE, mats.GRIP_TIE, mats.JUNCTION
+    m = fibre_mat((40e-6, 40e-6, 5e-6), FIBRE, diameter=D, arrangement="random2d", rng=2, grip_width=4e-6)
+    fams = m.material.families
+    for code, name in ((TIE, "tie"), (GRIP_FIBRE, "held fibre"), (GRIP_TIE, "held tie"), (JUNCTION, "junction")):
+        assert fams[code - 1].name == name == FAMILY_NAMES[code - 1]
+    assert [f.name for f in fams[mats.FIBRE - 1:]] == [f"fibre {k}" for k in range(STRENGTH_LEVELS)]
+    lat = m.lattice
+    assert fams[TIE - 1].c == pytest.approx(lat.tie_stiffness * lat.c) and fams[TIE - 1].s0 == lat.s0
+    assert fams[GRIP_FIBRE - 1].c == lat.c and math.isinf(fams[GRIP_FIBRE - 1].s0)
+    codes = np.unique(m.bonds.alive)
+    assert set(codes) <= set(range(1, len(fams) + 1)) and {TIE, GRIP_TIE, JUNCTION} <= set(codes)
+
+
+def test_every_name_other_code_imports_stays_in_pdnet_scenes_mats():
+    import pdnet.scenes.mats as mats
+    for name in ("FIBRE", "JUNCTION", "TIE", "GRIP_FIBRE", "GRIP_TIE", "STRENGTH_LEVELS", "FibreProperties",
+                 "FibreLattice", "fibre_mat", "single_fibre", "FibreMat", "MatInfo", "affine_modulus", "ARRANGEMENTS",
+                 "_union_fraction", "_aligned_grid", "_station_bonds"):
+        assert hasattr(mats, name), name
