@@ -20,6 +20,7 @@ the scales are known, reduced LJ otherwise).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
@@ -41,6 +42,9 @@ __all__ = [
     "largest_axial_gap",
     "TensionSeries",
     "tension_series",
+    "CurveFit",
+    "engineering_curve",
+    "offset_yield",
 ]
 
 AXES = ("x", "y", "z")
@@ -314,3 +318,102 @@ def interpolate_to_rows(steps_rows: np.ndarray, geometry: FibreGeometry, values:
     outside = (steps_rows < geometry.steps[0]) | (steps_rows > geometry.steps[-1])
     out[outside] = np.nan
     return out
+
+
+@dataclass(frozen=True)
+class CurveFit:
+    """The smoothed engineering stress-strain curve of :func:`engineering_curve` (arrays [n_grid]).
+
+    Attributes
+    ----------
+    strain : numpy.ndarray
+        Grid of engineering strain, uniform, from 0.
+    stress : numpy.ndarray
+        Local-linear fit of the row stresses within +-width/2 of each grid strain.
+    band : numpy.ndarray
+        Standard error of ``stress`` (thermal noise of the rows, AR(1)-corrected): the noise band
+        of one run, not a run-to-run spread.
+    modulus, modulus_se, intercept : float
+        Slope of a straight line through the rows of the elastic window, its standard error, and its
+        stress at zero strain (not zero in the shipped runs: the stress jumps within the first 0.002
+        strain, an effect of the MD's strain rate).
+    noise, rho : float
+        Standard deviation of the row stresses about the curve; lag-1 autocorrelation of those residuals.
+    """
+
+    strain: np.ndarray
+    stress: np.ndarray
+    band: np.ndarray
+    modulus: float
+    modulus_se: float
+    intercept: float
+    noise: float
+    rho: float
+
+
+def engineering_curve(strain: np.ndarray, stress: np.ndarray, *, width: float, step: float,
+                      window: tuple[float, float], end: float | None = None) -> CurveFit:
+    """Smooth a noisy stress-strain series into a curve with its noise band.
+
+    At each strain g of a grid of spacing ``step`` from 0 to ``end`` (default: the last row), a
+    straight line is fitted by least squares to the rows with ``|strain - g| <= width/2`` and its
+    value at g taken (a local-linear smoother: unlike a moving average it has no bias at the
+    first rows, where the window is one-sided, and none on a straight part). The band is the
+    standard error of that value, ``s sqrt(1/n + (g - mean)^2/Sxx)``, with s the residual standard
+    deviation inflated by ``sqrt((1+rho)/(1-rho))`` for the rows' lag-1 autocorrelation rho.
+    ``modulus`` is the slope of the rows inside the elastic ``window``.
+
+    Parameters
+    ----------
+    strain, stress : numpy.ndarray
+        Rows, strain increasing; NaN stresses are ignored.
+    """
+    from .elastic import linear_fit
+
+    e = np.asarray(strain, dtype=float)
+    y = np.asarray(stress, dtype=float)
+    ok = np.isfinite(e) & np.isfinite(y)
+    e, y = e[ok], y[ok]
+    if e.size < 3 or not np.all(np.diff(e) >= 0):
+        raise MDParamsError("the stress-strain rows must be at least 3, with the strain never decreasing")
+    if not (width > 0 and step > 0):
+        raise MDParamsError(f"curve width and step must be > 0, got {width!r}, {step!r}")
+    top = float(e[-1] if end is None else min(end, e[-1]))
+    grid = np.arange(0.0, top + 0.5 * step, step)
+    grid = grid[grid <= top]
+    cs = [np.concatenate([[0.0], np.cumsum(v)]) for v in (np.ones_like(e), e, y, e * e, e * y)]
+    lo = np.searchsorted(e, grid - 0.5 * width, side="left")
+    hi = np.searchsorted(e, grid + 0.5 * width, side="right")
+    n, sx, sy, sxx, sxy = (c[hi] - c[lo] for c in cs)
+    if np.any(n < 3):
+        raise MDParamsError(f"fewer than 3 rows within +-{0.5 * width:g} strain of a point of the curve: "
+                            "the smoothing width is too small for the row spacing")
+    xm, ym = sx / n, sy / n
+    vxx = sxx - n * xm * xm
+    slope = np.where(vxx > 0, (sxy - n * xm * ym) / np.where(vxx > 0, vxx, 1.0), 0.0)
+    value = ym + slope * (grid - xm)
+    res = y - np.interp(e, grid, value)
+    rho = float(np.clip((res[1:] * res[:-1]).sum() / (res**2).sum(), 0.0, 0.99)) if res.size > 2 else 0.0
+    s = float(np.std(res)) * math.sqrt((1 + rho) / (1 - rho))
+    band = s * np.sqrt(1.0 / n + np.where(vxx > 0, (grid - xm) ** 2 / np.where(vxx > 0, vxx, 1.0), 0.0))
+    m = (e >= window[0]) & (e <= window[1])
+    if m.sum() < 3:
+        raise MDParamsError(f"fewer than 3 rows in the elastic window {window}")
+    fit = linear_fit(e[m], y[m])
+    return CurveFit(grid, value, band, fit.slope, fit.slope_se, fit.intercept, float(np.std(res)), rho)
+
+
+def offset_yield(strain: np.ndarray, stress: np.ndarray, modulus: float, offset: float = 0.002,
+                 intercept: float = 0.0) -> tuple[float, float] | None:
+    """(yield stress, yield strain) by the offset rule: the first crossing of the curve below the
+    elastic line shifted by ``offset`` strain, ``intercept + modulus (strain - offset)``; None if the
+    curve never falls below it."""
+    e = np.asarray(strain, dtype=float)
+    d = np.asarray(stress, dtype=float) - intercept - modulus * (e - offset)
+    below = np.nonzero((d[1:] <= 0) & (d[:-1] > 0))[0]
+    if below.size == 0:
+        return None
+    k = int(below[0])
+    t = d[k] / (d[k] - d[k + 1])
+    eps_y = float(e[k] + t * (e[k + 1] - e[k]))
+    return float(np.interp(eps_y, e, stress)), eps_y

@@ -42,6 +42,7 @@ __all__ = [
     "separation_gap",
     "energy_release_rate",
     "FractureResult",
+    "work_to_separation",
 ]
 
 
@@ -210,3 +211,29 @@ def energy_release_rate(
             spread = max(spread, abs(g0(a, b)[0] - value))
     unc = float(np.hypot(spread, np.sqrt(2.0) * noise / area))
     return FractureResult(value, unc, initiation, separation, d_i, d_s, area)
+
+
+def work_to_separation(strain: np.ndarray, w: np.ndarray, u: np.ndarray, area0: float, initiation: float | None,
+                       separation: float | None, *, smooth: float = 0.02,
+                       alternatives: list[float] | None = None) -> tuple[float, float, dict] | None:
+    """``W_ext(separation) / A0`` with its uncertainty and its parts; None if the fibre never separates.
+
+    ``W_ext(sep) = W_ext(init) + [D(sep) - D(init)] + [U(sep) - U(init)]`` exactly (D = W_ext - U
+    and the moving average is linear), so per unit of A0 the work to separation is the work up to
+    initiation, plus ``G0 A_cr / A0``, plus the potential energy gained from initiation to
+    separation (new surfaces, chains left stretched), which G0 does not count. The parts are
+    returned in that order under ``"initiation"``, ``"G0_A_cr"``, ``"potential"``. The uncertainty
+    is the largest change over the other separation strains in ``alternatives``.
+    """
+    eps = np.asarray(strain, dtype=float)
+    if separation is None:
+        return None
+    ws = _value_at(eps, w, separation, smooth)
+    value = ws / area0
+    spread = max((abs(_value_at(eps, w, b, smooth) - ws) / area0 for b in alternatives or [] if b is not None),
+                 default=0.0)
+    parts = {}
+    if initiation is not None:
+        wi, ui, us = (_value_at(eps, y, a, smooth) for y, a in ((w, initiation), (u, initiation), (u, separation)))
+        parts = {"initiation": wi / area0, "G0_A_cr": ((ws - us) - (wi - ui)) / area0, "potential": (us - ui) / area0}
+    return float(value), float(spread), parts

@@ -23,7 +23,8 @@ import numpy as np
 
 from .elastic import ElasticFit, PoissonFit, bulk_modulus, poisson_ratio, youngs_modulus
 from .errors import MDParamsError
-from .fibre import FibreGeometry, TensionSeries, fibre_axis, frame_geometry, interpolate_to_rows, tension_series
+from .fibre import (FibreGeometry, TensionSeries, engineering_curve, fibre_axis, frame_geometry, interpolate_to_rows,
+                    offset_yield, tension_series)
 from .fracture import (
     FractureResult,
     dissipation,
@@ -32,10 +33,11 @@ from .fracture import (
     initiation_peak,
     separation_force,
     separation_gap,
+    work_to_separation,
 )
 from .lammps.dump import iter_dump
 from .lammps.log import LammpsLog, read_log
-from .results import FibreParameters, Quantity
+from .results import FibreParameters, Quantity, StressStrainCurve
 from .units import LJScales, UnitSystem, unit_system
 
 __all__ = ["Analysis", "analyze", "analyze_run"]
@@ -55,7 +57,9 @@ class Analysis:
     frame_strain : numpy.ndarray
         Strain of each frame, from its box length.
     r_eff_rows, stress, W, U, D : numpy.ndarray
-        Per thermo row.
+        Per thermo row (``stress`` is ``F / (pi R_eff^2)``).
+    curve : CurveFit
+        The smoothed nominal curve ``F / (pi R0^2)`` (analysis units).
     elastic : ElasticFit
     poisson : PoissonFit
     fracture : FractureResult or None
@@ -73,6 +77,7 @@ class Analysis:
     W: np.ndarray
     U: np.ndarray
     D: np.ndarray
+    curve: "CurveFit"
     elastic: ElasticFit
     poisson: PoissonFit
     fracture: FractureResult | None
@@ -113,6 +118,7 @@ def analyze_run(
     force_fraction: float = 0.05,
     cutoff: float | None = None,
     on_truncated: str = "error",
+    curve_step: float = 0.002,
 ) -> Analysis:
     """Analyse a tensile run; see :func:`analyze` for the parameters. Returns the
     :class:`Analysis` with every intermediate series (for plots and checks)."""
@@ -232,6 +238,27 @@ def analyze_run(
     f_st, u_st = units.report("stress")
     f_len, u_len = units.report("length")
     f_g, u_g = units.report("energy_per_area")
+
+    # the nominal curve F / A0 (a truss of constant section carries the force over a fixed area)
+    area0 = math.pi * poisson.R0**2
+    curve = engineering_curve(eps, series.force / area0, width=smooth, step=curve_step, window=elastic.window)
+    k_peak = int(np.argmax(curve.stress))
+    yields = [offset_yield(curve.strain, curve.stress, m, intercept=curve.intercept)
+              for m in (curve.modulus, curve.modulus - curve.modulus_se, curve.modulus + curve.modulus_se)]
+    if yields[0] is None:
+        notes.append("the nominal curve never falls below its 0.2 % offset line: no yield point")
+    y_unc = [max((abs(y[i] - yields[0][i]) for y in yields[1:] if y is not None), default=0.0)
+             for i in (0, 1)] if yields[0] is not None else [None, None]
+    rate = _strain_rate(series, units)
+    work = work_to_separation(eps, W, U, area0, eps_i, eps_s, smooth=smooth,
+                              alternatives=list(crit["separation"].values()))
+    curve_record = StressStrainCurve(
+        tuple(float(x) for x in curve.strain), tuple(float(x) * f_st for x in curve.stress),
+        tuple(float(x) * f_st for x in curve.band), u_st, area0 * f_len**2, f"{u_len}^2",
+        Quantity(curve.modulus * f_st, u_st, curve.modulus_se * f_st), float(curve.intercept * f_st),
+        float(curve.stress[k_peak] * f_st), float(curve.strain[k_peak]),
+        Quantity(None if rate is None else rate, "1/tau" if units.reduced else "1/s"),
+        float(smooth))
     params = FibreParameters(
         E=Quantity(elastic.E * f_st, u_st, elastic.E_uncertainty * f_st),
         nu=Quantity(poisson.nu, "1", poisson.nu_uncertainty),
@@ -247,6 +274,12 @@ def analyze_run(
                              None if peak is None else peak[1] * f_st),
         strain_at_peak=Quantity(None if peak is None else peak[2], "1", None if peak is None else 0.5 * smooth),
         units=style,
+        yield_stress=Quantity(None if yields[0] is None else yields[0][0] * f_st, u_st,
+                              None if y_unc[0] is None else y_unc[0] * f_st),
+        yield_strain=Quantity(None if yields[0] is None else yields[0][1], "1", y_unc[1]),
+        work_to_separation=Quantity(None if work is None else work[0] * f_g, u_g,
+                                    None if work is None else work[1] * f_g),
+        curve=curve_record,
         details={
             "log": lg.path,
             "dump": dump,
@@ -274,11 +307,30 @@ def analyze_run(
             "pair_cutoff_unit": u_len,
             "A_cr": None if fracture is None else fracture.area * f_len**2,
             "A_cr_unit": f"{u_len}^2",
+            "curve_stress": "nominal: F / (pi R0^2), R0 the intercept of the nu fit; local-linear smoothing "
+                            f"over {smooth:g} strain; band: one standard error of the thermal noise",
+            "yield_criterion": "0.2 % offset: the nominal curve crosses its elastic-window line shifted by 0.002 strain",
+            "work_to_separation_parts": None if not work or not work[2] else
+                {k: v * f_g for k, v in work[2].items()} | {"unit": u_g},
             "G0_convention": "one area: [D(separation) - D(initiation)] / A_cr, A_cr = pi R_eff^2 just before initiation",
             "notes": notes,
         },
     )
-    return Analysis(params, series, geometry, frame_strain, r_rows, stress, W, U, D, elastic, poisson, fracture, crit, units)
+    return Analysis(params, series, geometry, frame_strain, r_rows, stress, W, U, D, curve, elastic, poisson, fracture,
+                    crit, units)
+
+
+def _strain_rate(series: TensionSeries, units: UnitSystem) -> float | None:
+    """The run's engineering strain rate [1/s, or 1/tau in reduced LJ units]: the slope of the strain
+    against the log's ``Time`` column; None when the log has none."""
+    t = series.run.columns.get("Time")
+    if t is None or len(t) < 2:
+        return None
+    t = np.asarray(t, dtype=float) * units.time
+    ok = np.isfinite(t) & np.isfinite(series.strain)
+    if ok.sum() < 2 or np.ptp(t[ok]) == 0:
+        return None
+    return float(np.polyfit(t[ok], series.strain[ok], 1)[0])
 
 
 def peak_stress(eps, force, stress, smooth):

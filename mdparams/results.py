@@ -9,6 +9,8 @@ JSON contract (schema 1), consumed by the MD -> PD bridge::
       "nu": {...}, "K": {...}, "G0": {...}, "R0": {...},
       "strain_initiation": {...}, "strain_separation": {...},
       "peak_stress": {...}, "strain_at_peak": {...},   # optional (absent in files of older versions)
+      "yield_stress": {...}, "yield_strain": {...}, "work_to_separation": {...},   # optional
+      "curve": {"strain": [...], "stress": [...], "band": [...], "unit": "GPa", ...},  # optional
       "details": {...}                    # criteria, windows, alternatives, notes
     }
 
@@ -26,13 +28,14 @@ from pathlib import Path
 
 from .errors import MDParamsError
 
-__all__ = ["Quantity", "FibreParameters", "SCHEMA", "QUANTITY_KEYS"]
+__all__ = ["Quantity", "StressStrainCurve", "FibreParameters", "SCHEMA", "QUANTITY_KEYS"]
 
 SCHEMA = "mdparams.FibreParameters/1"
 QUANTITY_KEYS = ("E", "nu", "K", "G0", "R0", "strain_initiation", "strain_separation", "peak_stress",
-                 "strain_at_peak")
+                 "strain_at_peak", "yield_stress", "yield_strain", "work_to_separation")
 #: keys a FibreParameters JSON may lack (written before they existed): they read as not defined
-OPTIONAL_KEYS = ("peak_stress", "strain_at_peak")
+OPTIONAL_KEYS = ("peak_stress", "strain_at_peak", "yield_stress", "yield_strain", "work_to_separation")
+_UNDEFINED = {"value": None, "unit": "1", "uncertainty": None}
 
 
 @dataclass(frozen=True)
@@ -70,6 +73,85 @@ def _fmt(x: float) -> str:
 
 
 @dataclass(frozen=True)
+class StressStrainCurve:
+    """The fibre's engineering stress-strain curve, smoothed, with its noise band, to the end of the run.
+
+    Attributes
+    ----------
+    strain : tuple of float
+        Engineering strain ``(L - L0) / L0`` of the box, a uniform grid from 0.
+    stress : tuple of float
+        Nominal (engineering) stress ``F / A0``, ``A0 = pi R0^2`` the cross-section at zero strain
+        (R0 the intercept of the nu fit): the force over a fixed area, as a truss of constant
+        section carries it. Smoothed by a local-linear fit over ``smooth`` strain.
+    band : tuple of float
+        One standard error of ``stress`` from the thermal noise of the rows (a single run's noise
+        band; no run-to-run spread is in it).
+    unit : str
+        Unit of ``stress`` and ``band`` (GPa, or epsilon/sigma^3 without LJ scales).
+    area : float
+        A0, in ``area_unit``.
+    modulus : Quantity
+        Initial slope of the nominal curve (rows of E's elastic window); below E by about
+        ``2 nu eps`` because E is taken on ``F / (pi R_eff^2)`` with the shrinking radius.
+    intercept : float
+        The stress of that line at zero strain, in ``unit``: the MD stress jumps within the first
+        0.002 strain (about 9 MPa in the shipped runs, an effect of the strain rate); a bond law
+        through the origin cannot follow it.
+    peak_stress, strain_at_peak : float
+        The maximum of the smoothed nominal curve and its strain.
+    strain_rate : Quantity
+        The run's engineering strain rate (slope of strain against the log's ``Time``).
+    smooth : float
+        Smoothing width in strain.
+    """
+
+    strain: tuple
+    stress: tuple
+    band: tuple
+    unit: str
+    area: float
+    area_unit: str
+    modulus: Quantity
+    intercept: float
+    peak_stress: float
+    strain_at_peak: float
+    strain_rate: Quantity
+    smooth: float
+
+    def arrays(self):
+        """(strain, stress, band) as numpy arrays in ``unit``."""
+        import numpy as np
+        return np.asarray(self.strain, float), np.asarray(self.stress, float), np.asarray(self.band, float)
+
+    def to_dict(self) -> dict:
+        return {"strain": list(self.strain), "stress": list(self.stress), "band": list(self.band),
+                "unit": self.unit, "stress_definition": "F / (pi R0^2), nominal", "area": self.area,
+                "area_unit": self.area_unit, "modulus": self.modulus.to_dict(), "intercept": self.intercept, "peak_stress": self.peak_stress,
+                "strain_at_peak": self.strain_at_peak, "strain_rate": self.strain_rate.to_dict(),
+                "smooth": self.smooth}
+
+    @classmethod
+    def from_dict(cls, d: dict, source: str | None = None) -> "StressStrainCurve":
+        keys = ("strain", "stress", "band", "unit", "area", "area_unit", "modulus", "intercept", "peak_stress",
+                "strain_at_peak", "strain_rate", "smooth")
+        if not isinstance(d, dict) or not set(keys) <= set(d):
+            raise MDParamsError(f"'curve' must be an object with {', '.join(keys)}", source)
+        arrays = []
+        for k in ("strain", "stress", "band"):
+            v = d[k]
+            if not isinstance(v, list) or not all(isinstance(x, (int, float)) and math.isfinite(x) for x in v):
+                raise MDParamsError(f"curve.{k} must be a list of finite numbers", source)
+            arrays.append(tuple(float(x) for x in v))
+        if not len(arrays[0]) == len(arrays[1]) == len(arrays[2]) >= 2:
+            raise MDParamsError("curve.strain, curve.stress and curve.band must have one equal length >= 2", source)
+        return cls(*arrays, str(d["unit"]), float(d["area"]), str(d["area_unit"]),
+                   Quantity.from_dict(d["modulus"], "curve.modulus"), float(d["intercept"]), float(d["peak_stress"]),
+                   float(d["strain_at_peak"]), Quantity.from_dict(d["strain_rate"], "curve.strain_rate"),
+                   float(d["smooth"]))
+
+
+@dataclass(frozen=True)
 class FibreParameters:
     """Elastic and fracture parameters of a nanofibre from one LAMMPS tensile run.
 
@@ -91,6 +173,16 @@ class FibreParameters:
         The fibre's tensile strength sigma_f: the stress F / (pi R_eff^2) averaged over the strain
         window of the smoothing width centred on the peak of the equally averaged force (the
         thermal noise of one row is far larger), and the strain there.
+    yield_stress, yield_strain : Quantity
+        Where the nominal curve crosses its elastic line shifted by 0.002 strain (the 0.2 % offset rule);
+        the uncertainty is the change when the modulus moves by its standard error.
+    work_to_separation : Quantity
+        ``W_ext(separation) / A0``: the work done on the fibre up to complete separation per unit
+        of its initial cross-section (= L0 times the area under the nominal curve, L0 the MD box
+        length). It splits into ``W_ext(initiation)/A0 + G0 A_cr/A0 + [U(sep) - U(init)]/A0``
+        (the energy stored as potential energy is not in G0); ``details["work_to_separation_parts"]``.
+    curve : StressStrainCurve or None
+        The whole smoothed curve with its band (None in files of older versions).
     units : str
         LAMMPS unit style of the run.
     details : dict
@@ -107,12 +199,18 @@ class FibreParameters:
     peak_stress: Quantity
     strain_at_peak: Quantity
     units: str
+    yield_stress: Quantity = Quantity(None, "1")
+    yield_strain: Quantity = Quantity(None, "1")
+    work_to_separation: Quantity = Quantity(None, "1")
+    curve: StressStrainCurve | None = field(default=None, compare=False)
     details: dict = field(default_factory=dict, compare=False)
 
     def to_dict(self) -> dict:
         out: dict = {"schema": SCHEMA, "units": self.units}
         for key in QUANTITY_KEYS:
             out[key] = getattr(self, key).to_dict()
+        if self.curve is not None:
+            out["curve"] = self.curve.to_dict()
         out["details"] = self.details
         return out
 
@@ -130,12 +228,13 @@ class FibreParameters:
             raise MDParamsError(f"FibreParameters JSON lacks {', '.join(missing)}", source)
         d = dict(d)
         for k in OPTIONAL_KEYS:
-            d.setdefault(k, {"value": None, "unit": "1", "uncertainty": None})
+            d.setdefault(k, _UNDEFINED)
         try:
             q = {k: Quantity.from_dict(d[k], k) for k in QUANTITY_KEYS}
+            curve = None if d.get("curve") is None else StressStrainCurve.from_dict(d["curve"])
         except MDParamsError as exc:
             raise MDParamsError(exc.reason, source) from None
-        return cls(**q, units=str(d["units"]), details=d.get("details", {}))
+        return cls(**q, units=str(d["units"]), curve=curve, details=d.get("details", {}))
 
     @classmethod
     def from_json(cls, text_or_path: str | Path) -> "FibreParameters":
@@ -168,11 +267,18 @@ class FibreParameters:
             "strain_separation": "strain at total separation",
             "peak_stress": "tensile strength (peak stress)",
             "strain_at_peak": "strain at the peak",
+            "yield_stress": "yield stress (0.2 % offset, nominal)",
+            "yield_strain": "yield strain",
+            "work_to_separation": "work to separation / A0",
         }
         width = max(len(v) for v in names.values())
         lines = [f"{'units (LAMMPS)':<{width}}  {self.units}"]
         for key in QUANTITY_KEYS:
             lines.append(f"{names[key]:<{width}}  {getattr(self, key)}")
+        if self.curve is not None:
+            c = self.curve
+            lines.append(f"{'nominal curve':<{width}}  {len(c.strain)} points to strain {c.strain[-1]:.4g}, "
+                         f"peak {_fmt(c.peak_stress)} {c.unit} at {c.strain_at_peak:.4g}, strain rate {c.strain_rate}")
         for note in self.details.get("notes", []):
             lines.append(f"note: {note}")
         return "\n".join(lines)
