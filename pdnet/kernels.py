@@ -326,6 +326,111 @@ _row_forces_rf = _row_loop(float32=False, variable_s0=True, family_tables=False,
 _row_forces_const_r = _row_loop(float32=False, variable_s0=False, family_tables=True, length_table=True)
 
 
+# ---- tabulated bond laws (pdnet.law.Tabulated): a row loop of their own ---------------------------
+# A body with a tabulated family carries, per bond code (row of ctab), the law's kind and its nodes
+# (``LawArrays``: ``kind`` (R+1,) int64, ``ptr`` (R+2,) int64 into ``xs``/``ys``, the nodes' stretch and
+# phi), and per directed bond the largest stretch so far, ``smax`` (B,) float64 (the irreversibility;
+# each copy of a bond is written by its own row only, so no two threads touch one entry). The PMB
+# rows above never see these arrays: a body without a tabulated family runs exactly as before.
+LAW_BRITTLE, LAW_DAMAGE, LAW_PLASTIC = 0, 1, 2
+
+
+@njit(inline="always")
+def _law_envelope(t, a, e, xs, ys):
+    """phi on the envelope of the nodes ``xs[a:e]``, ``ys[a:e]`` at stretch t (compression along the
+    first segment's slope; 0 past the last node); and the first segment's slope."""
+    k0 = ys[a + 1] / xs[a + 1]
+    if t < 0.0:
+        return k0 * t, k0
+    if t > xs[e - 1]:
+        return 0.0, k0
+    lo = a
+    hi = e - 1
+    while hi - lo > 1:                       # xs[lo] <= t <= xs[hi]
+        mid = (lo + hi) >> 1
+        if xs[mid] <= t:
+            lo = mid
+        else:
+            hi = mid
+    w = (t - xs[lo]) / (xs[hi] - xs[lo])
+    return ys[lo] + w * (ys[hi] - ys[lo]), k0
+
+
+@njit(inline="always")
+def law_phi(kind, a, e, xs, ys, s, sm):
+    """phi of a bond of law ``kind`` (nodes ``a:e``) at stretch s with largest stretch so far sm >= 0
+    (:class:`pdnet.law.Tabulated`: the envelope when loading further, else the damage secant or the
+    plastic line of the initial slope); ``kind`` LAW_BRITTLE: phi = s."""
+    if kind == LAW_BRITTLE:
+        return s
+    if s >= sm:
+        return _law_envelope(s, a, e, xs, ys)[0]
+    env, k0 = _law_envelope(sm, a, e, xs, ys)
+    if kind == LAW_DAMAGE:
+        if s < 0.0 or sm <= 0.0:
+            return k0 * s
+        return env * s / sm
+    return env - k0 * (sm - s)
+
+
+@njit(fastmath={"reassoc", "nsz"}, error_model="numpy", cache=True)
+def _row_forces_law(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab, s0i, lkind, lptr, lx, ly, smax,
+                    slot, horizon, half_lc, nu_slope, nu_offset):
+    """The float64 constant-s0 row of a body with bond families, some tabulated: as
+    ``_row_forces_const(_r)`` with phi of the bond's law in place of s, and each intact bond's
+    largest stretch kept in ``smax`` (indexed by the bond's full index: ``slot[k]`` for compacted
+    rows). Returns (fx, fy, fz, intact bonds, break candidates)."""
+    lengths = rtab.shape[0] > 0
+    slotted = slot.shape[0] > 0
+    xi = x[i, 0]
+    yi = x[i, 1]
+    zi = x[i, 2]
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    nalive = 0
+    ncand = 0
+    for kk in range(k0, k1):
+        k = _u(kk)
+        j = _u(indices[k])
+        b = code[k]
+        if b == 0:
+            continue
+        delx = xi - x[j, 0]
+        dely = yi - x[j, 1]
+        delz = zi - x[j, 2]
+        r = math.sqrt(delx * delx + dely * dely + delz * delz)
+        if lengths:
+            r0 = rtab[b, 0]
+            cvj = rtab[b, 1]
+        else:
+            r0 = reference_length(x0[i, 0] - x0[j, 0], x0[i, 1] - x0[j, 1], x0[i, 2] - x0[j, 2])
+            cvj = ctab[b] * vol[j]
+        stretch = (r - r0) / r0
+        kind = lkind[b]
+        if kind == LAW_BRITTLE:
+            phi = stretch
+        else:
+            kf = np.uint64(slot[k]) if slotted else k
+            sm = smax[kf]
+            phi = law_phi(kind, lptr[b], lptr[b + 1], lx, ly, stretch, sm)
+            if stretch > sm:
+                smax[kf] = stretch
+        rk = _pmb_rk(phi, r0, cvj, horizon, half_lc, nu_slope, nu_offset, 1.0)
+        fbond = -(rk / r) if r > 0.0 else 0.0
+        fx += delx * fbond
+        fy += dely * fbond
+        fz += delz * fbond
+        sb = stab[b]
+        lim = sb if sb < s0i else s0i
+        ncand += 1 if stretch > lim - _BREAK_MARGIN else 0
+        nalive += 1
+    return fx, fy, fz, nalive, ncand
+
+
+NO_LAW = (np.zeros(0, dtype=np.int64), np.zeros(1, dtype=np.int64), np.zeros(0), np.zeros(0), np.zeros(0))
+
+
 @njit(inline="always")
 def break_limit(s0i, s0j, sb):
     """The breaking rule's limit: min(s0_i, s0_j, s0 of the bond's family)."""
@@ -406,7 +511,7 @@ def _forces_loop(bits: int):
     count break candidates."""
     @njit(parallel=True, cache=True)
     def forces_pass(x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, s0_new, f, horizon, half_lc, s00,
-                    alpha, track_min, bad, cand):
+                    alpha, track_min, bad, cand, law_on, lkind, lptr, lx, ly, smax, slot):
         n = x.shape[0]
         nu_slope, nu_offset = _nu_line(horizon, half_lc)
         lengths = rtab.shape[0] > 0
@@ -414,7 +519,12 @@ def _forces_loop(bits: int):
             vector_width(bits)
             k0 = indptr[i]
             k1 = indptr[i + 1]
-            if track_min:
+            if law_on:
+                fx, fy, fz, nalive, ncand = _row_forces_law(_u(i), k0, k1, x, x0, vol, indices, code, ctab, stab,
+                                                            rtab, s0[i], lkind, lptr, lx, ly, smax, slot, horizon,
+                                                            half_lc, nu_slope, nu_offset)
+                s0_new[i] = s00 if nalive > 0 else np.inf
+            elif track_min:
                 if lengths:
                     fx, fy, fz, kmin, ncand = _row_forces_r(_u(i), k0, k1, x, x0, vol, indices, code, ctab, stab,
                                                             rtab, s0[i], s0, horizon, half_lc, nu_slope, nu_offset,
@@ -462,7 +572,7 @@ NO_LENGTHS = np.zeros((0, 2))      # no bond table: lengths recomputed (see pdne
 
 
 def bond_forces(x, x0, vol, indptr, indices, code, ctab, stab, s0, s0_new, f, horizon, half_lc, s00, alpha,
-                bad, cand=None, slot=_NO_SLOT, code_all=None, track_min=None, rtab=NO_LENGTHS, bits=512):
+                bad, cand=None, slot=_NO_SLOT, code_all=None, track_min=None, rtab=NO_LENGTHS, bits=512, law=None):
     """Add PMB bond force densities to ``f``, break bonds, update the critical stretch; returns bonds broken.
 
     For each point i and intact bond i-j of family b (LAMMPS pair peri/pmb,
@@ -485,7 +595,8 @@ def bond_forces(x, x0, vol, indptr, indices, code, ctab, stab, s0, s0_new, f, ho
     (:mod:`pdnet.bondtable`): each bond's reference length is ``rtab[code, 0]``, its c V_j
     ``rtab[code, 1]``. ``bits`` (256 or 512): the vector width of the row loops
     (:func:`pdnet._target.row_width`; a simulation passes its ``vector_width``; the default is the
-    half list's width, :mod:`pdnet.halfbonds`).
+    half list's width, :mod:`pdnet.halfbonds`). ``law``: the arrays ``(kind, ptr, xs, ys, smax)`` of a
+    body with a tabulated family (:func:`_row_forces_law`; constant s0, float64), else None.
     """
     kernel = _by_width(_FORCES_PASS, bits)
     n = x.shape[0]
@@ -493,8 +604,9 @@ def bond_forces(x, x0, vol, indptr, indices, code, ctab, stab, s0, s0_new, f, ho
         cand = np.zeros(n, dtype=np.int32)
     if track_min is None:
         track_min = alpha != 0.0
+    lkind, lptr, lx, ly, smax = NO_LAW if law is None else law
     kernel(x, x0, vol, indptr, indices, code, ctab, stab, rtab, s0, s0_new, f, horizon, half_lc, s00, alpha,
-           track_min, bad, cand)
+           track_min and law is None, bad, cand, law is not None, lkind, lptr, lx, ly, smax, slot)
     return _exact_break(x, x0, indptr, indices, code, stab, s0, cand, slot,
                         code if code_all is None else code_all)
 
@@ -1105,7 +1217,7 @@ def _drift_pass(x, v, f, x0, rho, dt, fixed, vfix, contact, xbuild, rowbuf, f32,
 def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce, speed_limit, bad,
                      indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0lo, s0_new, horizon, half_lc,
                      s00, alpha, track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
-                     with_contact, cptr, cidx, c, lc, pbuf, bits):
+                     with_contact, cptr, cidx, c, lc, pbuf, law_on, lkind, lptr, lx, ly, smax, bits):
     """Step part 2, row by row: contact force (``with_contact``), bond force of the chosen path, the
     row's exact breaking pass, body force and its power share (mid-step v, into ``pbuf``), second half
     kick and speed check. Each operation is that of the separate kernels, in their order.
@@ -1130,7 +1242,16 @@ def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce,
             cz = 0.0
         k0 = indptr[i]
         k1 = indptr[i + 1]
-        if f32:
+        if law_on:
+            # a body with a tabulated family (float64, constant s0): phi of each bond's law, smax kept
+            fx, fy, fz, nalive, ncand = _row_forces_law(_u(i), k0, k1, x, x0, vol, indices, code, ctab, stab, rtab,
+                                                        s0[i], lkind, lptr, lx, ly, smax, slot, horizon, half_lc,
+                                                        nu_slope, nu_offset)
+            s0_new[i] = s00 if nalive > 0 else np.inf
+            fx += cx
+            fy += cy
+            fz += cz
+        elif f32:
             bx, by, bz, kmin32, ncand = _row_forces32(_u(i), k0, k1, u32, x032, vol32, indices, code, ctab32,
                                                       stab32, rtab, s032[i], s032, h32, hl32, nu_slope32,
                                                       nu_offset32, bits)
@@ -1199,7 +1320,7 @@ def _advance_loop(bits: int):
                 indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0_new, horizon, half_lc, s00, alpha,
                 track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
                 contact, contact_auto, contact_on, check_step, cptr, cidx, c, lc, xbuild, rebuild_sq,
-                rowbuf, pbuf, gbuf, frames, vals):
+                rowbuf, pbuf, gbuf, frames, vals, law_on, lkind, lptr, lx, ly, smax):
         """Up to ``nsteps`` velocity-Verlet steps (the step of :mod:`pdnet.solver`), fused: two parallel
         passes per step and no allocation.
 
@@ -1212,7 +1333,8 @@ def _advance_loop(bits: int):
         power of the drivers and body forces added to ``work`` in NumPy's summation order, s0 and
         s0_new swapped. ``code``/``indptr``/``indices`` are the rows the loop runs over (compacted rows
         pass ``slot`` into ``code_all``); ``rowbuf`` (N,), ``pbuf`` (3N,), ``gbuf`` (3 x groups,), ``frames``, ``vals``
-        (of :func:`pairwise_sum`) are work buffers.
+        (of :func:`pairwise_sum`) are work buffers. ``law_on`` with ``lkind, lptr, lx, ly, smax``: a body
+        with a tabulated family (:func:`_row_forces_law`); else empty arrays.
 
         Returns (status, steps done, first bad point or -1, work, contact_on, check_step, whether
         s0 and s0_new ended swapped). ``ADVANCE[bits]`` runs the passes and their row loops with vectors
@@ -1251,7 +1373,7 @@ def _advance_loop(bits: int):
             _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce, speed_limit, bad,
                              indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0lo, s0_new, horizon,
                              half_lc, s00, alpha, track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
-                             with_contact, cptr, cidx, c, lc, pbuf, bits)
+                             with_contact, cptr, cidx, c, lc, pbuf, law_on, lkind, lptr, lx, ly, smax, bits)
             group_sums(f, vol, fixed, gptr, gidx, internal)
             for g in range(ng):
                 first = gidx[gptr[g]]

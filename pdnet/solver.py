@@ -355,6 +355,7 @@ class Simulation:
                 self.ctab, self.stab = table.ctab, table.stab
                 self.bond_table = table
         self.rtab = K.NO_LENGTHS if self.bond_table is None else self.bond_table.rtab
+        self._law = self._law_arrays(bond_list)
         # the bond loops' vector width, from the rows' length at set-up (pdnet._target): fixed for the run
         self.vector_width = row_width(self.bonds.n_directed / max(n, 1))
         if families:
@@ -410,6 +411,42 @@ class Simulation:
             self._build_contact()
         self._forces(bonds=self.setup_bonds)
         self.wall_time = 0.0
+
+    def _law_arrays(self, bond_list):
+        """``(kind, ptr, xs, ys, smax)`` of the kernels' tabulated row (:func:`pdnet.kernels._row_forces_law`)
+        when a family has a tabulated law, else None: per bond code (row of ``ctab``) the law's kind and
+        nodes, and per directed bond its largest stretch so far (zero at set-up). Only a body with a
+        tabulated family carries these arrays; every other runs the PMB loops."""
+        from .law import Brittle, Tabulated
+        if not isinstance(self.material, Families):
+            return None
+        laws = self.material.laws()
+        if all(law is None or isinstance(law, Brittle) for law in laws):
+            return None
+        if bond_list != "full":
+            raise ValueError("a body with a tabulated bond law runs with bond_list='full' (the half list has "
+                             "no per-bond history)")
+        fam = np.arange(len(self.ctab)) if self.bond_table is None else self.bond_table.family
+        kind = np.zeros(len(fam), dtype=np.int64)
+        ptr = [0]
+        xs, ys = [], []
+        for r, b in enumerate(fam):
+            law = laws[int(b)] if b > 0 else None
+            if isinstance(law, Tabulated):
+                kind[r] = K.LAW_DAMAGE if law.unloading == "damage" else K.LAW_PLASTIC
+                xs.extend(law.strain)
+                ys.extend(law.phi)
+            elif not (law is None or isinstance(law, Brittle)):
+                raise TypeError(f"the engine has no kernel for the bond law {type(law).__name__}")
+            ptr.append(len(xs))
+        return (kind, np.asarray(ptr, dtype=np.int64), np.asarray(xs, dtype=np.float64),
+                np.asarray(ys, dtype=np.float64), np.zeros(self.bonds.n_directed))
+
+    @property
+    def bond_max_stretch(self) -> np.ndarray | None:
+        """The largest stretch each directed bond has reached (B,), in the simulation's bond order, for a
+        body with a tabulated law (its irreversibility); None for every other body."""
+        return None if self._law is None else self._law[4]
 
     # ------------------------------------------------------------------ state
     # the state's arrays, by their names (assigning to one writes into the state's array)
@@ -506,7 +543,7 @@ class Simulation:
                 nb = K.bond_forces(st.x, self.x0, self.vol, rows.indptr, rows.indices, rows.alive,
                                    self.ctab, self.stab, st.s0, st.s0_new, st.f, self.horizon, self.half_lc,
                                    self.s00, self.alpha, self.bad, self._cand, self._slot, self.bonds.alive,
-                                   rtab=self.rtab, bits=self.vector_width)
+                                   rtab=self.rtab, bits=self.vector_width, law=self._law)
             self._dead_in_rows += nb
             st.s0, st.s0_new = st.s0_new, st.s0
         if self.has_body_force:
@@ -575,7 +612,8 @@ class Simulation:
                 self.rtab, st.s0, st.s0_new, self.horizon, self.half_lc, self.s00, self.alpha, self._track_min,
                 f32, self._u32, self._x032, self._vol32, self._ctab32, self._stab32, self._s032,
                 self.contact, ct.auto, ct.on, ct.check_step, ct.cptr, ct.cidx, self.c, self.lc, ct.xbuild,
-                ct.rebuild_sq, self._rowbuf, self._pbuf, self._gbuf, self._frames, self._vals)
+                ct.rebuild_sq, self._rowbuf, self._pbuf, self._gbuf, self._frames, self._vals,
+                self._law is not None, *(K.NO_LAW if self._law is None else self._law))
             st.step += done
             left -= done
             ct.on = bool(on)
@@ -637,7 +675,8 @@ class Simulation:
         K.bond_forces(xk, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
                       self.bonds.alive.copy(), self.ctab, np.full_like(self.stab, np.inf), inf,
                       np.empty(self.body.n), f, self.horizon, self.half_lc, self.s00, self.alpha,
-                      np.zeros(self.body.n, np.uint8), bits=self.vector_width)
+                      np.zeros(self.body.n, np.uint8), bits=self.vector_width,
+                      law=None if self._law is None else (*self._law[:4], self._law[4].copy()))
         return self.to_body_order(f * KU.force_density)
 
     def strain_energy_at(self, positions) -> np.ndarray:
@@ -692,6 +731,12 @@ class Simulation:
         L = np.linalg.norm(self.x0[j] - self.x0[rows], axis=1)
         fam = self._codes0[gone]
         e = 0.25 * self.ctab[fam] * self.stab[fam] ** 2 * L * self.vol[rows] * self.vol[j]   # 1/2 per copy
+        if self._law is not None:       # a tabulated row: the work of its law to the break, int phi ds
+            kind, ptr, xs, ys, _ = self._law
+            tab = kind[fam] != K.LAW_BRITTLE
+            w = np.array([float(np.sum(0.5 * (ys[ptr[r] + 1:ptr[r + 1]] + ys[ptr[r]:ptr[r + 1] - 1])
+                                       * np.diff(xs[ptr[r]:ptr[r + 1]]))) for r in fam[tab]])
+            e[tab] = 0.5 * self.ctab[fam[tab]] * w * L[tab] * self.vol[rows[tab]] * self.vol[j[tab]]
         return float(e.sum()) * KU.energy
 
     def observe(self) -> dict:
@@ -874,6 +919,9 @@ class Simulation:
         """Restore a state from :meth:`get_state` or a run file's checkpoint (the body's order), or a
         :class:`State` (the simulation's order, e.g. another simulation's :attr:`state`), for the same
         body, material, boundary conditions and bonds."""
+        if self._law is not None:
+            raise ValueError("set_state: a body with a tabulated bond law keeps each bond's largest stretch, "
+                             "which states and checkpoints do not carry yet")
         from_state = isinstance(st, State)
         if from_state:
             st = st.checkpoint()

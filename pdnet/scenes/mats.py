@@ -142,6 +142,9 @@ class FibreLattice:
     fibre : FibreProperties
     diameter : fibre diameter d [m]
     spacing : station spacing h along the fibre [m] (its horizon); default ``derived_spacing``
+    curve : (strain, nominal stress [Pa], separation strain) of the MD fibre, optional: the fibre,
+        tie and junction bonds then follow the law derived from it (:func:`pdnet.fibre_law.md_fibre_law`,
+        plastic, regularised with h) instead of the linear-brittle law; ``law`` holds it
 
     Attributes (derived)
     ----------
@@ -155,6 +158,8 @@ class FibreLattice:
     diameter: float
     spacing: float | None = None
     tie_stiffness: float = 0.1
+    curve: tuple | None = field(default=None, compare=False, repr=False)
+    law: object = field(init=False, default=None, compare=False, repr=False)
     rho: float = field(init=False)
     c: float = field(init=False)
     EA: float = field(init=False)
@@ -174,6 +179,12 @@ class FibreLattice:
                              "J/m^2 per break (its ties alone dissipate more): give the spacing")
         object.__setattr__(self, "spacing", h)
         rho, c, EA, EI, G = self._derive(self.fibre, d, h, beta)
+        if self.curve is not None:
+            from ..fibre_law import md_fibre_law
+            e, sig, e_sep = self.curve
+            law = md_fibre_law(e, sig, E=self.fibre.E, G0=self.fibre.G0, spacing=h, strain_separation=e_sep)
+            object.__setattr__(self, "law", law)
+            G = law.break_energy         # the strands' estimate (the module docstring of pdnet.fibre_law)
         for k, v in (("rho", rho), ("c", c), ("EA", EA), ("EI", EI), ("G_break", G)):
             object.__setattr__(self, k, v)
 
@@ -256,10 +267,17 @@ class FibreLattice:
         k = _positive("junction_stiffness", junction_stiffness)
         s = _positive("junction_strength", junction_strength)
         ct = self.tie_stiffness * self.c
-        fams = [BondFamily("tie", ct, self.s0), BondFamily("held fibre", self.c, math.inf),
-                BondFamily("held tie", ct, math.inf), BondFamily("junction", k * self.c, s * self.s0)]
+        if self.law is None:
+            fams = [BondFamily("tie", ct, self.s0), BondFamily("held fibre", self.c, math.inf),
+                    BondFamily("held tie", ct, math.inf), BondFamily("junction", k * self.c, s * self.s0)]
+            for lev, u in enumerate(np.linspace(-1.0, 1.0, STRENGTH_LEVELS)):
+                fams.append(BondFamily(f"fibre {lev}", self.c, self.s0 * (1.0 + strength_scatter * u)))
+            return Families(tuple(fams), density=self.fibre.density, wave_speed=self.fibre.wave_speed)
+        # the MD law: ties and junctions follow it too (the fibre's own material), held bonds stay linear
+        fams = [BondFamily("tie", ct, law=self.law.law), BondFamily("held fibre", self.c, math.inf),
+                BondFamily("held tie", ct, math.inf), BondFamily("junction", k * self.c, law=self.law.scaled(s))]
         for lev, u in enumerate(np.linspace(-1.0, 1.0, STRENGTH_LEVELS)):
-            fams.append(BondFamily(f"fibre {lev}", self.c, self.s0 * (1.0 + strength_scatter * u)))
+            fams.append(BondFamily(f"fibre {lev}", self.c, law=self.law.scaled(1.0 + strength_scatter * u)))
         return Families(tuple(fams), density=self.fibre.density, wave_speed=self.fibre.wave_speed)
 
 
@@ -652,7 +670,7 @@ def fibre_mat(size, fibre: FibreProperties, *, diameter: float, arrangement: str
               spread_deg: float = 0.0, rng=None,
               junction_stiffness: float = 1.0, junction_strength: float = 1.0, junction_tolerance: float = 0.1,
               grip_width: float | None = None, unbreakable_grips: bool = True, cracks=(),
-              strength_scatter: float = 0.002, phi_samples: int = 100_000) -> FibreMat:
+              strength_scatter: float = 0.002, phi_samples: int = 100_000, curve=None) -> FibreMat:
     """A mat of straight fibres, each the truss of :class:`FibreLattice`, joined where they cross.
 
     Parameters
@@ -679,6 +697,7 @@ def fibre_mat(size, fibre: FibreProperties, *, diameter: float, arrangement: str
         ``s0 (1 + strength_scatter u)``, u one of 16 levels evenly spaced in [-1, 1], drawn per section
         from the seed: a fibre breaks at its weakest section, as real fibres do (a perfectly uniform
         PD bar reaches s0 in every section in the same step and shatters). Default 0.2 %.
+    curve : the MD fibre's curve for the fibres' bond law (:class:`FibreLattice`); None: linear-brittle
 
     Returns
     -------
@@ -697,7 +716,7 @@ def fibre_mat(size, fibre: FibreProperties, *, diameter: float, arrangement: str
         raise ValueError(f"phi must be below 0.9 (a mat of straight fibres), got {phi}")
     if not (math.isfinite(junction_tolerance) and 0 <= junction_tolerance <= 1):
         raise ValueError(f"junction_tolerance must be in [0, 1], got {junction_tolerance!r}")
-    lattice = FibreLattice(fibre, d, 0.5 * d if spacing is None else spacing, tie_stiffness)
+    lattice = FibreLattice(fibre, d, 0.5 * d if spacing is None else spacing, tie_stiffness, curve=curve)
     if isinstance(rng, np.random.Generator):
         gen, seed = rng, None
     elif isinstance(rng, (int, np.integer)) and not isinstance(rng, bool):
@@ -742,7 +761,7 @@ def fibre_mat(size, fibre: FibreProperties, *, diameter: float, arrangement: str
 def single_fibre(length: float, fibre: FibreProperties, *, diameter: float, spacing: float | None = None,
                  tie_stiffness: float = 0.1, grip_width: float | None = None,
                  unbreakable_grips: bool = False, strength_scatter: float = 0.002, rng=0,
-                 weak_middle: bool = True) -> FibreMat:
+                 weak_middle: bool = True, curve=None) -> FibreMat:
     """One free straight fibre along y (from y = 0 to ``length``), the truss of :class:`FibreLattice`.
 
     ``weak_middle``: the section at mid-length is the weakest (the lowest strength level, every
@@ -751,7 +770,7 @@ def single_fibre(length: float, fibre: FibreProperties, *, diameter: float, spac
     """
     L = _positive("length", length)
     d = _positive("diameter", diameter)
-    lattice = FibreLattice(fibre, d, spacing, tie_stiffness)
+    lattice = FibreLattice(fibre, d, spacing, tie_stiffness, curve=curve)
     box = np.array([2 * d, L, 2 * d])
     P = np.array([[d, 0.0, d]])
     Q = np.array([[d, L, d]])

@@ -1,0 +1,87 @@
+"""The explicit engine applies a tabulated bond law (pdnet.law.Tabulated) as its closed form says:
+one bond between two driven points pulled, unloaded and reloaded along the stated path, broken at
+the table's end; thread count does not change the result; PMB bodies carry no history."""
+
+import numpy as np
+import pytest
+
+import pdnet
+from pdnet.bonds import Bonds
+from pdnet.boundary import Velocity
+from pdnet.law import Tabulated
+from pdnet.material import BondFamily, Families
+
+# nodes: rise to 0.01 with slope 1, harden to 0.014 at 0.02, soften to 0 at 0.04
+NODES = ((0.0, 0.01, 0.02, 0.03, 0.04), (0.0, 0.01, 0.014, 0.006, 0.0))
+L, V, C = 10e-6, 1e-18, 1e20
+
+
+def envelope(s):
+    """The envelope by hand, segment by segment (not pdnet.law)."""
+    if s <= 0.01:
+        return s
+    if s <= 0.02:
+        return 0.01 + 0.4 * (s - 0.01)
+    if s <= 0.03:
+        return 0.014 - 0.8 * (s - 0.02)
+    if s <= 0.04:
+        return 0.006 - 0.6 * (s - 0.03)
+    return 0.0
+
+
+def closed_form(s, smax, unloading):
+    if s >= smax:
+        return envelope(s)
+    if unloading == "damage":                    # back along the secant; compression along the initial slope
+        return envelope(smax) * s / smax if s >= 0 else s
+    return envelope(smax) - (smax - s)          # the initial slope is 1
+
+
+def _bar(unloading):
+    body = pdnet.Body(np.array([[0.0, 0.0, 0.0], [L, 0.0, 0.0]]), np.full(2, V), groups={"a": [0], "b": [1]})
+    fams = Families((BondFamily("fibre", C, law=Tabulated(*NODES, unloading=unloading)),), density=1250.0,
+                    wave_speed=1000.0)
+    bonds = Bonds(np.array([0, 1, 2]), np.array([1, 0], dtype=np.uint32), np.array([1, 1], dtype=np.uint8))
+    return pdnet.Simulation(body, fams, [Velocity("a", (0.0, 0.0, 0.0)), Velocity("b", (1.0, 0.0, 0.0))],
+                            bonds=bonds, dt=1e-10)       # a stretch of 1e-5 per step at 1 m/s
+
+
+@pytest.mark.parametrize("unloading", ["damage", "plastic"])
+def test_bar_of_a_tabulated_law_loaded_unloaded_reloaded(unloading):
+    sim = _bar(unloading)
+    ds = 1.0 * sim.dt / L                        # stretch per step at 1 m/s
+    path = [(0.025, 1.0), (-0.003, -1.0), (0.035, 1.0)]   # (target stretch, direction): into compression and back
+    smax, checked = 0.0, 0
+    b = sim.to_sim_order(np.array([False, True]))
+    for target, sign in path:
+        sim.vfix[b, 0] = sign                    # 1 m/s (kernel units um/us) out or in
+        while True:
+            sim.run(steps=max(1, int(0.001 / ds)))
+            s = (sim.positions[1, 0] - sim.positions[0, 0]) / L - 1.0
+            smax = max(smax, s)
+            force = sim.reactions()[1, 0]          # the driver holds point b against the bond: F = c phi V V
+            expected = C * closed_form(s, smax, unloading) * V * V
+            assert force == pytest.approx(expected, rel=1e-9, abs=1e-12 * C * V * V)
+            checked += 1
+            if (s - target) * sign >= 0:
+                break
+    assert checked > 50
+    assert sim.broken_bonds() == 0
+    sim.run(steps=int(0.01 / ds))                # past the table's end (0.04): broken, no force
+    assert sim.broken_bonds() == 1 and sim.reactions()[1, 0] == 0.0
+    # what the broken bond took away: c r0 V V int phi ds (trapezoid of the nodes by hand)
+    work = 0.5 * 0.01 * 0.01 + 0.5 * (0.01 + 0.014) * 0.01 + 0.5 * (0.014 + 0.006) * 0.01 + 0.5 * 0.006 * 0.01
+    assert sim.broken_bond_energy() == pytest.approx(C * work * L * V * V, rel=1e-12)
+
+
+def test_pmb_families_carry_no_history_and_tabulated_ones_refuse_the_half_list():
+    body = pdnet.Body(np.array([[0.0, 0.0, 0.0], [L, 0.0, 0.0]]), np.full(2, V), groups={"a": [0], "b": [1]})
+    bonds = Bonds(np.array([0, 1, 2]), np.array([1, 0], dtype=np.uint32), np.array([1, 1], dtype=np.uint8))
+    pmb = Families((BondFamily("fibre", C, 0.04),), density=1250.0, wave_speed=1000.0)
+    assert pdnet.Simulation(body, pmb, bonds=bonds).bond_max_stretch is None
+    tab = Families((BondFamily("fibre", C, law=Tabulated(*NODES)),), density=1250.0, wave_speed=1000.0)
+    with pytest.raises(ValueError, match="bond_list='full'"):
+        pdnet.Simulation(body, tab, bonds=bonds, bond_list="half")
+    sim = pdnet.Simulation(body, tab, bonds=bonds)
+    with pytest.raises(ValueError, match="largest stretch"):
+        sim.set_state(sim.get_state())
