@@ -72,7 +72,8 @@ def free_fibre(fibre, curve, e_sep, *, d=0.2e-6, stations_per_d=8, slender=20, t
         diss.append(bond_dissipation(sim))
         if sig > peak:
             peak, peak_diss = sig, diss[-1]
-        if (peak > 0 and sig < 0.01 * peak and eps > law.strain_at_peak) or eps > 0.5:
+        # separated (a gap's strands broken) and well past it, or far beyond any separation
+        if (sim.broken_bonds() >= 3 and eps > 1.3 * law.strain_at_peak) or eps > 0.5:
             break
     return {"strain": np.array(strain), "stress": np.array(stress), "dissipated": np.array(diss),
             "peak_dissipated": peak_diss, "area": A, "lattice": m.lattice, "law": law, "rate": rate,

@@ -1311,11 +1311,14 @@ def _force_kick_pass(x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce,
             bad[i] = 1
 
 
-def _advance_loop(bits: int):
+def _advance_loop(bits: int, law: bool = False):
     """The step loop (the ``advance`` below) for vectors of ``bits`` (a closure over that number only, so
-    Numba's disk cache finds it again; from Python a constant width costs no dispatch per call)."""
+    Numba's disk cache finds it again; from Python a constant width costs no dispatch per call).
+    ``law``: the loop of a body with a tabulated bond law, which takes the law's arrays as six more
+    arguments (``ADVANCE_LAW``); without, the loop passes empty ones (``ADVANCE``, its arguments as
+    they always were)."""
     @njit(cache=True)
-    def advance(nsteps, mid, step0, work,
+    def advance_law(nsteps, mid, step0, work,
                 x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce, gptr, gidx, internal, speed_limit, bad,
                 indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0_new, horizon, half_lc, s00, alpha,
                 track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
@@ -1390,8 +1393,28 @@ def _advance_loop(bits: int):
                 if bad[i]:
                     return STATUS_BLOWUP, done, i, work, contact_on, check_step, swapped
         return STATUS_DONE, done, -1, work, contact_on, check_step, swapped
+    if law:
+        return advance_law
+
+    @njit(cache=True)
+    def advance(nsteps, mid, step0, work,
+                x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce, gptr, gidx, internal, speed_limit, bad,
+                indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0_new, horizon, half_lc, s00, alpha,
+                track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
+                contact, contact_auto, contact_on, check_step, cptr, cidx, c, lc, xbuild, rebuild_sq,
+                rowbuf, pbuf, gbuf, frames, vals):
+        return advance_law(nsteps, mid, step0, work,
+                           x, v, f, x0, vol, rho, dt, fixed, vfix, bforce, has_bforce, gptr, gidx, internal,
+                           speed_limit, bad, indptr, indices, code, slot, code_all, ctab, stab, rtab, s0, s0_new,
+                           horizon, half_lc, s00, alpha, track_min, f32, u32, x032, vol32, ctab32, stab32, s032,
+                           contact, contact_auto, contact_on, check_step, cptr, cidx, c, lc, xbuild, rebuild_sq,
+                           rowbuf, pbuf, gbuf, frames, vals, False, np.zeros(0, np.int64), np.zeros(1, np.int64),
+                           np.zeros(0), np.zeros(0), np.zeros(0))
+    advance.__doc__ = advance_law.__doc__
     return advance
 
 
-# the fused step loop of each vector width (``ADVANCE[bits].__doc__`` is the step's)
+# the fused step loop of each vector width (``ADVANCE[bits].__doc__`` is the step's), and that of a body
+# with a tabulated bond law (six more arguments: law_on, kind, ptr, xs, ys, smax)
 ADVANCE = {bits: _advance_loop(bits) for bits in (256, 512)}
+ADVANCE_LAW = {bits: _advance_loop(bits, law=True) for bits in (256, 512)}

@@ -604,7 +604,8 @@ class Simulation:
         left = nsteps
         mid = False
         while True:
-            status, done, bad, st.work, on, check, swapped = K.ADVANCE[self.vector_width](
+            loop = K.ADVANCE if self._law is None else K.ADVANCE_LAW
+            status, done, bad, st.work, on, check, swapped = loop[self.vector_width](
                 left, mid, st.step, st.work,
                 st.x, st.v, st.f, self.x0, self.vol, self.rho, self._dtk, st.fixed, st.vfix,
                 st.bforce, self.has_body_force, self.gptr, self.gidx, st.internal, self.speed_limit, self.bad,
@@ -613,7 +614,7 @@ class Simulation:
                 f32, self._u32, self._x032, self._vol32, self._ctab32, self._stab32, self._s032,
                 self.contact, ct.auto, ct.on, ct.check_step, ct.cptr, ct.cidx, self.c, self.lc, ct.xbuild,
                 ct.rebuild_sq, self._rowbuf, self._pbuf, self._gbuf, self._frames, self._vals,
-                self._law is not None, *(K.NO_LAW if self._law is None else self._law))
+                *(() if self._law is None else (True, *self._law)))
             st.step += done
             left -= done
             ct.on = bool(on)
