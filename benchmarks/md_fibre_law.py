@@ -88,18 +88,8 @@ def curve_errors(run, curve):
     m = e <= ep
     pd = np.interp(e[m], run["strain"], run["stress"])
     rms = math.sqrt(float(np.mean((pd - s[m]) ** 2))) / sp
-    k = int(np.argmax(run["stress"]))
-    # the PD peak, refined by a parabola through the three samples around it
-    if 0 < k < run["stress"].size - 1:
-        y0, y1, y2 = run["stress"][k - 1:k + 2]
-        x0, x1, x2 = run["strain"][k - 1:k + 2]
-        den = (y0 - 2 * y1 + y2)
-        t = 0.5 * (y0 - y2) / den if den != 0 else 0.0
-        t = float(np.clip(t, -1, 1))
-        peak = y1 - 0.25 * (y0 - y2) * t
-        at = x1 + t * 0.5 * (x2 - x0)
-    else:
-        peak, at = run["stress"][k], run["strain"][k]
+    k = int(np.argmax(run["stress"]))            # the sampled peak (every chunk of steps)
+    peak, at = run["stress"][k], run["strain"][k]
     g = (run["dissipated"][-1] - run["peak_dissipated"]) / run["area"]
     return rms, peak / sp - 1.0, at / ep - 1.0, g / run["lattice"].fibre.G0 - 1.0, (ep, sp, peak, at, g)
 
