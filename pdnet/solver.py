@@ -716,11 +716,43 @@ class Simulation:
         return float(0.5 * np.sum(self.rho * self.vol * np.einsum("ij,ij->i", self.v, self.v))) * KU.energy
 
     def strain_energy(self) -> float:
-        """sum_i V_i W_i with W_i = 1/4 sum_j c nu s^2 |xi| V_j [J]."""
+        """sum_i V_i W_i with W_i = 1/4 sum_j c nu s^2 |xi| V_j [J]; for a body with a tabulated law, the
+        energy its bonds would give back (:meth:`_law_strain_energy`)."""
+        if self._law is not None:
+            return self._law_strain_energy()
         w = np.empty(self.body.n)
         K.strain_energy_density(self.x, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
                                       self.bonds.alive, self.ctab, self.horizon, self.half_lc, w)
         return float(np.dot(w, self.vol)) * KU.energy
+
+    def _law_strain_energy(self) -> float:
+        """The recoverable energy of a body with a tabulated law [J]: per intact bond ``c r0 V_i V_j`` times
+        ``s^2/2`` (brittle rows), ``phi^2 / 2 k0`` (plastic: the elastic line from the permanent stretch)
+        or ``phi s / 2`` (damage: the secant), half per directed copy."""
+        kind, ptr, xs, ys, smax = self._law
+        b = self.bonds
+        on = np.flatnonzero(b.alive != 0)
+        code = b.alive[on].astype(np.int64)
+        i = b.rows()[on]
+        j = b.indices[on].astype(np.int64)
+        r0 = np.linalg.norm(self.x0[j] - self.x0[i], axis=1)
+        st = (np.linalg.norm(self.x[j] - self.x[i], axis=1) - r0) / r0
+        e = 0.5 * st * st
+        for r in np.unique(code[kind[code] != K.LAW_BRITTLE]):
+            sel = code == r
+            nodes, phis = xs[ptr[r]:ptr[r + 1]], ys[ptr[r]:ptr[r + 1]]
+            k0 = phis[1] / nodes[1]
+            sm = np.maximum(smax[on[sel]], 0.0)
+            env = np.where(sm > nodes[-1], 0.0, np.interp(sm, nodes, phis))
+            sv = st[sel]
+            if kind[r] == K.LAW_PLASTIC:
+                phi = np.where(sv >= sm, np.interp(np.minimum(sv, nodes[-1]), nodes, phis), env - k0 * (sm - sv))
+                e[sel] = phi * phi / (2.0 * k0)
+            else:
+                sec = np.where(sm > 0, env / np.where(sm > 0, sm, 1.0), k0)
+                e[sel] = 0.5 * np.where(sv >= 0, sec, k0) * sv * sv
+        w = 0.5 * self.ctab[code] * r0 * self.vol[i] * self.vol[j] * e
+        return float(w.sum()) * KU.energy
 
     def broken_bonds(self) -> int:
         """Number of broken physical bonds."""

@@ -85,3 +85,28 @@ def test_pmb_families_carry_no_history_and_tabulated_ones_refuse_the_half_list()
     sim = pdnet.Simulation(body, tab, bonds=bonds)
     with pytest.raises(ValueError, match="largest stretch"):
         sim.set_state(sim.get_state())
+
+
+def test_a_fibre_of_the_tabulated_law_is_the_same_on_one_and_two_threads():
+    """Positions, largest stretches and broken bonds after a pull into softening: bitwise equal."""
+    import numba
+    from pdnet.scenes.mats import FibreProperties, single_fibre
+    e = np.linspace(0.0, 1.0, 501)
+    s = np.where(e <= 0.05, 1e9 * e, np.maximum(5e7 * (1.0 - (e - 0.05) / 0.95), 0.0))
+    fibre = FibreProperties(E=1e9, strength=5e7, G0=0.3)
+    m = single_fibre(2e-6, fibre, diameter=0.2e-6, spacing=0.025e-6, grip_width=0.06e-6, curve=(e, s, 1.0))
+    out = []
+    for threads in (1, 2):
+        old = numba.get_num_threads()
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+        try:
+            sim = pdnet.Simulation(m.body, m.material, [Velocity("bottom", (0, -20.0, 0)), Velocity("top", (0, 20.0, 0))],
+                                   bonds=m.bonds)
+            sim.run(steps=3000)
+        finally:
+            numba.set_num_threads(old)
+        out.append((sim.positions.copy(), sim.bond_max_stretch.copy(), sim.broken_bonds()))
+    assert out[0][1].max() > 0.05                     # into the softening branch
+    np.testing.assert_array_equal(out[0][0], out[1][0])
+    np.testing.assert_array_equal(out[0][1], out[1][1])
+    assert out[0][2] == out[1][2]
