@@ -388,6 +388,7 @@ class Simulation:
                 self.ctab, self.stab = table.ctab, table.stab
                 self.bond_table = table
         self.rtab = K.NO_LENGTHS if self.bond_table is None else self.bond_table.rtab
+        self._law = self._law_arrays(bond_list)
         # the bond loops' vector width, from the rows' length at set-up (pdnet._target): fixed for the run
         self.vector_width = row_width(self.bonds.n_directed / max(n, 1))
         if families:
@@ -443,6 +444,42 @@ class Simulation:
             self._build_contact()
         self._forces(bonds=self.setup_bonds)
         self.wall_time = 0.0
+
+    def _law_arrays(self, bond_list):
+        """``(kind, ptr, xs, ys, smax)`` of the kernels' tabulated row (:func:`pdnet.kernels._row_forces_law`)
+        when a family has a tabulated law, else None: per bond code (row of ``ctab``) the law's kind and
+        nodes, and per directed bond its largest stretch so far (zero at set-up). Only a body with a
+        tabulated family carries these arrays; every other runs the PMB loops."""
+        from .law import Brittle, Tabulated
+        if not isinstance(self.material, Families):
+            return None
+        laws = self.material.laws()
+        if all(law is None or isinstance(law, Brittle) for law in laws):
+            return None
+        if bond_list != "full":
+            raise ValueError("a body with a tabulated bond law runs with bond_list='full' (the half list has "
+                             "no per-bond history)")
+        fam = np.arange(len(self.ctab)) if self.bond_table is None else self.bond_table.family
+        kind = np.zeros(len(fam), dtype=np.int64)
+        ptr = [0]
+        xs, ys = [], []
+        for r, b in enumerate(fam):
+            law = laws[int(b)] if b > 0 else None
+            if isinstance(law, Tabulated):
+                kind[r] = K.LAW_DAMAGE if law.unloading == "damage" else K.LAW_PLASTIC
+                xs.extend(law.strain)
+                ys.extend(law.phi)
+            elif not (law is None or isinstance(law, Brittle)):
+                raise TypeError(f"the engine has no kernel for the bond law {type(law).__name__}")
+            ptr.append(len(xs))
+        return (kind, np.asarray(ptr, dtype=np.int64), np.asarray(xs, dtype=np.float64),
+                np.asarray(ys, dtype=np.float64), np.zeros(self.bonds.n_directed))
+
+    @property
+    def bond_max_stretch(self) -> np.ndarray | None:
+        """The largest stretch each directed bond has reached (B,), in the simulation's bond order, for a
+        body with a tabulated law (its irreversibility); None for every other body."""
+        return None if self._law is None else self._law[4]
 
     # ------------------------------------------------------------------ state
     # the state's arrays, by their names (assigning to one writes into the state's array)
@@ -539,7 +576,7 @@ class Simulation:
                 nb = K.bond_forces(st.x, self.x0, self.vol, rows.indptr, rows.indices, rows.alive,
                                    self.ctab, self.stab, st.s0, st.s0_new, st.f, self.horizon, self.half_lc,
                                    self.s00, self.alpha, self.bad, self._cand, self._slot, self.bonds.alive,
-                                   rtab=self.rtab, bits=self.vector_width)
+                                   rtab=self.rtab, bits=self.vector_width, law=self._law)
             self._dead_in_rows += nb
             st.s0, st.s0_new = st.s0_new, st.s0
         if self.has_body_force:
@@ -600,7 +637,8 @@ class Simulation:
         left = nsteps
         mid = False
         while True:
-            status, done, bad, st.work, on, check, swapped = K.ADVANCE[self.vector_width](
+            loop = K.ADVANCE if self._law is None else K.ADVANCE_LAW
+            status, done, bad, st.work, on, check, swapped = loop[self.vector_width](
                 left, mid, st.step, st.work,
                 st.x, st.v, st.f, self.x0, self.vol, self.rho, self._dtk, st.fixed, st.vfix,
                 st.bforce, self.has_body_force, self.gptr, self.gidx, st.internal, self.speed_limit, self.bad,
@@ -608,7 +646,8 @@ class Simulation:
                 self.rtab, st.s0, st.s0_new, self.horizon, self.half_lc, self.s00, self.alpha, self._track_min,
                 f32, self._u32, self._x032, self._vol32, self._ctab32, self._stab32, self._s032,
                 self.contact, ct.auto, ct.on, ct.check_step, ct.cptr, ct.cidx, self.c, self.lc, ct.xbuild,
-                ct.rebuild_sq, self._rowbuf, self._pbuf, self._gbuf, self._frames, self._vals)
+                ct.rebuild_sq, self._rowbuf, self._pbuf, self._gbuf, self._frames, self._vals,
+                *(() if self._law is None else (True, *self._law)))
             st.step += done
             left -= done
             ct.on = bool(on)
@@ -670,7 +709,8 @@ class Simulation:
         K.bond_forces(xk, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
                       self.bonds.alive.copy(), self.ctab, np.full_like(self.stab, np.inf), inf,
                       np.empty(self.body.n), f, self.horizon, self.half_lc, self.s00, self.alpha,
-                      np.zeros(self.body.n, np.uint8), bits=self.vector_width)
+                      np.zeros(self.body.n, np.uint8), bits=self.vector_width,
+                      law=None if self._law is None else (*self._law[:4], self._law[4].copy()))
         return self.to_body_order(f * KU.force_density)
 
     def strain_energy_at(self, positions) -> np.ndarray:
@@ -699,11 +739,43 @@ class Simulation:
         return float(0.5 * np.sum(self.rho * self.vol * np.einsum("ij,ij->i", self.v, self.v))) * KU.energy
 
     def strain_energy(self) -> float:
-        """sum_i V_i W_i with W_i = 1/4 sum_j c nu s^2 |xi| V_j [J]."""
+        """sum_i V_i W_i with W_i = 1/4 sum_j c nu s^2 |xi| V_j [J]; for a body with a tabulated law, the
+        energy its bonds would give back (:meth:`_law_strain_energy`)."""
+        if self._law is not None:
+            return self._law_strain_energy()
         w = np.empty(self.body.n)
         K.strain_energy_density(self.x, self.x0, self.vol, self.bonds.indptr, self.bonds.indices,
                                       self.bonds.alive, self.ctab, self.horizon, self.half_lc, w)
         return float(np.dot(w, self.vol)) * KU.energy
+
+    def _law_strain_energy(self) -> float:
+        """The recoverable energy of a body with a tabulated law [J]: per intact bond ``c r0 V_i V_j`` times
+        ``s^2/2`` (brittle rows), ``phi^2 / 2 k0`` (plastic: the elastic line from the permanent stretch)
+        or ``phi s / 2`` (damage: the secant), half per directed copy."""
+        kind, ptr, xs, ys, smax = self._law
+        b = self.bonds
+        on = np.flatnonzero(b.alive != 0)
+        code = b.alive[on].astype(np.int64)
+        i = b.rows()[on]
+        j = b.indices[on].astype(np.int64)
+        r0 = np.linalg.norm(self.x0[j] - self.x0[i], axis=1)
+        st = (np.linalg.norm(self.x[j] - self.x[i], axis=1) - r0) / r0
+        e = 0.5 * st * st
+        for r in np.unique(code[kind[code] != K.LAW_BRITTLE]):
+            sel = code == r
+            nodes, phis = xs[ptr[r]:ptr[r + 1]], ys[ptr[r]:ptr[r + 1]]
+            k0 = phis[1] / nodes[1]
+            sm = np.maximum(smax[on[sel]], 0.0)
+            env = np.where(sm > nodes[-1], 0.0, np.interp(sm, nodes, phis))
+            sv = st[sel]
+            if kind[r] == K.LAW_PLASTIC:
+                phi = np.where(sv >= sm, np.interp(np.minimum(sv, nodes[-1]), nodes, phis), env - k0 * (sm - sv))
+                e[sel] = phi * phi / (2.0 * k0)
+            else:
+                sec = np.where(sm > 0, env / np.where(sm > 0, sm, 1.0), k0)
+                e[sel] = 0.5 * np.where(sv >= 0, sec, k0) * sv * sv
+        w = 0.5 * self.ctab[code] * r0 * self.vol[i] * self.vol[j] * e
+        return float(w.sum()) * KU.energy
 
     def broken_bonds(self) -> int:
         """Number of broken physical bonds."""
@@ -725,6 +797,12 @@ class Simulation:
         L = np.linalg.norm(self.x0[j] - self.x0[rows], axis=1)
         fam = self._codes0[gone]
         e = 0.25 * self.ctab[fam] * self.stab[fam] ** 2 * L * self.vol[rows] * self.vol[j]   # 1/2 per copy
+        if self._law is not None:       # a tabulated row: the work of its law to the break, int phi ds
+            kind, ptr, xs, ys, _ = self._law
+            tab = kind[fam] != K.LAW_BRITTLE
+            w = np.array([float(np.sum(0.5 * (ys[ptr[r] + 1:ptr[r + 1]] + ys[ptr[r]:ptr[r + 1] - 1])
+                                       * np.diff(xs[ptr[r]:ptr[r + 1]]))) for r in fam[tab]])
+            e[tab] = 0.5 * self.ctab[fam[tab]] * w * L[tab] * self.vol[rows[tab]] * self.vol[j[tab]]
         return float(e.sum()) * KU.energy
 
     def observe(self) -> dict:
@@ -915,6 +993,9 @@ class Simulation:
         """Restore a state from :meth:`get_state` or a run file's checkpoint (the body's order), or a
         :class:`State` (the simulation's order, e.g. another simulation's :attr:`state`), for the same
         body, material, boundary conditions and bonds."""
+        if self._law is not None:
+            raise ValueError("set_state: a body with a tabulated bond law keeps each bond's largest stretch, "
+                             "which states and checkpoints do not carry yet")
         from_state = isinstance(st, State)
         if from_state:
             st = st.checkpoint()

@@ -165,7 +165,7 @@ def fibre_mat(size, fibre: FibreProperties, *, diameter: float, arrangement: str
               spread_deg: float = 0.0, rng=None,
               junction_stiffness: float = 1.0, junction_strength: float = 1.0, junction_tolerance: float = 0.1,
               grip_width: float | None = None, unbreakable_grips: bool = True, cracks=(),
-              strength_scatter: float = 0.002, phi_samples: int = 100_000) -> FibreMat:
+              strength_scatter: float = 0.002, phi_samples: int = 100_000, curve=None) -> FibreMat:
     """A mat of straight fibres, each the truss of :class:`FibreLattice`, joined where they cross.
 
     Parameters
@@ -192,6 +192,7 @@ def fibre_mat(size, fibre: FibreProperties, *, diameter: float, arrangement: str
         ``s0 (1 + strength_scatter u)``, u one of 16 levels evenly spaced in [-1, 1], drawn per section
         from the seed: a fibre breaks at its weakest section, as real fibres do (a perfectly uniform
         PD bar reaches s0 in every section in the same step and shatters). Default 0.2 %.
+    curve : the MD fibre's curve for the fibres' bond law (:class:`FibreLattice`); None: linear-brittle
 
     Returns
     -------
@@ -210,7 +211,7 @@ def fibre_mat(size, fibre: FibreProperties, *, diameter: float, arrangement: str
         raise ValueError(f"phi must be below 0.9 (a mat of straight fibres), got {phi}")
     if not (math.isfinite(junction_tolerance) and 0 <= junction_tolerance <= 1):
         raise ValueError(f"junction_tolerance must be in [0, 1], got {junction_tolerance!r}")
-    lattice = FibreLattice(fibre, d, 0.5 * d if spacing is None else spacing, tie_stiffness)
+    lattice = FibreLattice(fibre, d, 0.5 * d if spacing is None else spacing, tie_stiffness, curve=curve)
     if isinstance(rng, np.random.Generator):
         gen, seed = rng, None
     elif isinstance(rng, (int, np.integer)) and not isinstance(rng, bool):
@@ -255,7 +256,7 @@ def fibre_mat(size, fibre: FibreProperties, *, diameter: float, arrangement: str
 def single_fibre(length: float, fibre: FibreProperties, *, diameter: float, spacing: float | None = None,
                  tie_stiffness: float = 0.1, grip_width: float | None = None,
                  unbreakable_grips: bool = False, strength_scatter: float = 0.002, rng=0,
-                 weak_middle: bool = True) -> FibreMat:
+                 weak_middle: bool = True, curve=None) -> FibreMat:
     """One free straight fibre along y (from y = 0 to ``length``), the truss of :class:`FibreLattice`.
 
     ``weak_middle``: the section at mid-length is the weakest (the lowest strength level, every
@@ -264,7 +265,7 @@ def single_fibre(length: float, fibre: FibreProperties, *, diameter: float, spac
     """
     L = _positive("length", length)
     d = _positive("diameter", diameter)
-    lattice = FibreLattice(fibre, d, spacing, tie_stiffness)
+    lattice = FibreLattice(fibre, d, spacing, tie_stiffness, curve=curve)
     box = np.array([2 * d, L, 2 * d])
     P = np.array([[d, 0.0, d]])
     Q = np.array([[d, L, d]])

@@ -116,6 +116,9 @@ class FibreLattice:
     fibre : FibreProperties
     diameter : fibre diameter d [m]
     spacing : station spacing h along the fibre [m] (its horizon); default ``derived_spacing``
+    curve : (strain, nominal stress [Pa], separation strain) of the MD fibre, optional: the fibre,
+        tie and junction bonds then follow the law derived from it (:func:`pdnet.fibre_law.md_fibre_law`,
+        plastic, regularised with h) instead of the linear-brittle law; ``law`` holds it
 
     Attributes (derived)
     ----------
@@ -129,6 +132,8 @@ class FibreLattice:
     diameter: float
     spacing: float | None = None
     tie_stiffness: float = 0.1
+    curve: tuple | None = field(default=None, compare=False, repr=False)
+    law: object = field(init=False, default=None, compare=False, repr=False)
     rho: float = field(init=False)
     c: float = field(init=False)
     EA: float = field(init=False)
@@ -148,6 +153,12 @@ class FibreLattice:
                              "J/m^2 per break (its ties alone dissipate more): give the spacing")
         object.__setattr__(self, "spacing", h)
         rho, c, EA, EI, G = self._derive(self.fibre, d, h, beta)
+        if self.curve is not None:
+            from ...fibre_law import md_fibre_law
+            e, sig, e_sep = self.curve
+            law = md_fibre_law(e, sig, E=self.fibre.E, G0=self.fibre.G0, spacing=h, strain_separation=e_sep)
+            object.__setattr__(self, "law", law)
+            G = law.break_energy         # the strands' estimate (the module docstring of pdnet.fibre_law)
         for k, v in (("rho", rho), ("c", c), ("EA", EA), ("EI", EI), ("G_break", G)):
             object.__setattr__(self, k, v)
 
@@ -232,9 +243,17 @@ class FibreLattice:
         k = _positive("junction_stiffness", junction_stiffness)
         s = _positive("junction_strength", junction_strength)
         ct = self.tie_stiffness * self.c
-        one = {"tie": (ct, self.s0), "held fibre": (self.c, math.inf), "held tie": (ct, math.inf),
-               "junction": (k * self.c, s * self.s0)}
-        fams = [BondFamily(name, *one[name]) for name in FAMILY_NAMES[:-1]]
+        if self.law is None:
+            one = {"tie": BondFamily("tie", ct, self.s0), "junction": BondFamily("junction", k * self.c, s * self.s0)}
+        else:
+            # the MD law: ties and junctions follow it too (the fibre's own material), held bonds stay linear
+            one = {"tie": BondFamily("tie", ct, law=self.law.law),
+                   "junction": BondFamily("junction", k * self.c, law=self.law.scaled(s))}
+        one["held fibre"] = BondFamily("held fibre", self.c, math.inf)
+        one["held tie"] = BondFamily("held tie", ct, math.inf)
+        fams = [one[name] for name in FAMILY_NAMES[:-1]]
         for lev, u in enumerate(np.linspace(-1.0, 1.0, STRENGTH_LEVELS)):
-            fams.append(BondFamily(f"{FAMILY_NAMES[-1]} {lev}", self.c, self.s0 * (1.0 + strength_scatter * u)))
+            name = f"{FAMILY_NAMES[-1]} {lev}"
+            fams.append(BondFamily(name, self.c, self.s0 * (1.0 + strength_scatter * u)) if self.law is None else
+                        BondFamily(name, self.c, law=self.law.scaled(1.0 + strength_scatter * u)))
         return Families(tuple(fams), density=self.fibre.density, wave_speed=self.fibre.wave_speed)
