@@ -106,6 +106,13 @@ class BondNetwork:
                 raise ValueError("bonds: a body with bond families needs its bonds (e.g. mat.bonds)")
             ctab, _ = material.tables()
             laws = material.laws()
+            plastic = sorted({f.name.split(" ")[0] for f in material.families
+                              if getattr(f.law, "unloading", "damage") == "plastic"})
+            if plastic:
+                warnings.warn(f"fracture: the families {plastic} unload plastically; the sequentially linear "
+                              "solver follows every law along its secant (the damage path), so a bond that "
+                              "unloads here returns to the origin instead of keeping its permanent stretch",
+                              PDNetWarning, stacklevel=3)
             horizon = None
             s00, alpha = math.inf, 0.0
         elif isinstance(material, PMB):

@@ -210,3 +210,13 @@ def test_variable_critical_stretch_of_a_pmb_bar():
     r = fracture(body, pmb, area=1e-12)
     assert r.separation[1] == pytest.approx(0.01 / 1.25 * (n - 1) * h, rel=1e-9)
     assert r.force[1] == pytest.approx(C * V * V / h * h * 0.01 / 1.25, rel=1e-8)
+
+
+def test_a_plastic_law_is_said_to_be_followed_along_its_secant():
+    from pdnet.errors import PDNetWarning
+    law = Tabulated((0.0, 0.02, 0.06, 0.1), (0.0, 0.02, 0.024, 0.0), unloading="plastic")
+    h = 1e-6
+    body, mat, bonds = network([(0, 0, 0), (0, h, 0)], [(0, 1, 1)], [BondFamily("fibre 0", C, law=law)],
+                               {"bottom": [0], "top": [1]})
+    with pytest.warns(PDNetWarning, match="unload plastically"):
+        fracture(body, mat, bonds, area=1e-12)
