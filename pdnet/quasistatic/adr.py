@@ -66,12 +66,22 @@ def _internal(sim, x, f, s0_inf, s0_tmp):
     return f
 
 
+def _brittle_only(sim, who: str):
+    """ADR's force pass is the PMB law's: refuse a body whose families follow another law."""
+    fams = getattr(sim.material, "families", ())
+    other = sorted({f.name for f in fams if not getattr(f, "brittle", True)})
+    if other:
+        raise ValueError(f"{who}: the families {other} follow a tabulated law, which adaptive dynamic relaxation "
+                         "does not apply; use pdnet.quasistatic.fracture (its secant teeth) or the explicit run")
+
+
 def relax(sim, *, tol: float = 1e-4, max_iter: int = 200_000, lam=None, grip_floor: float = 0.0):
     """Relax the free points of ``sim`` to equilibrium by ADR (prescribed components held).
 
     Returns (iterations, residual ratio, converged). ``lam`` (N, 3): the
-    fictitious density (computed when None).
+    fictitious density (computed when None). Bodies of the PMB law only (a tabulated law is refused).
     """
+    _brittle_only(sim, "relax")
     n = sim.body.n
     if lam is None:
         lam = fictitious_density(sim)

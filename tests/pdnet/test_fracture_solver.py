@@ -220,3 +220,15 @@ def test_a_plastic_law_is_said_to_be_followed_along_its_secant():
                                {"bottom": [0], "top": [1]})
     with pytest.warns(PDNetWarning, match="unload plastically"):
         fracture(body, mat, bonds, area=1e-12)
+
+
+def test_adr_refuses_a_tabulated_law():
+    from pdnet.quasistatic import relax
+    from pdnet.solver import Simulation, Velocity
+    law = Tabulated((0.0, 0.02, 0.06, 0.1), (0.0, 0.02, 0.024, 0.0))
+    h = 1e-6
+    body, mat, bonds = network([(0, 0, 0), (0, h, 0), (0, 2 * h, 0)], [(0, 1, 1), (1, 2, 1)],
+                               [BondFamily("fibre 0", C, law=law)], {"bottom": [0], "top": [2]})
+    sim = Simulation(body, mat, [Velocity("bottom", (0, -1.0, 0)), Velocity("top", (0, 1.0, 0))], bonds=bonds)
+    with pytest.raises(ValueError, match="tabulated law"):
+        relax(sim)
