@@ -142,6 +142,10 @@ def fracture_mat(mat, *, crack=None, stop_fraction: float = 0.01, **kw) -> MatFr
     junctions = code == JUNCTION
     gone = np.zeros(code.size, dtype=bool)
     gone[broken] = True
+    # the first fibre section cut: the midpoint of the first broken fibre bond, in the order of the events
+    first = next((b for b in r.order if code[b] >= FIBRE and gone[b]), None)
+    x = mat.body.positions
+    mid = None if first is None else 0.5 * (x[r.network.i[first]] + x[r.network.j[first]])
     crack_info, a_over_W, K_Q, first_cut, lig = None, 0.0, None, None, 0
     if crack is not None:
         p0, p1 = np.asarray(crack.p0, dtype=float), np.asarray(crack.p1, dtype=float)
@@ -154,16 +158,10 @@ def fracture_mat(mat, *, crack=None, stop_fraction: float = 0.01, **kw) -> MatFr
         if abs(angle - 90.0) < 1e-6:
             K_Q = k_i_centre_crack(peak, a, W)
         lig = _ligament_fibres(mat, centre, a)
-        first = [b for b in r.order if code[b] >= FIBRE and gone[b]][:1]
-        if first:
-            x = mat.body.positions
-            mid = 0.5 * (x[r.network.i[first[0]]] + x[r.network.j[first[0]]])
+        if mid is not None:
             first_cut = float(np.min(np.linalg.norm(np.array([p0, p1]) - mid[:2], axis=1)))
     initiation, point = "none", None
-    first = [b for b in r.order if code[b] >= FIBRE and gone[b]][:1]
-    if first:
-        x = mat.body.positions
-        mid = 0.5 * (x[r.network.i[first[0]]] + x[r.network.j[first[0]]])
+    if mid is not None:
         point = (float(mid[0]), float(mid[1]))
         near = 0.1 * box[0]
         protect = float(kw.get("protect", 0.0))
