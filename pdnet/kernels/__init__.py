@@ -34,17 +34,16 @@ The rooms, in the direction of their imports:
 
 This package holds the public names of every room; a room's private names are reached in it.
 
-Numba caches each compiled kernel on disk and checks only the file that defines it; a kernel that
-inlines a function of another room would be read stale from the cache after that room changed.
-So, on import, :func:`refresh_cache_stamps` compares a hash of every file with kernels
-(:data:`KERNEL_SOURCES`) with the one of the last import, and where they differ marks all of them
-changed (their modification time), so that Numba compiles them again.
+Numba caches each compiled kernel on disk and checks only the file that defines it (its contents
+in recent Numba, its modification time in older ones); a kernel that inlines a function of another
+room would be read stale from the cache after that room changed. So, on import,
+:func:`refresh_kernel_cache` compares a hash of every file with kernels (:data:`KERNEL_SOURCES`)
+with the one of the last import, and where they differ removes the cached code of all of them
+(Numba's index and data files, wherever Numba keeps them), so that Numba compiles them again.
 """
 from __future__ import annotations
 
 import hashlib
-import os
-import time
 from pathlib import Path
 
 _HERE = Path(__file__).resolve().parent
@@ -54,11 +53,43 @@ KERNEL_SOURCES = tuple(sorted(_HERE.glob("*.py"))) + (_HERE.parent / "halfbonds.
 CACHE_STAMP = _HERE / "__pycache__" / "kernel-sources.sha256"
 
 
-def refresh_cache_stamps(sources=KERNEL_SOURCES, stamp: Path = CACHE_STAMP) -> bool:
-    """Mark every file of ``sources`` changed (its modification time set to now) when their contents
-    hash differently from ``stamp``'s, and write the new hash there; returns whether it did. Where
-    the files or the stamp cannot be written (a read-only install, which no one edits), nothing is
-    done."""
+def _probe():
+    """A function for Numba's cache locators to place the kernel files' caches by (they read a function's
+    first line)."""
+
+
+def kernel_cache_files(sources=KERNEL_SOURCES) -> list[Path]:
+    """The files of Numba's disk cache that hold compiled code of the kernels in ``sources``: each
+    source's index (``.nbi``) and data (``.nbc``) files, in the folder where Numba's first cache
+    locator that takes the file puts them (``__pycache__`` beside it, or ``NUMBA_CACHE_DIR``'s or the
+    user's cache folder)."""
+    from numba.core import caching
+    locators = getattr(getattr(caching, "_CacheImpl", None), "_locator_classes", None)
+    files = []
+    for src in sources:
+        src = Path(src)
+        folders = []
+        for cls in locators or ():
+            try:
+                loc = cls.from_function(_probe, str(src))
+            except Exception:           # (a locator for another kind of source: not this one)
+                continue
+            if loc is not None:
+                folders.append(Path(loc.get_cache_path()))
+                break
+        folders = folders or [src.parent / "__pycache__"]
+        for folder in folders:
+            if folder.is_dir():
+                files += [p for p in folder.iterdir()
+                          if p.name.startswith(src.stem + ".") and p.suffix in (".nbi", ".nbc")]
+    return files
+
+
+def refresh_kernel_cache(sources=KERNEL_SOURCES, stamp: Path = CACHE_STAMP) -> bool:
+    """Remove Numba's cached code of every kernel in ``sources`` (:func:`kernel_cache_files`) when
+    their contents hash differently from ``stamp``'s, and write the new hash there; returns whether it
+    did. Where the stamp cannot be written (a read-only install, which no one edits), nothing is
+    done; a cache file that cannot be removed is left (Numba then writes beside it or not at all)."""
     h = hashlib.sha256()
     for p in sources:
         h.update(Path(p).name.encode() + b"\0" + Path(p).read_bytes() + b"\0")
@@ -70,16 +101,18 @@ def refresh_cache_stamps(sources=KERNEL_SOURCES, stamp: Path = CACHE_STAMP) -> b
         pass
     try:
         stamp.parent.mkdir(exist_ok=True)
-        stamp.write_text(digest)        # first: where no stamp can be kept, no file is marked (at every import)
-        now = time.time()
-        for p in sources:
-            os.utime(p, (now, now))
+        stamp.write_text(digest)        # first: where no stamp can be kept, nothing is removed (at every import)
     except OSError:
         return False
+    for p in kernel_cache_files(sources):
+        try:
+            p.unlink()
+        except OSError:
+            pass
     return True
 
 
-refresh_cache_stamps()
+refresh_kernel_cache()
 
 from .adr import adr_damping, adr_norms, adr_step  # noqa: E402
 from .bondlaw import NEAR_ZERO, bond_stretch, break_limit, from_order_key, order_key, reference_length, volume_factor  # noqa: E402
@@ -110,4 +143,4 @@ __all__ = ["ADVANCE", "ADVANCE_LAW", "CONTACT_REACH", "FLOOR_ROWS", "KERNEL_SOUR
            "from_order_key",
            "group_sums", "half_kick", "half_kick_drift", "law_phi", "law_strain_energy_density",
            "linear_bond_forces", "max_displacement_sq", "order_key", "pairwise_sum", "reference_length",
-           "refresh_cache_stamps", "s0_floor", "stable_dt_points", "strain_energy_density", "volume_factor"]
+           "kernel_cache_files", "refresh_kernel_cache", "s0_floor", "stable_dt_points", "strain_energy_density", "volume_factor"]
