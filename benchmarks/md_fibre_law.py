@@ -139,9 +139,9 @@ def spacing_table(fibre, curve, e_sep, d=0.2e-6, spacings=(12.5e-9, 25e-9, 50e-9
     return out
 
 
-def quick_mat(fibre, curve=None):
+def quick_mat(fibre, curve=None, seed=1):
     from pdnet.scenes.mats import fibre_mat
-    return fibre_mat((100e-6, 100e-6, 5e-6), fibre, diameter=2.5e-6, arrangement="random2d", phi=0.2, rng=1,
+    return fibre_mat((100e-6, 100e-6, 5e-6), fibre, diameter=2.5e-6, arrangement="random2d", phi=0.2, rng=seed,
                      grip_width=5e-6, curve=curve)
 
 
@@ -176,6 +176,33 @@ def step_cost(fibre, curve, e_sep, steps=200, pairs=12, stable=0.03, strain=0.0)
         if len(last) == 3 and max(last) / min(last) - 1.0 < stable:
             break
     return rows, float(np.median(ratios[-3:])), past
+
+
+def dynamic_mats(fibre, curve, e_sep, seeds=(1, 2, 3), max_strain_md=0.4):
+    """The quick random mat of each seed pulled dynamically to complete failure (as
+    :func:`cuts_per_broken_fibre`) with both laws: the peak, the strain at the peak, the grips' work
+    to the end per cross-section area (the work of fracture of the intact mat, J/m^2), the share of it
+    dissipated (the rest is strain and kinetic energy left in the pieces), the cuts per broken fibre.
+    Each run is printed as it ends."""
+    from pdnet.paper.fibres import MAX_STRAIN, breaks_per_fibre
+    from pdnet.protocols.mat_test import default_strain_rate, pull_mat
+    out = {"linear": [], "md": []}
+    for name, c, top in (("linear", None, MAX_STRAIN * fibre.failure_strain),
+                         ("md", (curve[0], curve[1], e_sep), max_strain_md)):
+        for seed in seeds:
+            m = quick_mat(fibre, c, seed)
+            res = pull_mat(m, strain_rate=default_strain_rate(m), max_strain=top, every=20, snapshots=8)
+            area = 100e-6 * 5e-6
+            d = {"seed": seed, "peak": res.peak[0], "strain_at_peak": res.peak[1], "work": res.work[-1] / area,
+                 "dissipated": res.dissipated[-1] / res.work[-1], "cuts": breaks_per_fibre(m, res.snapshots[-1]),
+                 "stopped": res.stopped, "end_strain": float(res.curve.strain[-1]), "steps": res.steps,
+                 "wall": res.wall_time}
+            out[name].append(d)
+            print(f"  {name} law, seed {seed}: peak {d['peak'] / 1e6:.4g} MPa at {d['strain_at_peak']:.4f}, work "
+                  f"{d['work']:.4g} J/m^2 ({100 * d['dissipated']:.1f} % dissipated), cuts per broken fibre "
+                  f"{d['cuts']:.2f}, stopped at {d['stopped']} (strain {d['end_strain']:.3f}), {d['steps']} steps, "
+                  f"{d['wall']:.0f} s", flush=True)
+    return out
 
 
 def cuts_per_broken_fibre(fibre, curve, e_sep, max_strain_md=0.4):
@@ -274,7 +301,26 @@ def main(argv=None):
                     help="--mats-only: the MD law's saw-tooth in the quasi-static solver, at most this many teeth")
     ap.add_argument("--stop-fraction", type=float, default=0.05,
                     help="--mats-only: stop each pull when the force falls below this fraction of its peak")
+    ap.add_argument("--dynamic-mats", action="store_true",
+                    help="only the quick mats of seeds 1-3 pulled dynamically to complete failure with both laws")
     args = ap.parse_args(argv)
+    if args.dynamic_mats:
+        print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
+        _, fibre, curve, e_sep = md_inputs()
+        mats = dynamic_mats(fibre, curve, e_sep)
+        print("| quantity | linear law | MD law | MD / linear |\n|---|---|---|---|")
+        for k, unit, label in (("peak", 1e6, "strength [MPa]"), ("strain_at_peak", 0.01, "strain at peak [%]"),
+                               ("work", 1.0, "grips' work to the end per cross-section [J/m^2]"),
+                               ("dissipated", 0.01, "dissipated share of that work [%]"),
+                               ("cuts", 1.0, "cuts per broken fibre")):
+            a, b = (np.array([r[k] for r in mats[n]], dtype=float) / unit for n in ("linear", "md"))
+            print(f"| {label} | {a.mean():.4g} +- {a.std(ddof=1):.2g} | {b.mean():.4g} +- {b.std(ddof=1):.2g} | "
+                  f"{b.mean() / a.mean():.3g} |")
+        print("ended at complete failure: " + ", ".join(
+            f"{n} law {sum(r['stopped'] == 'failure' for r in mats[n])} of {len(mats[n])}" for n in mats)
+            + " (the others at the strain limit: 3 eps_f linear, 40 % MD)")
+        print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+        return
     if args.mats_only:
         print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
         _, fibre, curve, e_sep = md_inputs()

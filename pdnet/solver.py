@@ -55,7 +55,7 @@ from .errors import BlowUpError, PDNetWarning
 from .io.hdf5 import RunWriter
 from .observers import (SERIES_KEYS, AnyOf, Checkpoint, EnergyAudit, Observer, Periodic, Progress, TimeSeries,
                         WallTime)
-from .state import CHECKPOINT_ARRAYS, State
+from .state import CHECKPOINT_ARRAYS, LAW_ARRAYS, State
 from .timestep import choose_time_step
 from .units import KERNEL_UNITS as KU
 
@@ -355,7 +355,8 @@ class Simulation:
         self.state = State(x=self.x0.copy(), v=v, f=np.zeros((n, 3)), s0=np.full(n, np.inf),
                            s0_new=np.full(n, np.inf), internal=np.zeros((len(bc.driven), 3)), vfix=vfix,
                            fixed=fixed, bforce=bforce, indptr=self.bonds.indptr,
-                           indices=self.bonds.indices, code=self.bonds.code)
+                           indices=self.bonds.indices, code=self.bonds.code,
+                           **({} if self._law is None else dict(zip(LAW_ARRAYS, self._law[4:]))))
         self._dtk = cv.time(self.dt)
         if not families and material.dimension == 3:
             E = 1.5 * math.pi * self.c * self.horizon**4 / 18.0
@@ -817,26 +818,30 @@ class Simulation:
 
     def get_state(self) -> dict:
         """The full dynamic state (kernel units) as a dict of arrays + ``step`` (a copy; the checkpoint
-        layout of the run file, see :meth:`pdnet.state.State.checkpoint`), in the body's point order
-        (its bonds as the body's CSR), whatever the simulation's order."""
+        layout of the run file, see :meth:`pdnet.state.State.checkpoint`; with a tabulated bond law,
+        the bonds' history too), in the body's point order (its bonds as the body's CSR), whatever the
+        simulation's order."""
         st = self.state.checkpoint()
         if self.bond_table is not None:
             st["code"] = self.bond_table.families(st["code"])
         po = self.point_order
         if po is not None:
-            for k in _POINT_ARRAYS:
+            for k in _POINT_ARRAYS + (("hist",) if "hist" in st else ()):
                 st[k] = po.to_body(st[k])
-            b = po.inverse().permute_bonds(Bonds(st["indptr"], st["indices"], st["code"]))
+            inv = po.inverse()
+            sim_bonds = Bonds(st["indptr"], st["indices"], st["code"])
+            slot = inv.bond_slots(sim_bonds)
+            b = inv.permute_bonds(sim_bonds, slot)
             st["indptr"], st["indices"], st["code"] = b.indptr, b.indices, b.code
+            for k in ("smax", "sseg"):
+                if k in st:
+                    st[k] = st[k][slot]
         return st
 
     def set_state(self, st):
         """Restore a state from :meth:`get_state` or a run file's checkpoint (the body's order), or a
         :class:`State` (the simulation's order, e.g. another simulation's :attr:`state`), for the same
         body, material, boundary conditions and bonds."""
-        if self._law is not None:
-            raise ValueError("set_state: a body with a tabulated bond law keeps each bond's largest stretch, "
-                             "which states and checkpoints do not carry yet")
         from_state = isinstance(st, State)
         if from_state:
             st = st.checkpoint()
@@ -852,11 +857,19 @@ class Simulation:
             if (np.shape(st["indices"]) != self.bonds.indices.shape
                     or np.shape(st["indptr"]) != self.bonds.indptr.shape):
                 raise ValueError("the checkpoint's bond family does not match this simulation's")
-            b = po.permute_bonds(Bonds(np.asarray(st["indptr"], dtype=np.int64), np.asarray(st["indices"]),
-                                       np.asarray(st["code"], dtype=np.uint8)))
+            body_bonds = Bonds(np.asarray(st["indptr"], dtype=np.int64), np.asarray(st["indices"]),
+                               np.asarray(st["code"], dtype=np.uint8))
+            slot = po.bond_slots(body_bonds)
+            b = po.permute_bonds(body_bonds, slot)
             if not (np.array_equal(b.indptr, self.bonds.indptr) and np.array_equal(b.indices, self.bonds.indices)):
                 raise ValueError("the checkpoint's bonds are not this simulation's (another body or horizon)")
             st["indptr"], st["indices"], st["code"] = b.indptr, b.indices, b.code
+            for k, n in (("hist", self.body.n), ("smax", slot.shape[0]), ("sseg", slot.shape[0])):
+                if k in st:
+                    a = np.asarray(st[k])
+                    if a.shape != (n,):
+                        raise ValueError(f"state array {k!r} has shape {a.shape}, this simulation ({n},)")
+                    st[k] = po.to_sim(a) if k == "hist" else a[slot]
         if self.bond_table is not None and not from_state:
             if np.shape(st["indices"]) != self.bonds.indices.shape:
                 raise ValueError("the checkpoint's bond family does not match this simulation's")

@@ -11,10 +11,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["State", "CHECKPOINT_ARRAYS"]
+__all__ = ["State", "CHECKPOINT_ARRAYS", "LAW_ARRAYS"]
 
 #: the arrays of a checkpoint besides the bond CSR (the run file layout of :mod:`pdnet.io.hdf5`)
 CHECKPOINT_ARRAYS = ("x", "v", "f", "s0", "internal", "vfix", "fixed", "bforce")
+#: the history of a body with a tabulated bond law, in its checkpoints too (per directed bond: the
+#: largest stretch and its segment of the law; per point: whether its row holds such a bond)
+LAW_ARRAYS = ("smax", "sseg", "hist")
 
 
 @dataclass
@@ -36,6 +39,10 @@ class State:
         bond's code (its family; 0 once broken)
     step : int, steps done since set-up
     work : float [pg um^2/us^2], the work done on the body by the drivers and body forces
+    smax : (B,) float64, sseg : (B,) int32, hist : (N,) uint8, a body with a tabulated bond law
+        (:class:`pdnet.law.Tabulated`): each bond's largest stretch past its law's first node (0
+        before), the segment of the law that holds it, and whether a point's row holds a bond past
+        its first segment (shared with the kernels, as ``code``); None for every other body
     """
 
     x: np.ndarray
@@ -52,10 +59,15 @@ class State:
     code: np.ndarray
     step: int = 0
     work: float = 0.0
+    smax: np.ndarray | None = None
+    sseg: np.ndarray | None = None
+    hist: np.ndarray | None = None
 
     def checkpoint(self) -> dict:
-        """A copy of what a checkpoint stores: :data:`CHECKPOINT_ARRAYS`, the bond CSR, ``step``."""
-        st = {k: np.array(getattr(self, k)) for k in CHECKPOINT_ARRAYS}
+        """A copy of what a checkpoint stores: :data:`CHECKPOINT_ARRAYS`, the bond CSR, ``step`` and,
+        for a body with a tabulated law, :data:`LAW_ARRAYS`."""
+        names = CHECKPOINT_ARRAYS + (LAW_ARRAYS if self.smax is not None else ())
+        st = {k: np.array(getattr(self, k)) for k in names}
         st["indptr"] = self.indptr.copy()
         st["indices"] = self.indices.copy()
         st["code"] = self.code.copy()
@@ -65,9 +77,17 @@ class State:
     def restore(self, st: dict):
         """Write a checkpoint's arrays (from :meth:`checkpoint` or a run file) into these, in place.
 
-        Shapes must match (the same body, boundary conditions and bonds); dtypes are converted.
+        Shapes must match (the same body, boundary conditions and bonds); dtypes are converted. A
+        body with a tabulated law needs its history (:data:`LAW_ARRAYS`); any other refuses one.
         """
-        for k in CHECKPOINT_ARRAYS:
+        law = self.smax is not None
+        if law and not all(k in st for k in LAW_ARRAYS):
+            raise ValueError("the checkpoint has no bond history (smax, sseg, hist) for this body's tabulated "
+                             "bond law: it was written for another material or by an older build")
+        if not law and any(k in st for k in LAW_ARRAYS):
+            raise ValueError("the checkpoint holds a tabulated bond law's history, and this simulation's "
+                             "material has no tabulated law")
+        for k in CHECKPOINT_ARRAYS + (LAW_ARRAYS if law else ()):
             cur = getattr(self, k)
             val = np.asarray(st[k], dtype=cur.dtype)
             if val.shape != cur.shape:

@@ -88,8 +88,46 @@ def test_pmb_families_carry_no_history_and_tabulated_ones_refuse_the_half_list()
     with pytest.raises(ValueError, match="bond_list='full'"):
         pdnet.Simulation(body, tab, bonds=bonds, bond_list="half")
     sim = pdnet.Simulation(body, tab, bonds=bonds)
-    with pytest.raises(ValueError, match="largest stretch"):
-        sim.set_state(sim.get_state())
+    st = sim.get_state()
+    assert st["smax"].shape == (2,) and st["hist"].shape == (2,)
+    with pytest.raises(ValueError, match="no tabulated law"):        # a PMB body refuses a law's history
+        pdnet.Simulation(body, pmb, bonds=bonds).set_state(st)
+    with pytest.raises(ValueError, match="no bond history"):         # and a law body a state without one
+        sim.set_state({k: v for k, v in st.items() if k not in ("smax", "sseg", "hist")})
+
+
+def _softening_fibre():
+    from pdnet.scenes.mats import FibreProperties, single_fibre
+    e = np.linspace(0.0, 1.0, 501)
+    s = np.where(e <= 0.05, 1e9 * e, np.maximum(5e7 * (1.0 - (e - 0.05) / 0.95), 0.0))
+    fibre = FibreProperties(E=1e9, strength=5e7, G0=0.3)
+    return single_fibre(2e-6, fibre, diameter=0.2e-6, spacing=0.025e-6, grip_width=0.06e-6, curve=(e, s, 1.0))
+
+
+def _pulled(m):
+    return pdnet.Simulation(m.body, m.material, [Velocity("bottom", (0, -20.0, 0)), Velocity("top", (0, 20.0, 0))],
+                            bonds=m.bonds)
+
+
+def test_a_tabulated_body_resumes_bitwise_from_its_state_and_its_run_file(tmp_path):
+    """The bonds' history (largest stretch, its segment, the rows' flags) is in the state and in the
+    run file's checkpoints: a pull into softening stopped half way and resumed in a new simulation
+    ends bitwise where the pull without a stop ends (positions, largest stretches, broken bonds)."""
+    from pdnet.io.hdf5 import last_checkpoint
+    m = _softening_fibre()
+    whole = _pulled(m)
+    whole.run(steps=3000)
+    assert whole.bond_max_stretch.max() > 0.05 and whole.point_order is not None
+    half = _pulled(m)
+    half.run(steps=1500, output=str(tmp_path / "a.h5"), every=500, checkpoint_every=1500)
+    assert half.bond_max_stretch.max() > 0.0                 # some history to carry
+    for st in (half.get_state(), last_checkpoint(str(tmp_path / "a.h5"))[0]):
+        again = _pulled(m)
+        again.set_state(st)
+        again.run(steps=1500)
+        np.testing.assert_array_equal(again.positions, whole.positions)
+        np.testing.assert_array_equal(again.bond_max_stretch, whole.bond_max_stretch)
+        assert again.broken_bonds() == whole.broken_bonds()
 
 
 def test_a_fibre_of_the_tabulated_law_is_the_same_on_one_and_two_threads():
