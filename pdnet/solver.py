@@ -511,9 +511,25 @@ class Simulation:
         <pdnet.integrator.FusedLoop.forces>`)."""
         self.integrator.forces(bonds)
 
+    @property
+    def dt_kernel(self) -> float:
+        """The time step in kernel units [us] (:attr:`dt` is in seconds)."""
+        return self._dtk
+
+    @property
+    def contact_list(self):
+        """The contact list (:class:`pdnet.contact.ContactList`: its pairs, the positions of its last
+        build, whether the contact pass is on); its arrays are empty where the body has no contact."""
+        return self._contact
+
+    def rebuild_contact(self):
+        """Rebuild the contact list from the current positions (the step does it when a point has moved
+        more than half the list's skin since the last build)."""
+        self._contact.build(self.x, self.step)
+
     # ------------------------------------------------------------------ internals
     def _build_contact(self):
-        self._contact.build(self.x, self.step)
+        self.rebuild_contact()
 
     def _advance(self, nsteps: int) -> int:
         """Advance up to nsteps (the integrator's step loop); returns the first bad point (or -1)."""

@@ -263,9 +263,13 @@ def test_the_strain_energy_of_md_fibres_is_what_their_bonds_give_back(md_pristin
         sim.x[:] = x
         sim.v[:] = 0.0
         sim.run(steps=1)                     # one force pass: the largest stretches kept
-    kind, ptr, xs, ys, smax = sim._law[:5]
+    smax = sim.bond_max_stretch
+    laws = m.material.laws()
+    family = sim.bond_table.family if sim.bond_table is not None else np.arange(len(laws))
+    law_of = {r: laws[int(f)] for r, f in enumerate(family) if f > 0 and isinstance(laws[int(f)], Tabulated)}
+    assert law_of and {law.unloading for law in law_of.values()} == {"plastic"}
     assert sim.broken_bonds() == 0
-    assert np.any(smax > xs[np.flatnonzero(kind == 2)].min())   # some bonds past their first segment
+    assert np.any(smax > min(law.strain[1] for law in law_of.values()))   # some bonds past their first segment
     b = sim.bonds
     i = b.rows().astype(np.int64)
     j = b.indices.astype(np.int64)
@@ -275,8 +279,8 @@ def test_the_strain_energy_of_md_fibres_is_what_their_bonds_give_back(md_pristin
     st = np.linalg.norm(sim.x[j] - sim.x[i], axis=1) / r0 - 1.0
     en = 0.5 * st * st
     assert any(isinstance(law, Tabulated) for law in m.material.laws())
-    for r in np.unique(code[on & (kind[code] == 2)]):
-        nodes, phis = xs[ptr[r]:ptr[r + 1]], ys[ptr[r]:ptr[r + 1]]
+    for r in np.unique(code[on & np.isin(code, list(law_of))]):
+        nodes, phis = np.asarray(law_of[r].strain), np.asarray(law_of[r].phi)
         k0 = phis[1] / nodes[1]
         sel = on & (code == r)
         sm = smax[sel]

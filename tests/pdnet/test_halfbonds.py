@@ -113,12 +113,12 @@ def _verlet(sim, half, steps):
     n = x.shape[0]
     s0_scale = sim.s00 if np.isfinite(sim.s00) else float(sim.stab[1:].min())
     # the two halves part at a speed that stretches the bonds across the middle to 3 s0 within the run
-    speed = 1.5 * s0_scale * sim.horizon / (steps * sim._dtk)
+    speed = 1.5 * s0_scale * sim.horizon / (steps * sim.dt_kernel)
     v[:, 1] = np.where(sim.x0[:, 1] > sim.x0[:, 1].mean(), speed, -speed)
     f = np.zeros((n, 3))
     s0, s0_new = np.full(n, np.inf), np.empty(n)
     bad = np.zeros(n, np.uint8)
-    dt = sim._dtk
+    dt = sim.dt_kernel
     for _ in range(steps):
         K.half_kick_drift(x, v, f, sim.rho, dt, sim.fixed, sim.vfix)
         f[:] = 0.0

@@ -165,7 +165,7 @@ def test_contact_auto_equals_contact_on():
         np.testing.assert_array_equal(res[0].x, res[1].x)
         np.testing.assert_array_equal(res[0].bonds.code, res[1].bonds.code)
         if v < 0:
-            assert res[1]._contact.on, "the impact must switch the contact pass on"
+            assert res[1].contact_list.on, "the impact must switch the contact pass on"
 
 
 def test_compaction_changes_round_off_only_and_keeps_the_full_family():

@@ -72,20 +72,22 @@ def test_observer_form_equals_keyword_form_and_stops_where_asked():
         b.run(steps=10, observers=[object()])
 
 
-def _unfused_step(sim):
-    """One step with the separate kernels, in the documented order (the engine before the fusion)."""
-    dt = sim._dtk
+def _unfused_step(sim, work):
+    """One step with the separate kernels, in the documented order (the engine before the fusion);
+    returns ``work`` plus the step's work of the drivers and body forces."""
+    dt = sim.dt_kernel
     K.half_kick_drift(sim.x, sim.v, sim.f, sim.rho, dt, sim.fixed, sim.vfix)
-    if sim.contact and K.max_displacement_sq(sim.x, sim._contact.xbuild) > sim._contact.rebuild_sq:
-        sim._build_contact()
+    ct = sim.contact_list
+    if sim.contact and K.max_displacement_sq(sim.x, ct.xbuild) > ct.rebuild_sq:
+        sim.rebuild_contact()
     sim.compute_forces()
     first = sim.gidx[sim.gptr[:-1]]
     p = -float(np.sum(sim.internal * sim.vfix[first] * sim.fixed[first]))
     if sim.has_body_force:
         p += float(np.sum(sim.vol[:, None] * sim.bforce * sim.v))
-    sim._work += dt * p
     K.half_kick(sim.v, sim.f, sim.rho, dt, sim.fixed, sim.vfix, sim.speed_limit, sim.bad)
     sim.step += 1
+    return work + dt * p
 
 
 @pytest.mark.parametrize("kw", [{}, {"precision": "float32"}, {"compat": "lammps"}, {"compact": True},
@@ -99,13 +101,14 @@ def test_fused_loop_is_bitwise_the_separate_kernels(kw, bits):
     ref = _pulled_plate(**kw)
     fused.vector_width = ref.vector_width = bits
     fused.run(steps=300, every=300)
+    work = ref.work_done_kernel
     for _ in range(300):
-        _unfused_step(ref)
+        work = _unfused_step(ref, work)
     assert ref.broken_bonds() > 0
     for name in ("x", "v", "f", "s0", "internal"):
         np.testing.assert_array_equal(getattr(fused, name), getattr(ref, name), err_msg=name)
     np.testing.assert_array_equal(fused.bonds.code, ref.bonds.code)
-    assert fused._work == ref._work
+    assert work != 0.0 and fused.work_done_kernel == work
 
 
 def test_in_kernel_sum_is_numpys_pairwise_sum():
