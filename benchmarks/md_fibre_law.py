@@ -223,10 +223,11 @@ def cuts_per_broken_fibre(fibre, curve, e_sep, max_strain_md=0.4):
     return out
 
 
-def mats_quasi_static(fibre, curve, e_sep, seeds=(1, 2, 3), stop_fraction=0.05, max_teeth=32):
+def mats_quasi_static(fibre, curve, e_sep, seeds=(1, 2, 3), stop_fraction=0.05, max_teeth=32, window=1e-6):
     """The quick random mat (intact, and with the paper's centre crack a/W = 0.4) pulled quasi-statically
     until the force falls below ``stop_fraction`` of its peak with the linear and with the MD law (its
-    saw-tooth at most ``max_teeth`` teeth: :meth:`pdnet.law.BondLaw.teeth`), for each seed: E, the
+    saw-tooth at most ``max_teeth`` teeth: :meth:`pdnet.law.BondLaw.teeth`; the MD law's bonds whose next
+    tooth is within ``window`` of an event's load break in that event), for each seed: E, the
     peak, the strain at the peak, the work per volume of the intact mat to the stop, the notched
     mat's work of fracture per ligament area and its cuts per broken fibre. Each run is printed as it
     ends."""
@@ -242,7 +243,7 @@ def mats_quasi_static(fibre, curve, e_sep, seeds=(1, 2, 3), stop_fraction=0.05, 
                     warnings.simplefilter("ignore")          # the secant unloading of the plastic law, said below
                     t0 = time.perf_counter()
                     r = fracture_mat(m, crack=cracks[0] if cracks else None, stop_fraction=stop_fraction,
-                                     max_teeth=max_teeth)
+                                     max_teeth=max_teeth, window=window if c is not None else 1e-6)
                 e, s = r.run.strain, r.run.stress
                 rec[run] = {"E": r.E, "peak": r.peak_stress, "strain_at_peak": r.peak_strain,
                             "work_per_volume": float(np.sum(0.5 * (s[1:] + s[:-1]) * np.diff(e))),
@@ -299,6 +300,8 @@ def main(argv=None):
     ap.add_argument("--mats-data", default=None, help="--mats-only: write every run's numbers and curve (JSON)")
     ap.add_argument("--max-teeth", type=int, default=32,
                     help="--mats-only: the MD law's saw-tooth in the quasi-static solver, at most this many teeth")
+    ap.add_argument("--window", type=float, default=1e-6,
+                    help="--mats-only: the MD law's event window (pdnet paper uses 1e-3: MD_LAW_WINDOW)")
     ap.add_argument("--stop-fraction", type=float, default=0.05,
                     help="--mats-only: stop each pull when the force falls below this fraction of its peak")
     ap.add_argument("--dynamic-mats", action="store_true",
@@ -324,9 +327,10 @@ def main(argv=None):
     if args.mats_only:
         print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
         _, fibre, curve, e_sep = md_inputs()
-        print(f"the MD law's saw-tooth at most {args.max_teeth} teeth; each pull to {args.stop_fraction} of its peak force",
-              flush=True)
-        mats = mats_quasi_static(fibre, curve, e_sep, stop_fraction=args.stop_fraction, max_teeth=args.max_teeth)
+        print(f"the MD law's saw-tooth at most {args.max_teeth} teeth, window {args.window:g}; each pull to "
+              f"{args.stop_fraction} of its peak force", flush=True)
+        mats = mats_quasi_static(fibre, curve, e_sep, stop_fraction=args.stop_fraction, max_teeth=args.max_teeth,
+                                 window=args.window)
         keys = (("intact", "E", 1e6, "E [MPa]"), ("intact", "peak", 1e6, "strength [MPa]"),
                 ("intact", "strain_at_peak", 0.01, "strain at peak [%]"),
                 ("intact", "work_per_volume", 1e3, "work to the stop [kJ/m^3]"),
