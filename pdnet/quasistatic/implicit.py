@@ -51,6 +51,11 @@ from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import splu
 from threadpoolctl import threadpool_limits
 
+try:                                    # LDL^T of a quasi-definite matrix (a binary wheel; SuperLU without it)
+    import qdldl
+except ImportError:                     # pragma: no cover - the wheel is a dependency
+    qdldl = None
+
 from ..errors import PDNetWarning
 from ..material import Families, PMB
 
@@ -234,8 +239,9 @@ class _System:
     """
 
     def __init__(self, net: BondNetwork, n_points: int, grip_lo: np.ndarray, grip_hi: np.ndarray, axis: int,
-                 regularisation: float, refactor_every: int, clamped: bool = True):
+                 regularisation: float, refactor_every: int, clamped: bool = True, factor: str = "auto"):
         self.net = net
+        self.factor = factor
         self.clamped = bool(clamped)
         self.n = n_points
         self.ndof = 3 * n_points
@@ -326,14 +332,13 @@ class _System:
         nf = self.free.size
         if nf:
             A = (Kff + sp.identity(nf, format="csr") * self.ground).tocsc()
-            # the symmetric mode: a minimum-degree ordering of A + A^T, pivots on the diagonal
-            self.lu = splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+            self.lu = _Factor(A, self.factor)
             self.f_A = -(Kfp @ self.u_p[self.prescribed])
             self.y_A = self.lu.solve(self.f_A)
             self.solves += 1
         else:
             self.lu, self.f_A, self.y_A = None, np.zeros(0), np.zeros(0)
-        self.factor_cost = _factor_cost(self.lu) if self.lu is not None else 0.0
+        self.factor_cost = self.lu.cost if self.lu is not None else 0.0
         self.overhead = 0.0             # operations of the Woodbury terms since: refactor when it passes the factor's
         m = self.capacity
         self.m = 0
@@ -419,6 +424,43 @@ class _System:
         return u
 
 
+#: the factorisations of the free stiffness: "auto" is QDLDL where installed, else SuperLU
+FACTORS = ("auto", "qdldl", "superlu")
+
+
+class _Factor:
+    """A factorisation of the free stiffness ``A`` (CSC, symmetric positive definite: every free dof
+    rests on the ground springs): ``solve(b)`` for one right-hand side (n,) or several (n, q), and
+    ``cost``, the factorisation's cost in operations of the dense Woodbury terms (when to factorise
+    again, :meth:`_System.change`).
+
+    * ``qdldl``: L D L^T by QDLDL with its approximate-minimum-degree ordering. On the stiffness of
+      the random mats (docs/fracture.md, "Speed") it factorises 2.8x (200 um) to 40x (400 um) faster
+      than SuperLU and its solves take 0.34x and 0.17x the time: one triangular factor of half the
+      entries, against L and U of SuperLU's symmetric mode.
+    * ``superlu``: SciPy's SuperLU in its symmetric mode (a minimum-degree ordering of A + A^T,
+      pivots on the diagonal)."""
+
+    def __init__(self, A, kind: str):
+        if kind == "auto":
+            kind = "qdldl" if qdldl is not None else "superlu"
+        if kind == "qdldl" and qdldl is None:
+            raise ValueError("factor='qdldl': the qdldl package is not installed (pip install qdldl)")
+        self.kind = kind
+        if kind == "qdldl":
+            self._f = qdldl.Solver(A)
+            col = np.diff(self._f.factors()[0].indptr).astype(np.float64)
+            self.cost = FACTOR_WEIGHT_LDL * float(col @ col)
+        else:
+            self._f = splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+            self.cost = _factor_cost(self._f)
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        if self.kind == "superlu" or b.ndim == 1:
+            return self._f.solve(np.ascontiguousarray(b))
+        return np.column_stack([self._f.solve(np.ascontiguousarray(b[:, k])) for k in range(b.shape[1])])
+
+
 #: what one operation of the sparse factorisation (with the assembly and the partition that come with
 #: it) costs in operations of the dense Woodbury terms: measured 11-16 on the notched random mats of
 #: 100-300 um (3.6-7.0 ns against 0.32-0.55 ns per operation, one thread, AVX2); it sets only when the
@@ -436,11 +478,17 @@ def _factor_cost(lu) -> float:
     return FACTOR_WEIGHT * 2.0 * float(col_l @ row_u)
 
 
+#: the same for QDLDL's L D L^T, whose cost is counted as ``sum_j |L[:, j]|^2``: measured on the
+#: random mats of 200 and 400 um (factorisation time over that count, against 0.45 ns per dense
+#: operation, one thread, AVX2)
+FACTOR_WEIGHT_LDL = 12.0
+
+
 def fracture(body, material=None, bonds=None, *, grips=("bottom", "top"), axis: int = 1, area: float | None = None,
              max_strain: float = math.inf, stop_fraction: float = 0.01, window: float = 1e-6,
              max_events: int = 1_000_000, refactor_every: int | None = None, regularisation: float = 1e-12,
              teeth_per_segment: int = 1, max_teeth: int | None = None, volume_correction: bool | None = None,
-             grip: str = "clamped", protect: float = 0.0, progress=None) -> FractureRun:
+             grip: str = "clamped", protect: float = 0.0, factor: str = "auto", progress=None) -> FractureRun:
     """Pull ``body`` apart between its clamped ``grips`` and follow its fracture event by event.
 
     Parameters
@@ -468,6 +516,8 @@ def fracture(body, material=None, bonds=None, *, grips=("bottom", "top"), axis: 
     teeth_per_segment : the saw-tooth resolution of tabulated laws (:meth:`pdnet.law.BondLaw.teeth`)
     max_teeth : at most that many teeth per tabulated law (None: a tooth per kink; a law from an MD
         curve has hundreds, each a bond change for the solver: :meth:`pdnet.law.BondLaw.teeth`)
+    factor : the factorisation of the stiffness: "qdldl" (L D L^T, the qdldl package), "superlu"
+        (SciPy's), "auto" (qdldl where installed); the results agree to round-off (docs/fracture.md)
     progress : called as ``progress(state_index, strain, stress)`` after each avalanche
 
     Returns
@@ -476,6 +526,10 @@ def fracture(body, material=None, bonds=None, *, grips=("bottom", "top"), axis: 
     """
     if grip not in ("clamped", "sliding"):
         raise ValueError(f"grip must be 'clamped' or 'sliding', got {grip!r}")
+    if factor not in FACTORS:
+        raise ValueError(f"factor must be one of {', '.join(FACTORS)}, got {factor!r}")
+    if factor == "qdldl" and qdldl is None:
+        raise ValueError("factor='qdldl': the qdldl package is not installed (pip install qdldl)")
     if not (math.isfinite(protect) and protect >= 0.0):
         raise ValueError(f"protect must be a length >= 0 [m], got {protect!r}")
     if axis not in (0, 1, 2):
@@ -521,7 +575,8 @@ def fracture(body, material=None, bonds=None, *, grips=("bottom", "top"), axis: 
     # one BLAS thread: the dense terms are small, and a threaded BLAS on a machine whose cores are
     # busy waits for them at every product (measured: docs/fracture.md, "Speed")
     with threadpool_limits(limits=1, user_api="blas"):
-        system = _System(net, body.n, lo_pts, hi_pts, axis, regularisation, refactor_every, clamped=grip == "clamped")
+        system = _System(net, body.n, lo_pts, hi_pts, axis, regularisation, refactor_every, clamped=grip == "clamped",
+                         factor=factor)
         run = _Events(system, net, body, lo_pts, hi_pts, axis, gauge, area, window, stop_fraction, progress)
         stopped = run.linear(max_strain * gauge, max_events)
     if run.ground_share > 1e-3:
@@ -540,7 +595,8 @@ def fracture(body, material=None, bonds=None, *, grips=("bottom", "top"), axis: 
                        order=np.asarray(run.order, dtype=np.int64), order_event=np.asarray(run.order_event, dtype=np.int64),
                        network=net, gauge=gauge, area=area, wall_time=_time.perf_counter() - t_start,
                        factorisations=system.factorisations, solves=system.solves, stopped=stopped,
-                       extra={"factor_time": system.factor_time, "solve_time": system.solve_time,
+                       extra={"factor": system.lu.kind if system.lu is not None else factor,
+                              "factor_time": system.factor_time, "solve_time": system.solve_time,
                               "events": run.event, "ground_stiffness": system.ground,
                               "ground_energy_share": run.ground_share})
 

@@ -161,9 +161,22 @@ def test_results_do_not_depend_on_the_refactorisation(small_mat):
     assert np.allclose(a.force, b.force, rtol=1e-8, atol=1e-12 * a.force.max())
 
 
+def test_both_factorisations_follow_the_same_fracture(small_mat):
+    """QDLDL's L D L^T and SuperLU: the same bonds in the same order, the curve to round-off (the
+    solves of one matrix by two factorisations), the energy balance kept by each."""
+    a = fracture(small_mat, factor="qdldl")
+    b = fracture(small_mat, factor="superlu")
+    assert (a.extra["factor"], b.extra["factor"]) == ("qdldl", "superlu")
+    assert a.stopped == b.stopped == "failure" and a.broken[-1] > 10
+    assert np.array_equal(a.order, b.order)
+    assert np.allclose(a.force, b.force, rtol=1e-8, atol=1e-10 * a.force.max())
+    assert a.energy_error < 1e-6 and b.energy_error < 1e-6
+    assert fracture(small_mat, max_events=5).extra["factor"] == "qdldl"      # the default where installed
+
+
 @pytest.mark.parametrize("kw, what", [({"axis": 3}, "axis"), ({"window": -1.0}, "window"),
                                       ({"grips": ("bottom", "nope")}, "no group 'nope'"),
-                                      ({"refactor_every": 0}, "refactor_every")])
+                                      ({"refactor_every": 0}, "refactor_every"), ({"factor": "lu"}, "factor")])
 def test_bad_arguments_name_the_keyword(small_mat, kw, what):
     with pytest.raises(ValueError, match=what):
         fracture(small_mat, **kw)
@@ -271,3 +284,17 @@ def test_the_factorisation_cost_counts_the_elimination():
     A = sp.diags([-np.ones(n - 1), 4 * np.ones(n), -np.ones(n - 1)], [-1, 0, 1]).tocsc()
     lu = splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
     assert _factor_cost(lu) == FACTOR_WEIGHT * 2 * (4 * (n - 1) + 1)
+
+
+def test_the_ldl_cost_counts_the_elimination():
+    """QDLDL's factor of a tridiagonal matrix has no fill: one entry below the diagonal in each
+    column of L but the last, sum_j |L_j|^2 = n - 1."""
+    import scipy.sparse as sp
+
+    from pdnet.quasistatic.implicit import FACTOR_WEIGHT_LDL, _Factor
+    n = 10
+    A = sp.diags([-np.ones(n - 1), 4 * np.ones(n), -np.ones(n - 1)], [-1, 0, 1]).tocsc()
+    f = _Factor(A, "qdldl")
+    assert f.cost == FACTOR_WEIGHT_LDL * (n - 1)
+    b = np.arange(2.0 * n).reshape(n, 2)
+    np.testing.assert_allclose(A @ f.solve(b), b, rtol=0, atol=1e-12)          # several right-hand sides
