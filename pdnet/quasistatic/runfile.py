@@ -62,7 +62,8 @@ def write_fracture_run(path, body, material, run, record: dict, *, seed=None, sn
     n = int(np.shape(body.positions)[0])
     prov = {"version": __version__, "git_commit": _git_commit(), "threads": 1,
             "seed": -1 if seed is None else int(seed), "solver": "quasi-static (pdnet.quasistatic.fracture)",
-            "factorisations": int(run.factorisations), "solves": int(run.solves)}
+            "factorisations": int(run.factorisations), "solves": int(run.solves),
+            "factor": str(run.extra.get("factor", "superlu"))}
     w = RunFile(path, positions=body.positions, volumes=body.volumes, groups=body.groups, material=material,
                 bonds=(2 * run.network.n_pairs, run.network.n_pairs), driven=("bottom", "top"), provenance=prov,
                 kind="quasi-static", series=_SERIES, fields=("damage",),
