@@ -250,10 +250,10 @@ class _System:
         # refactor_every None: refactorise when the low-rank terms have cost as many floating-point
         # operations as a factorisation (the balance of the two, counted, not timed: the choice, and so
         # every result to the last bit, is the same on a busy and on a quiet machine; at most as many
-        # changes as 128 MB of A^-1 G holds)
+        # changes as WOODBURY_BYTES of A^-1 G hold)
         self.refactor_every = refactor_every
         self.capacity = int(refactor_every) if refactor_every is not None else \
-            int(min(1024, max(16, 128e6 / (8.0 * 3 * n_points))))
+            int(min(1024, max(16, WOODBURY_BYTES / (8.0 * 3 * n_points))))
         # each pair's 6 dofs and its vector g = (-e0 on i, +e0 on j)
         self.dofs = np.concatenate([3 * net.i[:, None] + np.arange(3), 3 * net.j[:, None] + np.arange(3)], axis=1)
         self.g = np.concatenate([-net.e0, net.e0], axis=1)
@@ -423,6 +423,11 @@ class _System:
         self.solve_time += _time.perf_counter() - t0
         return u
 
+
+#: the memory of the low-rank terms' A^-1 G (bytes): it bounds the changes between factorisations.
+#: On the paper-size mat (273 000 points) a factorisation takes about 19 s, and 128 MB held 19
+#: changes: refactorised that often, its first 60 events took 1.45 s each (docs/fracture.md, "Speed")
+WOODBURY_BYTES = 512e6
 
 #: the factorisations of the free stiffness: "auto" is QDLDL where installed, else SuperLU
 FACTORS = ("auto", "qdldl", "superlu")
