@@ -6,8 +6,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import literally, njit
 
+from .._target import vector_width
 from .bondlaw import _BREAK_MARGIN, _pmb_rk, reference_length
 from .rows import _u
 
@@ -106,26 +107,21 @@ def _law_row_loops(length_table: bool):
     ``linear(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab, s0i, lx, ly, horizon, half_lc,
     nu_slope, nu_offset, bits)`` -> ``(fx, fy, fz, intact bonds, break candidates, bonds past the first
     segment)``: the row of a point none of whose bonds has a history, every bond on its first
-    segment (read-only and without branches, as the PMB rows). A row with a bond past its first
-    segment is to be done again by ``full``. (``bits``: kept for the callers; the loop is inlined.)
+    segment (read-only and without branches, as the PMB rows; within 2 % of the PMB row's time on a
+    fibre mat). A row with a bond past its first segment is to be done again by ``full``.
 
     ``full(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab, s0i, lkind, lptr, lx, ly, smax, slot,
     horizon, half_lc, nu_slope, nu_offset)`` -> the same: each bond's phi from its largest stretch
     (:func:`law_phi`; ``k0 s`` on the first segment, the same operations as ``linear``), each one's
     largest stretch kept in ``smax`` (each copy of a bond is written by its own row only). Two
     functions, not one loop with a branch: with the table's search inside the row loop, even where
-    it never ran, the rows of a fibre mat on their first segments took 2.5-3x the PMB row's time.
-
-    Both are inlined into the pass that calls them (so they take its arithmetic flags): a fibre
-    mat's row has about 8 bonds, and a call per row with some 20 arrays for arguments cost a fifth
-    of the stretched quick mat's step (MD law / linear law 2.1x called, 1.75x inlined, one thread;
-    ``benchmarks/md_fibre_law.py``). A ``literally`` argument cannot be inlined, so these loops take
-    the vector width of their caller."""
+    it never ran, the rows of a fibre mat on their first segments took 2.5-3x the PMB row's time."""
     lengths = length_table
 
-    @njit(fastmath={"reassoc", "nsz"}, error_model="numpy", inline="always")
+    @njit(fastmath={"reassoc", "nsz"}, error_model="numpy", cache=True)
     def linear(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab, s0i, lx, ly, horizon, half_lc,
                nu_slope, nu_offset, bits):
+        vector_width(literally(bits))
         fx = 0.0
         fy = 0.0
         fz = 0.0
@@ -151,7 +147,7 @@ def _law_row_loops(length_table: bool):
             nlaw += 1 if (intact and not on_first) else 0
         return fx, fy, fz, nalive, ncand, nlaw
 
-    @njit(fastmath={"reassoc", "nsz"}, error_model="numpy", inline="always")
+    @njit(fastmath={"reassoc", "nsz"}, error_model="numpy", cache=True)
     def full(i, k0, k1, x, x0, vol, indices, code, ctab, stab, rtab, s0i, lkind, lptr, lx, ly, smax, sseg, slot,
              horizon, half_lc, nu_slope, nu_offset):
         slotted = slot.shape[0] > 0
