@@ -195,7 +195,7 @@ class FusedLoop:
                 if self.opt:           # the rows' bonds broken since they were compacted
                     self.dead_in_rows = int(rows.code.shape[0] - np.count_nonzero(rows.code))
                 return bad
-            sim._build_contact()
+            sim.rebuild_contact()
             mid = True
 
 
@@ -242,7 +242,7 @@ class HalfList(FusedLoop):
             K.half_kick_drift(st.x, st.v, st.f, sim.rho, dt, st.fixed, st.vfix)
             if sim.contact:
                 if K.max_displacement_sq(st.x, ct.xbuild) > ct.rebuild_sq:
-                    sim._build_contact()
+                    sim.rebuild_contact()
                 if ct.auto and st.step >= ct.check_step:
                     on, check = K.contact_check(st.x, st.v, sim.x0, ct.cptr, ct.cidx, sim.lc, self.rowbuf, dt,
                                                 st.step)

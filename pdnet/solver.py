@@ -374,7 +374,7 @@ class Simulation:
 
         # ---- setup force ------------------------------------------------------------
         if self.contact:
-            self._build_contact()
+            self.rebuild_contact()
         self.compute_forces(bonds=self.setup_bonds)
         self.wall_time = 0.0
         self.threads = None         # (Numba threads, why) of the last run (pdnet._threads)
@@ -528,9 +528,6 @@ class Simulation:
         self._contact.build(self.x, self.step)
 
     # ------------------------------------------------------------------ internals
-    def _build_contact(self):
-        self.rebuild_contact()
-
     def _advance(self, nsteps: int) -> int:
         """Advance up to nsteps (the integrator's step loop); returns the first bad point (or -1)."""
         return self.integrator.advance(nsteps)
@@ -896,7 +893,7 @@ class Simulation:
         self.state.restore(st)
         self.has_body_force = bool(np.any(self.bforce))
         if self.contact:
-            self._build_contact()
+            self.rebuild_contact()
         self.integrator.restored()
 
     @property

@@ -58,30 +58,30 @@ def _probe():
     first line)."""
 
 
+def _cache_folder(src: Path) -> Path:
+    """Where Numba keeps the cache of the kernels defined in ``src``: the folder of its first cache
+    locator that takes the file (``__pycache__`` beside it where Numba finds no locator list)."""
+    from numba.core import caching
+    for cls in getattr(getattr(caching, "_CacheImpl", None), "_locator_classes", ()):
+        try:
+            loc = cls.from_function(_probe, str(src))
+        except Exception:               # (a locator for another kind of source: not this one)
+            continue
+        if loc is not None:
+            return Path(loc.get_cache_path())
+    return src.parent / "__pycache__"
+
+
 def kernel_cache_files(sources=KERNEL_SOURCES) -> list[Path]:
     """The files of Numba's disk cache that hold compiled code of the kernels in ``sources``: each
     source's index (``.nbi``) and data (``.nbc``) files, in the folder where Numba's first cache
     locator that takes the file puts them (``__pycache__`` beside it, or ``NUMBA_CACHE_DIR``'s or the
     user's cache folder)."""
-    from numba.core import caching
-    locators = getattr(getattr(caching, "_CacheImpl", None), "_locator_classes", None)
     files = []
-    for src in sources:
-        src = Path(src)
-        folders = []
-        for cls in locators or ():
-            try:
-                loc = cls.from_function(_probe, str(src))
-            except Exception:           # (a locator for another kind of source: not this one)
-                continue
-            if loc is not None:
-                folders.append(Path(loc.get_cache_path()))
-                break
-        folders = folders or [src.parent / "__pycache__"]
-        for folder in folders:
-            if folder.is_dir():
-                files += [p for p in folder.iterdir()
-                          if p.name.startswith(src.stem + ".") and p.suffix in (".nbi", ".nbc")]
+    for src in map(Path, sources):
+        folder = _cache_folder(src)
+        if folder.is_dir():
+            files += [p for p in folder.iterdir() if p.name.startswith(src.stem + ".") and p.suffix in (".nbi", ".nbc")]
     return files
 
 

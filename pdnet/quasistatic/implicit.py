@@ -449,9 +449,7 @@ class _Factor:
     def __init__(self, A, kind: str):
         if kind == "auto":
             kind = "qdldl" if qdldl is not None else "superlu"
-        if kind == "qdldl" and qdldl is None:
-            raise ValueError("factor='qdldl': the qdldl package is not installed (pip install qdldl)")
-        self.kind = kind
+        self.kind = kind            # (fracture refused "qdldl" without the package before building anything)
         if kind == "qdldl":
             self._f = qdldl.Solver(A)
             col = np.diff(self._f.factors()[0].indptr).astype(np.float64)

@@ -55,15 +55,21 @@ def _run(root: Path, mode: str) -> int:
     return int(out.stdout.split()[-1])
 
 
-def test_a_changed_room_is_compiled_again(tmp_path):
-    """Change the inlined function's file only: with the refresh the cached caller is compiled again
-    and gives the new result (Numba alone checks the caller's file and reads the old code: with the
-    refresh of modification times this project had, the second run gave the old result)."""
+def _package(tmp_path: Path) -> Path:
+    """The two-file package: ``caller.f`` cached on disk, inlining ``callee.g`` (x + 1)."""
     pkg = tmp_path / "kpkg"
     pkg.mkdir()
     (pkg / "__init__.py").write_text("")
     (pkg / "caller.py").write_text(_CALLER)
     (pkg / "callee.py").write_text(_CALLEE.format(n=1))
+    return pkg
+
+
+def test_a_changed_room_is_compiled_again(tmp_path):
+    """Change the inlined function's file only: with the refresh the cached caller is compiled again
+    and gives the new result (Numba alone checks the caller's file and reads the old code: with the
+    refresh of modification times this project had, the second run gave the old result)."""
+    pkg = _package(tmp_path)
     assert _run(tmp_path, "refresh") == 2
     assert kernels.kernel_cache_files([pkg / "caller.py"]), "the caller was not cached"
     assert _run(tmp_path, "refresh") == 2                      # unchanged: read from the cache
@@ -74,11 +80,7 @@ def test_a_changed_room_is_compiled_again(tmp_path):
 def test_no_stamp_kept_no_cache_removed(tmp_path):
     """Where the stamp cannot be written (here its folder is a file), no cache file is removed: else
     every import would remove them all and Numba would compile every kernel again each time."""
-    pkg = tmp_path / "kpkg"
-    pkg.mkdir()
-    (pkg / "__init__.py").write_text("")
-    (pkg / "caller.py").write_text(_CALLER)
-    (pkg / "callee.py").write_text(_CALLEE.format(n=1))
+    pkg = _package(tmp_path)
     assert _run(tmp_path, "plain") == 2
     cached = sorted(kernels.kernel_cache_files([pkg / "caller.py"]))
     assert cached
