@@ -47,7 +47,7 @@ def choose_bond_list(setup, n_points: int, n_directed: int) -> tuple[str, str]:
     if has_tabulated_law(setup.material):
         why.append("a tabulated bond law")
     if why:
-        return "full", "auto: the half list has no " + ", ".join(why)
+        return "full", "auto: the half list does not run " + ", ".join(why)
     per_point = n_directed / max(n_points, 1)
     if per_point < HALF_MIN_BONDS_PER_POINT or n_directed < HALF_MIN_BONDS:
         return "full", (f"auto: {per_point:.0f} bonds per point, {n_directed} in all (the half list from "
